@@ -1,0 +1,51 @@
+"""The engine's own error types.
+
+Every failure a user can cause (a bad level, a missing model, a broken shader,
+no usable OpenGL) is raised as a :class:`FunhouseError`, whose ``str`` is the one
+line the command line prints. Anything else escaping is a bug.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+class FunhouseError(Exception):
+    """An error caused by input or environment; its message is user-facing."""
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem in a file: ``FILE: json.path: message``."""
+
+    file: str
+    path: str
+    message: str
+
+    def __str__(self) -> str:
+        where = f"{self.path}: " if self.path else ""
+        return f"{self.file}: {where}{self.message}"
+
+
+class LevelError(FunhouseError):
+    """A level file is invalid; carries one :class:`Problem` per mistake."""
+
+    def __init__(self, problems: list[Problem]):
+        self.problems = list(problems)
+        super().__init__("\n".join(str(p) for p in self.problems))
+
+
+class AssetError(FunhouseError):
+    """A model, texture or sky could not be loaded."""
+
+
+class ShaderError(FunhouseError):
+    """A shader failed to compile or link; the message names file and line."""
+
+
+class GLUnavailableError(FunhouseError):
+    """No OpenGL 4.x context could be created (or it lacks what we need)."""
+
+
+class DisplayUnavailableError(FunhouseError):
+    """No display for a window (``funhouse play`` on a headless machine)."""

@@ -1,0 +1,336 @@
+"""The OpenGL backend (moderngl): executes a frame's passes for real."""
+
+from __future__ import annotations
+
+import ctypes
+
+import moderngl
+import numpy as np
+from PIL import Image
+
+from engine.gl import rawgl as gl
+from engine.gl.context import has_layer_export, headless_context
+from engine.gl.geometry import GrowingBuffer, MeshBuffers
+from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
+from engine.gl.programs import ProgramSet
+from engine.gl.targets import FrameTarget, LayeredPool
+from engine.render.backend import FrameStats
+from engine.render.frame import FrameScene, ScenePassData, SwapData
+from engine.render.graph import RenderPass
+from engine.resources import Resources
+
+TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
+UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6}
+BACK_COLOR = (0.25, 0.25, 0.25)
+
+
+class GLBackend:
+    name = "gl"
+
+    def __init__(self, ctx: moderngl.Context | None = None, profile: bool = False) -> None:
+        self.ctx = ctx or headless_context()
+        self.layered = has_layer_export(self.ctx)
+        self.programs = ProgramSet(self.ctx)
+        self.programs.load_all()
+        self.meshes = MeshBuffers(self.ctx)
+        self.instances = GrowingBuffer(self.ctx)
+        self.indirect = GrowingBuffer(self.ctx)
+        self.mirror_instances = GrowingBuffer(self.ctx)
+        self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
+        corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
+        self.quad = self.ctx.buffer(corners.tobytes())
+        self.pools: dict[str, LayeredPool] = {}
+        self.frame: FrameTarget | None = None
+        self.sky_tex: moderngl.TextureCube | None = None
+        self.sky_ref: object = ()
+        self.textures: moderngl.TextureArray | None = None
+        self.texture_refs: list[str] | None = None
+        self._vaos: dict[str, moderngl.VertexArray] = {}
+        self._vao_key: tuple = ()
+        self.stats = FrameStats()
+        self.profile = profile
+        self._queries: list[tuple[str, moderngl.Query]] = []
+        gl.enable(gl.GL_TEXTURE_CUBE_MAP_SEAMLESS)
+
+    # -- resources ------------------------------------------------------------
+    def _ensure_vaos(self) -> None:
+        key = (self.programs.generation, self.meshes.version, self.instances.version,
+               self.mirror_instances.version)  # fmt: skip
+        if key == self._vao_key:
+            return
+        for v in self._vaos.values():
+            v.release()
+        p = self.programs
+        self._vaos = {
+            "scene": self.ctx.vertex_array(
+                p["scene"],
+                [
+                    (self.meshes.vbo, "3f 3f 2f 3f", "in_pos", "in_normal", "in_uv", "in_color"),
+                    (self.instances.buffer, "2i/i", "in_inst"),
+                ],
+                index_buffer=self.meshes.ibo,
+                index_element_size=4,
+            ),
+            "mirror": self.ctx.vertex_array(
+                p["mirror"],
+                [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
+            ),
+            "sky": self.ctx.vertex_array(p["sky"], []),
+        }
+        self._vao_key = key
+
+    def _ensure_pool(
+        self, name: str, cube: bool, size: tuple[int, int], count: int
+    ) -> LayeredPool | None:
+        pool = self.pools.get(name)
+        if count <= 0 or size[0] <= 0:
+            return pool
+        if pool is None or pool.size != size or pool.count != count:
+            if pool is not None:
+                pool.release()
+            pool = self.pools[name] = LayeredPool(cube, size, count)
+            gl.bind_framebuffer(pool.fbo, *size)
+            gl.clear(0, 0, 0, 1)
+        return pool
+
+    def _ensure_sky(self, scene: FrameScene, resources: Resources) -> None:
+        if scene.sky == self.sky_ref:
+            return
+        if self.sky_tex is not None:
+            self.sky_tex.release()
+        if scene.sky is None:
+            self.sky_tex = self.ctx.texture_cube((1, 1), 4, bytes(24))
+        else:
+            sky = resources.sky(scene.sky)
+            data = b"".join(f.pixels.tobytes() for f in sky.faces)
+            self.sky_tex = self.ctx.texture_cube((sky.size, sky.size), 4, data)
+        self.sky_tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
+        self.sky_ref = scene.sky
+
+    def _ensure_textures(self, scene: FrameScene, resources: Resources) -> None:
+        if scene.textures == self.texture_refs:
+            return
+        layers = []
+        for ref in scene.textures or []:
+            img = Image.fromarray(resources.texture(ref).pixels, "RGBA")
+            img = img.resize((TEXTURE_SIZE, TEXTURE_SIZE), Image.Resampling.BILINEAR)
+            layers.append(np.asarray(img)[::-1])  # GL's first row is v = 0 (the bottom)
+        if not layers:
+            layers = [np.full((TEXTURE_SIZE, TEXTURE_SIZE, 4), 255, np.uint8)]
+        if self.textures is not None:
+            self.textures.release()
+        data = np.ascontiguousarray(np.stack(layers)).tobytes()
+        self.textures = self.ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 4, data)
+        self.textures.build_mipmaps()
+        self.textures.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.textures.anisotropy = 8.0
+        self.texture_refs = list(scene.textures)
+
+    # -- frame ------------------------------------------------------------------
+    def begin_frame(self, scene: FrameScene, resources: Resources) -> None:
+        self._collect_queries()
+        self.stats = FrameStats()
+        self.meshes.ensure(scene.meshes, resources)
+        self._ensure_sky(scene, resources)
+        self._ensure_textures(scene, resources)
+        if self.frame is None or self.frame.size != scene.size:
+            if self.frame is not None:
+                self.frame.release()
+            self.frame = FrameTarget(self.ctx, scene.size)
+        res, cap = scene.pool_resolution, scene.pool_capacity
+        for name in ("dynamic", "rec0", "rec1"):
+            self._ensure_pool(name, True, (res[name], res[name]), cap[name])
+        self._ensure_pool("planar", False, scene.size, cap["planar"])
+        self.ssbo["objects"].write(objects_bytes(scene.objects))
+        self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
+        lt = scene.lights
+        n = min(len(lt.vectors), 16)
+        prog = self.programs["scene"]
+        prog["u_ambient"].value = float(lt.ambient)
+        prog["u_light_count"].value = n
+        for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
+            padded = np.zeros((16, 4), np.float32)  # GL wants the whole uniform array
+            padded[:n] = rows[:n]
+            if name in prog:
+                prog[name].write(padded.tobytes())
+        mp = self.programs["mirror"]
+        _set(mp, "u_has_sky", scene.sky is not None)
+        _set(mp, "u_back_color", BACK_COLOR)
+        _set(mp, "u_clear_color", tuple(float(c) for c in scene.clear_color[:3]))
+        _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
+        self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
+
+    def _bind_samplers(self) -> None:
+        for name in ("dynamic", "rec0", "rec1", "planar"):
+            pool = self.pools.get(name)
+            target = gl.GL_TEXTURE_2D_ARRAY if name == "planar" else gl.GL_TEXTURE_CUBE_MAP_ARRAY
+            gl.bind_texture(UNITS[name], target, pool.color if pool else 0)
+        self.sky_tex.use(UNITS["sky"])
+        self.textures.use(UNITS["textures"])
+
+    def execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
+        if self.profile:
+            q = self.ctx.query(time=True)
+            with q:
+                self._execute(render_pass, scene)
+            self._queries.append((render_pass.name, q))
+        else:
+            self._execute(render_pass, scene)
+
+    def _execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
+        data = render_pass.data
+        if isinstance(data, SwapData):
+            self._swap(data)
+            return
+        assert isinstance(data, ScenePassData)
+        self.stats.scene_passes += 1
+        self.stats.views += len(data.views)
+        t = data.target
+        if t.kind == "frame":
+            self.frame.fbo.use()
+            self.ctx.viewport = (0, 0, *t.size)
+            self.frame.fbo.clear(*self._scene_clear, depth=1.0)
+            self._draw(data, scene)
+            return
+        pool = self.pools[t.pool]
+        if t.face >= 0:  # one face (naive method)
+            gl.bind_framebuffer(pool.layer_fbo(t.face), *pool.size)
+            gl.clear(*self._scene_clear)
+            self._draw(data, scene)
+        elif self.layered:
+            gl.bind_framebuffer(pool.fbo, *pool.size)
+            self._clear_layers(pool, data)
+            self._draw(data, scene)
+        else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
+            for v in range(len(data.views)):
+                gl.bind_framebuffer(pool.layer_fbo(int(data.views.layer[v])), *pool.size)
+                gl.clear(*self._scene_clear)
+                self._draw(data, scene, only_view=v)
+        self.ctx.fbo = self.frame.fbo  # moderngl must not assume its own binding survived
+
+    def _clear_layers(self, pool: LayeredPool, data: ScenePassData) -> None:
+        """Clear the layers of the mirrors this pass captures (others keep their images)."""
+        per = 6 if pool.cube else 1
+        owners = np.unique(data.views.layer // per)
+        if len(owners) == pool.count:
+            gl.clear(*self._scene_clear)
+            return
+        color = (ctypes.c_ubyte * 4)(*[int(round(c * 255)) for c in self._scene_clear])
+        one = ctypes.c_float(1.0)
+        w, h = pool.size
+        for o in owners.tolist():
+            gl.clear_layers(pool.color, o * per, per, w, h, 0x1908, 0x1401, color)  # RGBA8
+            gl.clear_layers(pool.depth, o * per, per, w, h, 0x1902, 0x1406, one)  # depth float
+
+    def _draw(self, data: ScenePassData, scene: FrameScene, only_view: int | None = None) -> None:
+        ctx = self.ctx
+        draws = data.draws
+        inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
+        if only_view is not None:
+            inst, cmds, mirrors = _filter_view(inst, cmds, mirrors, scene, only_view)
+        self.ssbo["views"].write(views_bytes(data.views))
+        self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
+        self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
+        self._ensure_vaos()
+        self._bind_samplers()
+        for i, key in enumerate(("objects", "views", "mirrors")):
+            self.ssbo[key].buffer.bind_to_storage_buffer(i)
+        ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.depth_func = "<"
+        ctx.front_face = "cw" if data.mirrored else "ccw"
+        gl.enable(gl.GL_CLIP_DISTANCE0)
+        if len(cmds):
+            commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
+            self.indirect.write(commands.tobytes())
+            vao = self._vaos["scene"]
+            if data.per_object_draws:
+                for k in range(len(commands)):
+                    vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, 1, k)
+                self.stats.draw_calls += len(commands)
+            else:
+                vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, len(commands))
+                self.stats.draw_calls += 1
+            self.stats.instances += len(inst)
+        if len(mirrors):
+            ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
+            self._vaos["mirror"].render(moderngl.TRIANGLES, instances=len(mirrors))
+            self.stats.draw_calls += 1
+        if data.draw_sky:
+            ctx.depth_func = "<="
+            sky = self.programs["sky"]
+            sky["u_view_offset"].value = 0 if only_view is None else only_view
+            self._vaos["sky"].render(
+                moderngl.TRIANGLES,
+                vertices=3,
+                instances=1 if only_view is not None else len(data.views),
+            )
+            self.stats.draw_calls += 1
+        gl.disable(gl.GL_CLIP_DISTANCE0)
+        ctx.front_face = "ccw"
+
+    def _swap(self, data: SwapData) -> None:
+        old_front = "rec1" if data.new_front == "rec0" else "rec0"
+        src, dst = self.pools.get(old_front), self.pools.get(data.new_front)
+        if src is None or dst is None:
+            return
+        for slot in data.carry:  # keep images of mirrors not captured this frame
+            gl.copy_layers(
+                src.color, dst.color, gl.GL_TEXTURE_CUBE_MAP_ARRAY, src.size[0], 6 * slot, 6
+            )
+
+    def end_frame(self) -> None:
+        pass
+
+    def _collect_queries(self) -> None:
+        if self._queries:
+            times: dict[str, float] = {}
+            for name, q in self._queries:
+                times[name] = times.get(name, 0.0) + q.elapsed / 1e6
+                q.release()
+            self.last_pass_ms = times
+            self._queries = []
+
+    # -- output -----------------------------------------------------------------
+    def read_frame(self) -> np.ndarray:
+        w, h = self.frame.size
+        data = self.frame.fbo.read(components=4)
+        return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1].copy()
+
+    def memory_report(self) -> dict[str, int]:
+        out = {name: pool.bytes for name, pool in self.pools.items()}
+        if self.frame is not None:
+            out["frame"] = self.frame.bytes
+        return out
+
+    def release(self) -> None:
+        for pool in self.pools.values():
+            pool.release()
+        self.pools.clear()
+        for v in self._vaos.values():
+            v.release()
+        self._vaos.clear()
+        for b in (*self.ssbo.values(), self.instances, self.indirect, self.mirror_instances):
+            b.release()
+        self.meshes.release()
+        for t in (self.frame, self.sky_tex, self.textures, self.quad):
+            if t is not None:
+                t.release()
+        for p in self.programs.programs.values():
+            p.release()
+
+
+def _set(prog: moderngl.Program, name: str, value) -> None:
+    if name in prog:
+        prog[name].value = value
+
+
+def _filter_view(inst, cmds, mirrors, scene, v):
+    keep = inst[:, 1] == v
+    mesh_of = np.repeat(cmds[:, 0], cmds[:, 1])[keep]
+    sub = inst[keep]
+    ids, counts = np.unique(mesh_of, return_counts=True)
+    return (
+        sub,
+        np.stack([ids, counts], 1).astype(np.int32).reshape(-1, 2),
+        mirrors[mirrors[:, 1] == v],
+    )

@@ -1,0 +1,101 @@
+"""The renderer's shader programs, built from files, with hot reload.
+
+A broken edit never takes the running game down: the last good program stays
+in use and the error (file:line: message) is kept for the HUD and console.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import moderngl
+
+from engine.errors import ShaderError
+from engine.gl.shaders import ShaderSource, explain, load_source
+from engine.paths import shaders_dir
+
+PROGRAMS = {
+    "scene": ("scene.vert", "scene.frag"),
+    "sky": ("sky.vert", "sky.frag"),
+    "mirror": ("mirror.vert", "mirror.frag"),
+}
+
+
+def build(
+    ctx: moderngl.Context, vert: str, frag: str, folder: Path, defines: str = ""
+) -> tuple[moderngl.Program, list[ShaderSource]]:
+    stages = {
+        "vertex_shader": load_source(vert, folder),
+        "fragment_shader": load_source(frag, folder),
+    }
+    if defines:
+        for s in stages.values():
+            s.text = s.text.replace("\n", "\n" + defines + "\n", 1)
+    try:
+        prog = ctx.program(**{k: v.text for k, v in stages.items()})
+    except moderngl.Error as exc:
+        raise ShaderError(explain(str(exc), stages)) from None
+    return prog, list(stages.values())
+
+
+@dataclass
+class ProgramSet:
+    ctx: moderngl.Context
+    folder: Path = field(default_factory=shaders_dir)
+    defines: str = ""
+    programs: dict[str, moderngl.Program] = field(default_factory=dict)
+    sources: dict[str, list[ShaderSource]] = field(default_factory=dict)
+    error: str | None = None
+    generation: int = 0  # bumps when programs are replaced (VAOs must follow)
+
+    def load_all(self) -> None:
+        """Build every program; raises ShaderError on the first broken one."""
+        for name, (vert, frag) in PROGRAMS.items():
+            self.programs[name], self.sources[name] = build(
+                self.ctx, vert, frag, self.folder, self.defines
+            )
+        self.generation += 1
+
+    def __getitem__(self, name: str) -> moderngl.Program:
+        return self.programs[name]
+
+    def changed(self) -> bool:
+        for sources in self.sources.values():
+            for s in sources:
+                for path, mtime in s.mtimes.items():
+                    try:
+                        if path.stat().st_mtime != mtime:
+                            return True
+                    except OSError:
+                        return True
+        return False
+
+    def reload_if_changed(self) -> bool:
+        """Rebuild after a file changed; keep the old programs if the edit is broken."""
+        if not self.changed():
+            return False
+        fresh: dict[str, moderngl.Program] = {}
+        fresh_src: dict[str, list[ShaderSource]] = {}
+        try:
+            for name, (vert, frag) in PROGRAMS.items():
+                fresh[name], fresh_src[name] = build(
+                    self.ctx, vert, frag, self.folder, self.defines
+                )
+        except ShaderError as exc:
+            for p in fresh.values():
+                p.release()
+            self.error = str(exc)
+            # remember the broken files' times so we do not retry every frame
+            for srcs in self.sources.values():
+                for s in srcs:
+                    for path in s.mtimes:
+                        with contextlib.suppress(OSError):
+                            s.mtimes[path] = path.stat().st_mtime
+            return False
+        for p in self.programs.values():
+            p.release()
+        self.programs, self.sources, self.error = fresh, fresh_src, None
+        self.generation += 1
+        return True

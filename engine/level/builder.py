@@ -1,0 +1,150 @@
+"""Level -> entities: turns a validated level into components in the current world.
+
+Every mirror entry becomes an entity with Transform + Mirror (+ Name); every
+entity entry one with Transform + Mesh + Material (+ Collider, Spin); the
+player gets Player + Intent + its body (Mesh + PlayerModel) and a following
+Camera. The room becomes a generated mesh, bounds for collision, and the
+default parallax box.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import esper
+import numpy as np
+
+from engine import components as c
+from engine.assets import room_box
+from engine.level.loader import LoadedLevel
+from engine.level.schema import AxisBox, MirrorSpec, OrientedBox
+from engine.math3d import normalize, rotation_ypr
+from engine.resources import Resources
+
+F32 = np.float32
+
+
+@dataclass
+class Spawned:
+    """Entity ids a level created, by role."""
+
+    player: int | None = None
+    camera: int | None = None
+    room: int | None = None
+    entities: list[int] = field(default_factory=list)
+    mirrors: list[int] = field(default_factory=list)
+
+
+def mirror_component(spec: MirrorSpec) -> c.Mirror:
+    """The Mirror component of a level's mirror entry."""
+    p = spec.parallax
+    box, mode = None, "none"
+    if isinstance(p, AxisBox):
+        lo, hi = F32(p.min), F32(p.max)
+        box, mode = c.ParallaxBox((lo + hi) / 2, (hi - lo) / 2), "box"
+    elif isinstance(p, OrientedBox):
+        box = c.ParallaxBox(F32(p.center), F32(p.size) / 2, rotation_ypr(p.rotation))
+        mode = "box"
+    elif p == "room":
+        mode = "room"
+    bump = None
+    if spec.bump is not None:
+        b = spec.bump
+        bump = c.Bump(b.amplitude, (b.frequency[0], b.frequency[1]), b.speed)
+    return c.Mirror(
+        size=(spec.size[0], spec.size[1]),
+        reflection=spec.reflection,
+        resolution=spec.resolution,
+        parallax=box,
+        parallax_mode=mode,
+        bump=bump,
+        update=spec.update,
+        tint=F32(spec.tint),
+        reflectance=spec.reflectance,
+    )
+
+
+def spawn_mirror(spec: MirrorSpec, index: int) -> int:
+    return esper.create_entity(
+        c.Name(spec.name or f"mirror{index}"),
+        c.Transform(F32(spec.position), rotation_ypr(spec.rotation), F32([1, 1, 1])),
+        mirror_component(spec),
+    )
+
+
+def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
+    """Create the level's entities in esper's current world."""
+    lv = loaded.level
+    out = Spawned()
+    sky = lv.sky.cubemap if lv.sky else None
+    if sky is not None and not sky.startswith("builtin:"):
+        sky = str((loaded.base_dir / sky).resolve())
+    esper.create_entity(c.Environment(ambient=lv.ambient, sky=sky, base_dir=str(loaded.base_dir)))
+    for light in lv.lights:
+        vec = (
+            normalize(F32(light.direction)) if light.kind == "directional" else F32(light.position)
+        )
+        esper.create_entity(
+            c.Light(light.kind, vec, F32(light.color), light.intensity, light.range)
+        )
+
+    if lv.room is not None:
+        r = lv.room
+        col = r.colors
+        colors = {"floor": col.floor, "ceiling": col.ceiling, "-x": col.minus_x, "+x": col.plus_x,
+                  "-z": col.minus_z, "+z": col.plus_z}  # fmt: skip
+        mesh = room_box(r.min, r.max, colors, ceiling_on=r.ceiling)
+        ref = resources.register_mesh(f"room:{loaded.path.name}", mesh)
+        out.room = esper.create_entity(
+            c.Name("room"),
+            c.Transform(),
+            c.Mesh(ref),
+            c.Material(F32([1, 1, 1]), texture=_texture(r.texture, loaded), specular=0.05),
+            c.RoomBounds(F32(r.min), F32(r.max)),
+        )
+
+    for i, e in enumerate(lv.entities):
+        comps: list = [
+            c.Name(e.name or f"entity{i}"),
+            c.Transform(F32(e.position), rotation_ypr(e.rotation), F32(e.scale)),
+            c.Mesh(_mesh(e.mesh, loaded)),
+            c.Material(F32(e.color), _texture(e.texture, loaded), e.specular, e.shininess),
+        ]
+        if e.collide:
+            mesh = resources.mesh(comps[2].ref)
+            lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
+            rot = np.abs(rotation_ypr(e.rotation)) * F32(e.scale)[None, :]
+            half = rot @ ((hi - lo) / 2)
+            offset = rotation_ypr(e.rotation) @ (((hi + lo) / 2) * F32(e.scale))
+            comps.append(c.Collider(half.astype(F32), offset.astype(F32)))
+        if e.spin is not None:
+            comps.append(c.Spin(F32(e.spin.axis), e.spin.speed))
+        out.entities.append(esper.create_entity(*comps))
+
+    p = lv.player
+    player = c.Player(
+        yaw=p.yaw, pitch=p.pitch, eye_height=p.eye_height, speed=p.speed, radius=p.radius
+    )
+    out.player = esper.create_entity(
+        c.Name("player"),
+        player,
+        c.Intent(),
+        c.Transform(F32(p.position), rotation_ypr([p.yaw, 0, 0])),
+    )
+    if p.model is not None:
+        esper.add_component(out.player, c.Mesh(_mesh(p.model, loaded)))
+        esper.add_component(out.player, c.Material(F32([1, 1, 1]), specular=0.1))
+        esper.add_component(out.player, c.PlayerModel(out.player))
+    out.camera = esper.create_entity(c.Camera(follow=out.player))
+
+    for i, m in enumerate(lv.mirrors):
+        out.mirrors.append(spawn_mirror(m, i))
+    return out
+
+
+def _mesh(ref: str, loaded: LoadedLevel) -> str:
+    return ref if ref.startswith("builtin:") else str((loaded.base_dir / ref).resolve())
+
+
+def _texture(ref: str | None, loaded: LoadedLevel) -> str | None:
+    return None if ref is None else _mesh(ref, loaded)

@@ -1,0 +1,404 @@
+"""Level format v1 as pydantic models: the single source of truth for the file.
+
+Every model forbids unknown keys (a typo must not be silently ignored), numbers
+are strict (no ``"1"`` -> 1.0, no ``true`` -> 1.0, ints are fine where floats are
+expected) and finite (Python's ``json`` reads ``NaN``/``Infinity``, so they reach
+us). The limits below are checked during validation, i.e. before the renderer
+allocates anything from a level.
+
+Field types are normalised: vectors are tuples of floats, ``EntitySpec.scale`` is
+always a ``Vec3``. Files use the aliases (``"-x"``, ``"$schema"``); Python code may
+construct models by field name.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import (
+    AllowInfNan,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Discriminator,
+    Field,
+    Strict,
+    Tag,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import PydanticCustomError
+
+MAX_FILE_BYTES = 16 * 1024 * 1024
+"""A level file larger than this is refused before it is read (16 MiB)."""
+MAX_CUBE_RESOLUTION = 2048
+"""Largest ``mirrors[].resolution`` (cube face edge in pixels)."""
+MIN_CUBE_RESOLUTION = 16
+"""Smallest ``mirrors[].resolution``."""
+MAX_MIRRORS = 64
+"""Most mirrors in one level."""
+MAX_ENTITIES = 10_000
+"""Most entities in one level."""
+MAX_LIGHTS = 16
+"""Most lights in one level (the shaders' light array size)."""
+CUBEMAP_BUDGET_BYTES = 1024**3
+"""GPU memory all mirrors' cubemaps may need together (1 GiB); see :func:`cubemap_bytes`."""
+
+
+class Expect:
+    """Annotation metadata: how to describe the expected value in error messages."""
+
+    def __init__(self, text: str):
+        self.text = text
+
+
+def _custom(message: str, at: str | None = None, **ctx: Any) -> PydanticCustomError:
+    """A validation error with our own message; ``at`` names a sub-key for the path."""
+    if at is not None:
+        ctx["at"] = at
+    return PydanticCustomError("funhouse", message, ctx or None)
+
+
+Float = Annotated[float, Strict(), AllowInfNan(False)]
+PositiveFloat = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0)]
+NonNegFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0)]
+UnitFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)]
+Int = Annotated[int, Strict()]
+Bool = Annotated[bool, Strict()]
+Str = Annotated[str, Strict()]
+Ref = Annotated[str, Strict(), Field(min_length=1)]
+"""A mesh/texture/sky reference: ``builtin:NAME`` or a path relative to the level."""
+
+Vec3 = tuple[Float, Float, Float]
+"""A point or direction; normalised type ``tuple[float, float, float]``."""
+PositiveVec3 = tuple[PositiveFloat, PositiveFloat, PositiveFloat]
+Color = tuple[UnitFloat, UnitFloat, UnitFloat]
+"""Linear RGB, each channel in [0, 1]."""
+
+
+def _scalar_to_vec3(value: Any) -> Any:
+    """``scale: 2`` means ``[2, 2, 2]``; anything else is validated as a Vec3."""
+    if isinstance(value, (int, float)) and not isinstance(value, bool):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise _custom(f"must be a finite number, got {_short(value)}")
+        if not value > 0:
+            raise _custom(f"must be > 0, got {_short(value)}")
+        return (value, value, value)
+    return value
+
+
+Scale = Annotated[
+    PositiveVec3,
+    BeforeValidator(_scalar_to_vec3, json_schema_input_type=PositiveFloat | PositiveVec3),
+    Expect("a number or 3 numbers"),
+]
+
+
+def _is_zero(v: tuple[float, float, float]) -> bool:
+    return math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) < 1e-9
+
+
+class _Model(BaseModel):
+    """Base: unknown keys are errors; files use aliases, code may use field names."""
+
+    model_config = ConfigDict(
+        extra="forbid",
+        validate_by_name=True,
+        validate_by_alias=True,
+        use_attribute_docstrings=True,  # field docstrings become schema descriptions
+    )
+
+
+class RoomColors(_Model):
+    """Colours of the room's six faces; walls are named by the side they are on."""
+
+    floor: Color = (0.7, 0.7, 0.7)
+    ceiling: Color = (0.9, 0.9, 0.9)
+    minus_x: Color = Field((0.3, 0.3, 0.8), alias="-x")
+    plus_x: Color = Field((0.8, 0.8, 0.3), alias="+x")
+    minus_z: Color = Field((0.8, 0.3, 0.3), alias="-z")
+    plus_z: Color = Field((0.3, 0.8, 0.3), alias="+z")
+
+
+class Room(_Model):
+    """A box seen from inside, solid to the player; also the default parallax box."""
+
+    min: Vec3
+    """The corner with the smallest x, y, z (metres)."""
+    max: Vec3
+    """The opposite corner; greater than ``min`` on every axis."""
+    colors: RoomColors = Field(default_factory=RoomColors)
+    texture: Ref | None = None
+    """Texture on every face (``builtin:grid`` tiles one per metre), multiplied by the colours."""
+    ceiling: Bool = True
+    """``false`` leaves the room open to the sky (a courtyard)."""
+
+    @model_validator(mode="after")
+    def _box(self) -> Room:
+        if any(h <= lo for lo, h in zip(self.min, self.max)):
+            raise _custom("must be greater than min on every axis", at="max")
+        return self
+
+
+class Sky(_Model):
+    """The pre-rendered cubemap: a folder of six images or ``builtin:NAME``."""
+
+    cubemap: Ref
+    """A folder with ``px nx py ny pz nz`` .png/.jpg images, or ``builtin:default``."""
+
+
+class Light(_Model):
+    """A directional light (``direction`` points toward the light) or a point light."""
+
+    kind: Literal["directional", "point"]
+    direction: Vec3 | None = None
+    """Directional lights: points toward the light; need not be unit length."""
+    position: Vec3 | None = None
+    """Point lights: where the light is."""
+    color: Color = (1.0, 1.0, 1.0)
+    intensity: NonNegFloat = 1.0
+    range: PositiveFloat = 20.0
+    """Point light falloff distance in metres."""
+
+    @model_validator(mode="after")
+    def _needs(self) -> Light:
+        if self.kind == "directional":
+            if self.direction is None:
+                raise _custom("required for a directional light", at="direction")
+            if _is_zero(self.direction):
+                raise _custom("must not be zero", at="direction")
+        elif self.position is None:
+            raise _custom("required for a point light", at="position")
+        return self
+
+
+class PlayerSpec(_Model):
+    """Where the player starts and how it moves; yaw 0 looks toward -Z."""
+
+    position: Vec3 = (0.0, 0.0, 0.0)
+    yaw: Float = 0.0
+    """Degrees about +Y, counter-clockwise seen from above; 0 looks toward -Z."""
+    pitch: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-89, le=89)] = 0.0
+    eye_height: PositiveFloat = 1.7
+    speed: PositiveFloat = 3.0
+    """Walking speed in metres per second."""
+    model: Ref | None = "builtin:player"
+    """The player's body as mirrors see it (never drawn in the player's own view)."""
+    radius: PositiveFloat = 0.3
+    """Collision radius in metres."""
+
+
+class Spin(_Model):
+    """Constant rotation about ``axis`` at ``speed`` degrees per second."""
+
+    axis: Vec3
+    speed: Float
+    """Degrees per second (counter-clockwise about ``axis``)."""
+
+    @field_validator("axis")
+    @classmethod
+    def _axis(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if _is_zero(v):
+            raise _custom("must not be zero")
+        return v
+
+
+class EntitySpec(_Model):
+    """A drawn object; ``rotation`` is [yaw, pitch, roll] in degrees."""
+
+    name: Str | None = None
+    mesh: Ref
+    """``builtin:box|sphere|plane|cylinder|capsule|player|quad`` or a model file."""
+    position: Vec3 = (0.0, 0.0, 0.0)
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+    """[yaw, pitch, roll] in degrees."""
+    scale: Scale = (1.0, 1.0, 1.0)
+    """One number or [x, y, z]; always a 3-tuple once loaded."""
+    color: Color = (0.8, 0.8, 0.8)
+    texture: Ref | None = None
+    specular: UnitFloat = 0.2
+    shininess: PositiveFloat = 32.0
+    collide: Bool = False
+    """Solid to the player."""
+    spin: Spin | None = None
+
+
+class Bump(_Model):
+    """Funhouse distortion: the normal bent by sines of the surface position."""
+
+    amplitude: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.5)]
+    """How far the normal is bent."""
+    frequency: tuple[NonNegFloat, NonNegFloat]
+    """Waves per metre along the mirror's local x and y."""
+    speed: Float = 0.0
+    """Phase speed; 0 keeps the distortion still."""
+
+
+class AxisBox(_Model):
+    """An axis-aligned parallax box."""
+
+    min: Vec3
+    max: Vec3
+
+    @model_validator(mode="after")
+    def _box(self) -> AxisBox:
+        if any(h <= lo for lo, h in zip(self.min, self.max)):
+            raise _custom("must be greater than min on every axis", at="max")
+        return self
+
+
+class OrientedBox(_Model):
+    """An oriented parallax box: centre, edge lengths and [yaw, pitch, roll]."""
+
+    center: Vec3
+    size: PositiveVec3
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+
+
+Resolution = Annotated[int, Strict(), Field(ge=MIN_CUBE_RESOLUTION, le=MAX_CUBE_RESOLUTION)]
+
+PARALLAX_MESSAGE = "must be 'none', 'room', {min,max} or {center,size,rotation}"
+
+
+def _parallax_tag(value: Any) -> str | None:
+    """Pick the one branch to validate, so errors come from that branch only."""
+    if isinstance(value, str):
+        return "name"
+    if isinstance(value, AxisBox):
+        return "axis"
+    if isinstance(value, OrientedBox):
+        return "oriented"
+    if isinstance(value, dict):
+        if "center" in value or "size" in value or "rotation" in value:
+            return "oriented"
+        if "min" in value or "max" in value:
+            return "axis"
+    return None
+
+
+Parallax = Annotated[
+    Annotated[Literal["none", "room"], Tag("name")]
+    | Annotated[AxisBox, Tag("axis")]
+    | Annotated[OrientedBox, Tag("oriented")],
+    Discriminator(
+        _parallax_tag,
+        custom_error_type="parallax",
+        custom_error_message=PARALLAX_MESSAGE,
+    ),
+    Expect(PARALLAX_MESSAGE),
+]
+
+
+class MirrorSpec(_Model):
+    """A rectangle in its local XY plane whose front faces +Z."""
+
+    name: Str | None = None
+    position: Vec3
+    rotation: Vec3 = (0.0, 0.0, 0.0)
+    size: tuple[PositiveFloat, PositiveFloat]
+    """Width and height in metres."""
+    reflection: Literal["static", "dynamic", "recursive", "planar"] = "dynamic"
+    resolution: Resolution = 256
+    """Cube face edge in pixels."""
+    parallax: Parallax = "none"
+    """Box the reflection is corrected against; ``room`` is the level's room."""
+    bump: Bump | None = None
+    update: Literal["always", "once", "auto"] = "always"
+    """Re-render every frame, once at load, or only when what it sees has changed."""
+    tint: Color = (1.0, 1.0, 1.0)
+    reflectance: UnitFloat = 0.9
+    """Damps each bounce: multiplies the reflected colour."""
+
+
+def cubemap_bytes(mirror: MirrorSpec) -> int:
+    """GPU memory a mirror's cubemaps need.
+
+    ``res*res*6*(4 colour + 4 depth)`` bytes; recursive mirrors keep two colour
+    cubemaps; static (samples the sky) and planar (no cubemap) need none.
+    """
+    face = mirror.resolution * mirror.resolution * 6
+    if mirror.reflection == "dynamic":
+        return face * (4 + 4)
+    if mirror.reflection == "recursive":
+        return face * (2 * 4 + 4)
+    return 0
+
+
+def _limit(name: str, limit: int) -> Any:
+    """A before-validator refusing long lists before any item is validated."""
+
+    def check(value: Any) -> Any:
+        if isinstance(value, list) and len(value) > limit:
+            raise _custom(f"at most {limit} {name} allowed, got {len(value)}")
+        return value
+
+    return BeforeValidator(check)
+
+
+def _format(value: Any) -> Any:
+    if type(value) is not int or value != 1:
+        raise _custom(
+            f"unsupported format {_short(value)} (this engine reads format 1)",
+        )
+    return value
+
+
+def _short(value: Any) -> str:
+    """A value as JSON, cut to 40 characters, for messages."""
+    try:
+        text = json.dumps(value)
+    except (TypeError, ValueError):
+        text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _mib(n: int) -> str:
+    return f"{n / 1024**2:.0f} MiB"
+
+
+class Level(_Model):
+    """A whole level file (format 1)."""
+
+    format: Annotated[Literal[1], BeforeValidator(_format)]
+    """Always 1."""
+    name: Str = "Untitled"
+    schema_ref: Str | None = Field(None, alias="$schema")
+    """Lets editors point at the JSON Schema; ignored by the engine."""
+    room: Room | None = None
+    sky: Sky | None = None
+    ambient: UnitFloat = 0.3
+    lights: Annotated[list[Light], _limit("lights", MAX_LIGHTS)] = Field(default_factory=list)
+    player: PlayerSpec = Field(default_factory=PlayerSpec)
+    entities: Annotated[list[EntitySpec], _limit("entities", MAX_ENTITIES)] = Field(
+        default_factory=list
+    )
+    mirrors: Annotated[list[MirrorSpec], _limit("mirrors", MAX_MIRRORS)] = Field(
+        default_factory=list
+    )
+
+    @model_validator(mode="after")
+    def _cross_checks(self) -> Level:
+        """Checks across keys; all found are reported together (see ``items``)."""
+        items: list[tuple[str, str]] = []
+        if self.room is None:
+            for i, m in enumerate(self.mirrors):
+                if m.parallax == "room":
+                    items.append(
+                        (f"mirrors[{i}].parallax", "'room' needs a room, and this level has none")
+                    )
+        total = sum(cubemap_bytes(m) for m in self.mirrors)
+        if total > CUBEMAP_BUDGET_BYTES:
+            items.append(
+                (
+                    "mirrors",
+                    f"the cubemaps need {_mib(total)} of GPU memory, over the "
+                    f"{_mib(CUBEMAP_BUDGET_BYTES)} budget (lower the resolutions or use "
+                    "fewer dynamic/recursive mirrors)",
+                )
+            )
+        if items:
+            text = "; ".join(f"{p}: {m}" for p, m in items)
+            raise PydanticCustomError("funhouse_multi", text, {"items": items})
+        return self

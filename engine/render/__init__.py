@@ -1,0 +1,1 @@
+"""Render graph, frame description and the backend protocol (no GL here)."""

@@ -1,0 +1,171 @@
+"""What one frame draws, as numpy tables: the contract between planner and backends.
+
+The render system fills a :class:`FrameScene` from the ECS; the planner adds
+:class:`ScenePassData` per pass; a backend executes them. Nothing here knows
+about OpenGL, so the null backend and the tests use the same data.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+KIND_CODES = {"static": 0, "dynamic": 1, "recursive": 2, "planar": 3}
+
+
+@dataclass(eq=False)
+class ObjectTable:
+    """Every drawable entity; row order is stable while the world's structure is."""
+
+    entity: np.ndarray  # (N,) int64
+    mesh: np.ndarray  # (N,) int32 index into the frame's mesh list
+    model: np.ndarray  # (N,4,4) float32
+    normal: np.ndarray  # (N,3,3) float32
+    color: np.ndarray  # (N,4) float32
+    material: np.ndarray  # (N,4) float32: specular, shininess, texture layer (-1 none), uv scale
+    sphere: np.ndarray  # (N,4) float32 world bounding sphere
+    hidden_for: np.ndarray  # (N,) int64: player entity whose own view omits it, or -1
+
+    def __len__(self) -> int:
+        return len(self.entity)
+
+    @staticmethod
+    def empty() -> ObjectTable:
+        z = np.zeros
+        return ObjectTable(
+            z(0, np.int64), z(0, np.int32), z((0, 4, 4), np.float32), z((0, 3, 3), np.float32),
+            z((0, 4), np.float32), z((0, 4), np.float32), z((0, 4), np.float32), z(0, np.int64),
+        )  # fmt: skip
+
+
+@dataclass(eq=False)
+class MirrorTable:
+    """Every mirror, one row each (vectorised visibility and shader upload)."""
+
+    entity: np.ndarray  # (M,) int64
+    names: list[str]
+    center: np.ndarray  # (M,3)
+    normal: np.ndarray  # (M,3) front-face normal
+    right: np.ndarray  # (M,3) unit, along the width
+    up: np.ndarray  # (M,3) unit, along the height
+    half_size: np.ndarray  # (M,2)
+    kind: np.ndarray  # (M,) int32 KIND_CODES
+    slot: np.ndarray  # (M,) int32 layer in its cube pool (or planar layer), -1 none
+    resolution: np.ndarray  # (M,) int32
+    box_center: np.ndarray  # (M,3)
+    box_rotation: np.ndarray  # (M,3,3) box axes as columns
+    box_half: np.ndarray  # (M,3)
+    box_enabled: np.ndarray  # (M,) bool
+    bump: np.ndarray  # (M,4): amplitude, freq x, freq y, phase (radians)
+    tint: np.ndarray  # (M,4): rgb tint, reflectance
+    update: list[str]
+
+    def __len__(self) -> int:
+        return len(self.entity)
+
+    def row(self, entity: int) -> int:
+        return int(np.flatnonzero(self.entity == entity)[0])
+
+    @property
+    def sphere_radius(self) -> np.ndarray:
+        return np.linalg.norm(self.half_size, axis=1)
+
+
+@dataclass
+class LightTable:
+    ambient: float = 0.3
+    # (L,4) rows: xyz = direction toward the light or position, w = 0 directional / 1 point
+    vectors: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
+    colors: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))  # rgb*I, range
+
+
+@dataclass(eq=False)
+class FrameScene:
+    """Everything a backend needs for one frame, besides the passes."""
+
+    objects: ObjectTable
+    mirrors: MirrorTable
+    lights: LightTable
+    meshes: list[str]  # mesh refs, indexed by ObjectTable.mesh
+    textures: list[str]  # texture refs, indexed by the material's layer
+    sky: str | None
+    base_dir: str
+    clear_color: np.ndarray
+    time: float
+    size: tuple[int, int]
+    # Cube pools: "dynamic" (one cube per mirror), "rec0" and "rec1" (the two
+    # buffers of recursive mirrors; which is front flips at each swap), and the
+    # "planar" 2-D array. Resolution and capacity (layers) per pool.
+    pool_resolution: dict[str, int] = field(default_factory=dict)
+    pool_capacity: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass(eq=False)
+class Views:
+    """The cameras of one pass: one per layer it renders."""
+
+    view: np.ndarray  # (V,4,4)
+    proj: np.ndarray  # (V,4,4)
+    eye: np.ndarray  # (V,3)
+    layer: np.ndarray  # (V,) int32: gl_Layer of the target
+    exclude_mirror: np.ndarray  # (V,) int32 mirror row not drawn (its own capture), -1
+    hide_for: np.ndarray  # (V,) int64 player whose body is omitted, -1
+    clip: np.ndarray  # (V,4) plane; points with dot(p, xyz) + w < 0 are clipped
+
+    def __len__(self) -> int:
+        return len(self.eye)
+
+    @property
+    def view_proj(self) -> np.ndarray:
+        return self.proj @ self.view
+
+
+# What a mirror samples in a pass (SOURCE_* codes, one per mirror row).
+SOURCE_SKY, SOURCE_DYNAMIC, SOURCE_REC0, SOURCE_REC1, SOURCE_PLANAR = range(5)
+POOL_SOURCE = {"dynamic": SOURCE_DYNAMIC, "rec0": SOURCE_REC0, "rec1": SOURCE_REC1}
+
+
+@dataclass(eq=False)
+class DrawList:
+    """Instances a pass draws: (object row, view) pairs grouped by mesh."""
+
+    instances: np.ndarray  # (K,2) int32 sorted by mesh
+    commands: np.ndarray  # (C,2) int32: mesh index, instance count (in instance order)
+    mirrors: np.ndarray  # (L,3) int32 (mirror row, view, SOURCE_* it samples)
+
+    @property
+    def draw_count(self) -> int:
+        return len(self.commands)
+
+
+@dataclass(eq=False)
+class Target:
+    """Where a pass renders: ``frame``, a cube pool buffer, or the planar array."""
+
+    kind: str  # "frame" | "cubes" | "planar"
+    pool: str = ""  # "dynamic" | "rec0" | "rec1"
+    size: tuple[int, int] = (0, 0)
+    face: int = -1  # for one-face passes: the layer this pass writes (naive method)
+
+
+@dataclass(eq=False)
+class ScenePassData:
+    target: Target
+    views: Views
+    draws: DrawList
+    draw_sky: bool = True
+    per_object_draws: bool = False  # the report's method: one draw call per object
+    mirrored: bool = False  # a reflected camera: front faces wind the other way
+
+
+@dataclass(eq=False)
+class SwapData:
+    """Flip front and back of the recursive pool.
+
+    ``carry`` lists slots not captured this frame: their image is copied (on
+    the GPU) into the buffer that becomes front, so it survives the flip.
+    """
+
+    new_front: str  # "rec0" | "rec1"
+    carry: list[int] = field(default_factory=list)

@@ -1,0 +1,245 @@
+"""Builds the frame's render graph from the scene tables: the mirrors' capture
+passes, planar reflections, the main pass and the recursive cubemap swap.
+
+Two methods, same images:
+
+* ``default``: every capture of a pool in one layered pass (all needed faces of
+  all its mirrors; the vertex shader routes each instance to its layer), faces
+  a flat mirror can never sample skipped, objects culled per face and behind
+  the mirror, one instanced draw per mesh.
+* ``naive``: the report's method, one pass per face, one draw per object.
+
+Pools: ``dynamic`` holds one cube per dynamic mirror; recursive mirrors own a
+cube in each of ``rec0`` and ``rec1``. Each frame they capture into the back
+buffer while every mirror samples last frame's front, then the two swap. No
+pass ever samples the texture it renders into.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from engine.math3d import cube_face_views_batch, perspective, reflect_matrix
+from engine.render.frame import (
+    KIND_CODES,
+    POOL_SOURCE,
+    SOURCE_DYNAMIC,
+    SOURCE_PLANAR,
+    SOURCE_SKY,
+    FrameScene,
+    ScenePassData,
+    SwapData,
+    Target,
+    Views,
+)
+from engine.render.graph import RenderGraph, RenderPass
+from engine.render.visibility import draw_list, needed_faces
+
+CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
+DYN, REC, PLANAR = KIND_CODES["dynamic"], KIND_CODES["recursive"], KIND_CODES["planar"]
+FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+@dataclass
+class Camera:
+    """The main view of a frame."""
+
+    view: np.ndarray
+    proj: np.ndarray
+    eye: np.ndarray
+    hide_for: int = -1  # the player looking through it (their body is not drawn)
+
+
+def cube_resources(name: str, kind: int, which: str, naive: bool) -> list[str]:
+    """Graph resource names of a mirror's cubemap (one per face in the naive method)."""
+    base = f"cube:{name}" if kind == DYN else f"cube:{name}:{which}"
+    return [f"{base}#{f}" for f in FACE_NAMES] if naive else [base]
+
+
+def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None) -> Views:
+    v = len(eye)
+    return Views(
+        view=np.asarray(view, np.float32).reshape(v, 4, 4),
+        proj=np.broadcast_to(np.asarray(proj, np.float32), (v, 4, 4)).copy(),
+        eye=np.asarray(eye, np.float32).reshape(v, 3),
+        layer=np.asarray(layer, np.int32).reshape(v),
+        exclude_mirror=np.broadcast_to(np.asarray(exclude, np.int32), (v,)).copy(),
+        hide_for=np.full(v, hide, np.int64),
+        clip=np.tile(np.float32([0, 0, 0, 1]), (v, 1)) if clip is None else np.float32(clip),
+    )
+
+
+def subset(views: Views, idx) -> Views:
+    idx = np.asarray(idx)
+    return Views(
+        views.view[idx], views.proj[idx], views.eye[idx], views.layer[idx],
+        views.exclude_mirror[idx], views.hide_for[idx], views.clip[idx],
+    )  # fmt: skip
+
+
+class Planner:
+    def __init__(self, method: str = "default") -> None:
+        if method not in ("default", "naive"):
+            raise ValueError(f"unknown render method {method!r}")
+        self.method = method
+
+    def plan(
+        self,
+        scene: FrameScene,
+        camera: Camera,
+        capture: np.ndarray,
+        visible: np.ndarray,
+        front: str = "rec0",
+    ) -> RenderGraph:
+        """``capture``: mirrors re-rendered this frame; ``visible``: mirrors the
+        main view shows, directly or through other mirrors; ``front``: the
+        recursive buffer holding last frame's images."""
+        naive = self.method == "naive"
+        m = scene.mirrors
+        back = "rec1" if front == "rec0" else "rec0"
+        kind = m.kind
+        capture = capture & (m.slot >= 0) & np.isin(kind, (DYN, REC))
+        graph = RenderGraph()
+        graph.add_history(
+            r for i in np.flatnonzero(kind == REC) for r in self._res(m, i, "front", naive)
+        )
+        faces = needed_faces(m) if len(m) and not naive else np.ones((len(m), 6), bool)
+
+        # What each mirror samples, and the resource that stands for it.
+        rec_now = np.where(capture, POOL_SOURCE[back], POOL_SOURCE[front])
+        final = np.select(
+            [kind == DYN, kind == REC, kind == PLANAR], [SOURCE_DYNAMIC, rec_now, SOURCE_PLANAR],
+            SOURCE_SKY,
+        )  # fmt: skip
+
+        def reads(rows, source) -> list[str]:
+            out = ["sky"] if scene.sky else []
+            for i in rows:
+                s = int(source[i])
+                if s == SOURCE_DYNAMIC:
+                    out += self._res(m, i, "", naive)
+                elif s == POOL_SOURCE[front]:
+                    out += self._res(m, i, "front", naive)
+                elif s == POOL_SOURCE[back]:
+                    out += self._res(m, i, "back", naive)
+                elif s == SOURCE_PLANAR:
+                    out.append(f"planar:{m.names[i]}")
+            return out
+
+        everyone = range(len(m))
+        for pool, k in (("dynamic", DYN), (back, REC)):
+            rows = np.flatnonzero(capture & (kind == k))
+            if not len(rows):
+                continue
+            src = np.select(
+                [kind == DYN, kind == REC],
+                [SOURCE_SKY if k == DYN else SOURCE_DYNAMIC, POOL_SOURCE[front]],
+                SOURCE_SKY,
+            )
+            views = self._capture_views(scene, rows, faces)
+            res = int(scene.pool_resolution.get(pool, 256))
+            chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
+            for chunk in chunks:
+                sub = subset(views, chunk)
+                if naive:
+                    owner = int(sub.exclude_mirror[0])
+                    face = int(sub.layer[0]) % 6
+                    name = f"capture:{m.names[owner]}:{FACE_NAMES[face]}"
+                    writes = [self._res(m, owner, "back", True)[face]]
+                    behind = None
+                else:
+                    name = f"capture:{'dynamic' if k == DYN else 'recursive'}"
+                    writes = [w for i in rows for w in self._res(m, i, "back", False)]
+                    behind = self._behind_planes(m, sub.exclude_mirror)
+                data = ScenePassData(
+                    target=Target(
+                        "cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1
+                    ),
+                    views=sub,
+                    draws=draw_list(scene.objects, m, sub, src, behind),
+                    draw_sky=scene.sky is not None,
+                    per_object_draws=naive,
+                )
+                graph.add(
+                    RenderPass(name, "scene", tuple(reads(everyone, src)), tuple(writes), data)
+                )
+
+        planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
+        if len(planar_rows):
+            src = np.where(kind == PLANAR, SOURCE_SKY, final)
+            pv = self._planar_views(scene, camera, planar_rows)
+            data = ScenePassData(
+                target=Target("planar", "planar", scene.size),
+                views=pv,
+                draws=draw_list(scene.objects, m, pv, src),
+                draw_sky=scene.sky is not None,
+                per_object_draws=naive,
+                mirrored=True,
+            )
+            writes = tuple(f"planar:{m.names[i]}" for i in planar_rows)
+            graph.add(RenderPass("planar", "scene", tuple(reads(everyone, src)), writes, data))
+
+        main = make_views(
+            camera.view[None], camera.proj, camera.eye[None], [0], -1, camera.hide_for
+        )
+        data = ScenePassData(
+            target=Target("frame", size=scene.size),
+            views=main,
+            draws=draw_list(scene.objects, m, main, final),
+            draw_sky=scene.sky is not None,
+            per_object_draws=naive,
+        )
+        graph.add(
+            RenderPass(
+                "main", "scene", tuple(reads(np.flatnonzero(visible), final)), ("frame",), data
+            )
+        )
+
+        rec_rows = np.flatnonzero(kind == REC)
+        captured = [i for i in rec_rows if capture[i]]
+        if captured:
+            carry = [int(m.slot[i]) for i in rec_rows if not capture[i] and m.slot[i] >= 0]
+            graph.add(
+                RenderPass(
+                    "swap:recursive",
+                    "swap",
+                    tuple(r for i in captured for r in self._res(m, i, "back", naive)),
+                    tuple(r for i in captured for r in self._res(m, i, "front", naive)),
+                    SwapData(new_front=back, carry=carry),
+                )
+            )
+        return graph
+
+    @staticmethod
+    def _res(m, i: int, which: str, naive: bool) -> list[str]:
+        return cube_resources(m.names[i], int(m.kind[i]), which, naive)
+
+    @staticmethod
+    def _behind_planes(m, owners: np.ndarray) -> np.ndarray:
+        """Planes of each view's own mirror: a flat mirror never samples behind it."""
+        n = m.normal[owners]
+        planes = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
+        planes[m.bump[owners, 0] > 0] = (0, 0, 0, 1)  # a bump may look slightly behind
+        return planes
+
+    @staticmethod
+    def _capture_views(scene: FrameScene, rows: np.ndarray, faces: np.ndarray) -> Views:
+        m = scene.mirrors
+        cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
+        r_idx, f_idx = np.nonzero(faces[rows])
+        proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
+        owners = rows[r_idx]
+        return make_views(
+            cube[r_idx, f_idx], proj, m.center[owners], 6 * m.slot[owners] + f_idx, owners
+        )
+
+    @staticmethod
+    def _planar_views(scene: FrameScene, camera: Camera, rows: np.ndarray) -> Views:
+        m = scene.mirrors
+        refl = np.stack([reflect_matrix(m.center[i], m.normal[i]) for i in rows])
+        eye = np.einsum("vij,j->vi", refl[:, :3, :3], camera.eye) + refl[:, :3, 3]
+        n = m.normal[rows]
+        clip = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[rows])[:, None]])
+        return make_views(camera.view[None] @ refl, camera.proj, eye, m.slot[rows], rows, -1, clip)

@@ -1,0 +1,1 @@
+"""ECS systems (esper processors), each small and testable without OpenGL."""

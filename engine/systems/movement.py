@@ -1,0 +1,72 @@
+"""Movement system: Intent x dt -> the player's Transform and look angles.
+
+Speed is in metres per second whatever the frame rate; pitch is clamped; the
+player is a circle of ``radius`` that slides along the room's walls and the
+boxes of entities with a Collider (axis-separated resolution).
+"""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+
+from engine.components import Collider, Intent, Player, RoomBounds, Transform
+from engine.math3d import rotation_ypr
+
+PITCH_LIMIT = 89.0
+MAX_STEP = 0.1  # metres per sub-step, so a long frame cannot tunnel through a wall
+
+
+class MovementSystem(esper.Processor):
+    def process(self, dt: float = 0.0) -> None:
+        boxes = [
+            (t.position + c.offset, c.half_extents)
+            for _, (t, c) in esper.get_components(Transform, Collider)
+        ]
+        room = next((r for _, r in esper.get_component(RoomBounds)), None)
+        for _, (player, intent, tf) in esper.get_components(Player, Intent, Transform):
+            player.yaw = (player.yaw + float(intent.look[0])) % 360.0
+            player.pitch = float(
+                np.clip(player.pitch + float(intent.look[1]), -PITCH_LIMIT, PITCH_LIMIT)
+            )
+            intent.look = np.zeros(2, np.float32)
+            tf.rotation[:] = rotation_ypr([player.yaw, 0.0, 0.0])
+            speed = player.speed * (player.run_multiplier if intent.run else 1.0)
+            yaw = np.radians(player.yaw)
+            forward = np.float32([-np.sin(yaw), 0.0, -np.cos(yaw)])
+            right = np.float32([np.cos(yaw), 0.0, -np.sin(yaw)])
+            delta = (right * intent.move[0] + forward * intent.move[1]) * speed * dt
+            steps = max(1, int(np.ceil(np.linalg.norm(delta) / MAX_STEP)))
+            for _ in range(steps):
+                tf.position[:] = _slide(tf.position, delta / steps, player, room, boxes)
+
+
+def _slide(pos: np.ndarray, delta: np.ndarray, player: Player, room, boxes) -> np.ndarray:
+    """Move axis by axis; an axis whose move would collide is not taken."""
+    p = pos.copy()
+    for axis in (0, 2):
+        trial = p.copy()
+        trial[axis] += delta[axis]
+        if not _blocked(trial, player, room, boxes):
+            p = trial
+    return p
+
+
+def _blocked(p: np.ndarray, player: Player, room, boxes) -> bool:
+    r = player.radius
+    if room is not None and (
+        p[0] - r < room.min[0]
+        or p[0] + r > room.max[0]
+        or p[2] - r < room.min[2]
+        or p[2] + r > room.max[2]
+    ):
+        return True
+    feet, head = p[1], p[1] + player.eye_height
+    for centre, half in boxes:
+        if feet >= centre[1] + half[1] or head <= centre[1] - half[1]:
+            continue  # above or below the box
+        dx = max(abs(p[0] - centre[0]) - half[0], 0.0)
+        dz = max(abs(p[2] - centre[2]) - half[2], 0.0)
+        if dx * dx + dz * dz < r * r:
+            return True
+    return False

@@ -1,0 +1,214 @@
+"""The render system: reads the ECS, decides which mirrors to capture, builds
+the frame's render graph and runs it on a backend."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import esper
+import numpy as np
+
+from engine.components import Camera, Environment, Light, Player, RoomBounds, Transform
+from engine.math3d import look_at, perspective, rotation_ypr, view_from_rotation
+from engine.render.backend import Backend
+from engine.render.frame import KIND_CODES, FrameScene, LightTable
+from engine.render.graph import RenderPass
+from engine.render.planner import Camera as ViewCamera
+from engine.render.planner import Planner
+from engine.render.pools import SlotPools
+from engine.render.tables import ObjectTables, mirror_table
+from engine.render.visibility import mirror_sees, mirrors_in_view, mirrors_needed
+from engine.resources import Resources
+
+CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
+
+
+@dataclass
+class FrameReport:
+    """What the last frame did (for the HUD, the bench and tests)."""
+
+    passes: list[RenderPass] = field(default_factory=list)
+    captured: list[str] = field(default_factory=list)
+    visible: list[str] = field(default_factory=list)
+
+    @property
+    def pass_names(self) -> list[str]:
+        return [p.name for p in self.passes]
+
+
+class RenderSystem(esper.Processor):
+    def __init__(
+        self,
+        backend: Backend,
+        resources: Resources,
+        size: tuple[int, int] = (1280, 720),
+        method: str = "default",
+        settle_frames: int = 12,
+    ) -> None:
+        self.backend = backend
+        self.resources = resources
+        self.size = size
+        self.planner = Planner(method)
+        self.objects = ObjectTables(resources)
+        self.pools = SlotPools()
+        self.front = "rec0"
+        self.frame = 0
+        self.settle_frames = settle_frames  # frames an "auto" mirror keeps capturing after a change
+        self._dirty_until: dict[int, int] = {}
+        self._captured_once: set[int] = set()
+        self._last_mirror_state: dict[int, bytes] = {}
+        self.report = FrameReport()
+        self.camera_override: ViewCamera | None = None
+        self.enabled = True
+
+    # -- camera -----------------------------------------------------------
+    def main_camera(self) -> ViewCamera:
+        if self.camera_override is not None:
+            return self.camera_override
+        w, h = self.size
+        aspect = w / max(h, 1)
+        for _, cam in esper.get_component(Camera):
+            proj = perspective(cam.fov_y, aspect, cam.near, cam.far)
+            if cam.follow is not None and esper.entity_exists(cam.follow):
+                p = esper.component_for_entity(cam.follow, Player)
+                t = esper.component_for_entity(cam.follow, Transform)
+                eye = t.position + np.float32([0, p.eye_height, 0])
+                view = view_from_rotation(eye, rotation_ypr([p.yaw, p.pitch, 0]))
+                return ViewCamera(view, proj, eye.astype(np.float32), cam.follow)
+            target = cam.target if cam.target is not None else cam.position + [0, 0, -1]
+            return ViewCamera(look_at(cam.position, target), proj, cam.position.astype(np.float32))
+        eye = np.float32([0, 1.7, 5])
+        return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
+
+    # -- scene tables --------------------------------------------------------
+    def build_scene(self) -> FrameScene:
+        env = next((e for _, e in esper.get_component(Environment)), Environment())
+        room = next((r for _, r in esper.get_component(RoomBounds)), None)
+        objects, meshes, textures, changed = self.objects.objects()
+        self._changed_objects = changed
+        mt = mirror_table(env.time, {}, (room.min, room.max) if room else None)
+        slots = self.pools.assign(mt.entity, mt.kind)
+        mt.slot = np.array([slots.get(int(e), -1) for e in mt.entity], np.int32)
+        lights = esper.get_component(Light)
+        lt = LightTable(
+            ambient=env.ambient,
+            vectors=np.array(
+                [[*li.vector, 0.0 if li.kind == "directional" else 1.0] for _, li in lights],
+                np.float32,
+            ).reshape(-1, 4),
+            colors=np.array(
+                [[*(li.color * li.intensity), li.range] for _, li in lights], np.float32
+            ).reshape(-1, 4),
+        )
+        res = {}
+        for pool, kind in (("dynamic", "dynamic"), ("recursive", "recursive")):
+            sel = mt.kind == KIND_CODES[kind]
+            res[pool] = int(mt.resolution[sel].max()) if sel.any() else 16
+        cap = self.pools.capacity
+        return FrameScene(
+            objects=objects,
+            mirrors=mt,
+            lights=lt,
+            meshes=meshes,
+            textures=textures,
+            sky=env.sky,
+            base_dir=env.base_dir,
+            clear_color=env.clear_color,
+            time=env.time,
+            size=self.size,
+            pool_resolution={
+                "dynamic": res["dynamic"],
+                "rec0": res["recursive"],
+                "rec1": res["recursive"],
+                "planar": 0,
+            },
+            pool_capacity={
+                "dynamic": cap["dynamic"],
+                "rec0": cap["recursive"],
+                "rec1": cap["recursive"],
+                "planar": cap["planar"],
+            },
+        )
+
+    # -- which mirrors to capture -------------------------------------------
+    def capture_mask(self, scene: FrameScene, needed: np.ndarray) -> np.ndarray:
+        """Apply each mirror's ``update`` policy to the mirrors someone sees."""
+        m = scene.mirrors
+        is_cube = np.isin(m.kind, CUBE_KINDS)
+        cap = np.zeros(len(m), bool)
+        if not len(m):
+            return cap
+        changed_spheres = scene.objects.sphere[self._changed_objects]
+        state = np.hstack(
+            [m.center, m.normal, m.half_size, m.bump, m.tint, m.box_center, m.box_half]
+        )
+        sees = mirror_sees(m)
+        f = self.frame
+        for i, e in enumerate(m.entity.tolist()):
+            key = state[i].tobytes() + m.kind[i].tobytes()
+            moved = self._last_mirror_state.get(e) != key
+            self._last_mirror_state[e] = key
+            if moved or e in self.pools.fresh:
+                self._dirty_until[e] = f + self.settle_frames
+                for j in np.flatnonzero(sees[:, i]):  # mirrors showing this one
+                    ej = int(m.entity[j])
+                    self._dirty_until[ej] = max(
+                        self._dirty_until.get(ej, 0), f + self.settle_frames
+                    )
+        if len(changed_spheres):
+            d = (changed_spheres[None, :, :3] - m.center[:, None, :]) @ m.normal[:, :, None]
+            in_front = (d[..., 0] > -changed_spheres[None, :, 3]).any(axis=1)
+            for i in np.flatnonzero(in_front):
+                e = int(m.entity[i])
+                self._dirty_until[e] = f + self.settle_frames
+        for i, e in enumerate(m.entity.tolist()):  # propagate through mirrors that see each other
+            for j in np.flatnonzero(sees[i]):
+                ej = int(m.entity[j])
+                self._dirty_until[e] = max(
+                    self._dirty_until.get(e, 0), self._dirty_until.get(ej, 0)
+                )
+        for i, e in enumerate(m.entity.tolist()):
+            if not is_cube[i]:
+                continue
+            mode = m.update[i]
+            if mode == "once":
+                cap[i] = e not in self._captured_once
+            elif mode == "auto":
+                cap[i] = needed[i] and self._dirty_until.get(e, -1) >= f
+            else:
+                cap[i] = needed[i]
+        self._forget_dead(set(m.entity.tolist()))
+        return cap
+
+    def _forget_dead(self, alive: set[int]) -> None:
+        for d in (self._dirty_until, self._last_mirror_state):
+            for e in [e for e in d if e not in alive]:
+                del d[e]
+        self._captured_once &= alive
+
+    # -- the frame ------------------------------------------------------------
+    def process(self, dt: float = 0.0) -> None:
+        if not self.enabled:
+            return
+        self.render_frame()
+
+    def render_frame(self) -> FrameScene:
+        scene = self.build_scene()
+        camera = self.main_camera()
+        m = scene.mirrors
+        direct = mirrors_in_view(m, camera.proj @ camera.view, camera.eye)
+        needed = mirrors_needed(m, direct)
+        capture = self.capture_mask(scene, needed)
+        graph = self.planner.plan(scene, camera, capture, needed, self.front)
+        passes = graph.compile()
+        self.backend.begin_frame(scene, self.resources)
+        for p in passes:
+            self.backend.execute(p, scene)
+            if p.kind == "swap":
+                self.front = p.data.new_front
+        self.backend.end_frame()
+        captured = [m.names[i] for i in np.flatnonzero(capture)]
+        self._captured_once.update(int(m.entity[i]) for i in np.flatnonzero(capture))
+        self.report = FrameReport(passes, captured, [m.names[i] for i in np.flatnonzero(needed)])
+        self.frame += 1
+        return scene

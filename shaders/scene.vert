@@ -1,0 +1,33 @@
+#version 450
+#extension GL_ARB_shader_viewport_layer_array : enable
+#include "common.glsl"
+
+in vec3 in_pos;
+in vec3 in_normal;
+in vec2 in_uv;
+in vec3 in_color;
+in ivec2 in_inst;  // (object row, view index)
+
+out vec3 v_world;
+out vec3 v_normal;
+out vec2 v_uv;
+out vec3 v_color;
+flat out int v_object;
+flat out int v_view;
+
+void main() {
+    ObjectData o = objects[in_inst.x];
+    ViewData v = views[in_inst.y];
+    vec4 world = o.model * vec4(in_pos, 1.0);
+    v_world = world.xyz;
+    v_normal = mat3(o.normal) * in_normal;
+    v_uv = in_uv * o.material.w;
+    v_color = in_color * o.color.rgb;
+    v_object = in_inst.x;
+    v_view = in_inst.y;
+    gl_Position = v.view_proj * world;
+    gl_ClipDistance[0] = dot(world.xyz, v.clip.xyz) + v.clip.w;
+#ifdef GL_ARB_shader_viewport_layer_array
+    gl_Layer = v.info.x;
+#endif
+}

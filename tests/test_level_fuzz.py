@@ -1,0 +1,202 @@
+"""Fuzzing the loader: whatever a level file holds, the only error is a LevelError.
+
+Valid shipped levels are mutated (keys deleted or added, values swapped for
+wrong types, NaN, huge numbers, odd strings; the text truncated or corrupted)
+and every result must either load or fail with one-line problems naming the file.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from engine.errors import LevelError
+from engine.level import LoadedLevel, load_level, schema
+from engine.level.messages import file_keys
+from engine.paths import levels_dir
+
+SHIPPED = [levels_dir() / "showcase.json", *sorted((levels_dir() / "examples").glob("*.json"))]
+BASES = [json.loads(p.read_text(encoding="utf-8")) for p in SHIPPED]
+KEYS = sorted(
+    {
+        key
+        for model in (schema.Level, schema.Room, schema.RoomColors, schema.Sky, schema.Light)
+        + (schema.PlayerSpec, schema.EntitySpec, schema.Spin, schema.MirrorSpec, schema.Bump)
+        + (schema.AxisBox, schema.OrientedBox)
+        for key in file_keys(model)
+    }
+)
+REFS = [
+    "builtin:box",
+    "builtin:teapot",
+    "builtin:",
+    "builtin:default",
+    "",
+    " ",
+    "../../../../etc/passwd",
+    "/etc/passwd",
+    "nothere.obj",
+    "files/garbage.obj",
+    "files/tri.obj",
+    "files/garbage.png",
+    "files",
+    "files/",
+    "a\x00b",
+    "x" * 5000,
+    "files/tri.OBJ",
+    "~/model.obj",
+    "C:\\model.obj",
+    "\ud800.obj",
+    "bad\nline.obj",
+]
+
+numbers = st.one_of(
+    st.integers(-(10**30), 10**30),
+    st.sampled_from([0, -1, 1, 10**9, 2**63, -(2**63), 10**400, 1e308, -1e308, 5e-324]),
+    st.floats(allow_nan=True, allow_infinity=True),
+)
+scalars = st.one_of(
+    st.none(), st.booleans(), numbers, st.text(max_size=12), st.sampled_from(KEYS + REFS)
+)
+values = st.recursive(
+    scalars,
+    lambda inner: st.one_of(
+        st.lists(inner, max_size=4),
+        st.dictionaries(st.one_of(st.sampled_from(KEYS), st.text(max_size=6)), inner, max_size=3),
+    ),
+    max_leaves=8,
+)
+
+
+def _slots(node: Any) -> list[tuple[Any, Any]]:
+    """Every (container, key-or-index) in a document, the root's children included."""
+    found: list[tuple[Any, Any]] = []
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        items = current.items() if isinstance(current, dict) else enumerate(current)
+        for key, value in list(items):
+            found.append((current, key))
+            if isinstance(value, (dict, list)):
+                stack.append(value)
+    return found
+
+
+def _typo(key: str, draw: Any) -> str:
+    if len(key) < 2:
+        return key + "x"
+    i = draw(st.integers(0, len(key) - 2))
+    return key[:i] + key[i + 1] + key[i] + key[i + 2 :]
+
+
+@st.composite
+def mutated_levels(draw: Any) -> str:
+    """The text of a shipped level with one to four mistakes, maybe truncated or corrupted."""
+    doc: Any = copy.deepcopy(draw(st.sampled_from(BASES)))
+    for _ in range(draw(st.integers(1, 4))):
+        slots = _slots(doc) if isinstance(doc, (dict, list)) else []
+        op = draw(st.sampled_from(["delete", "insert", "replace", "replace", "typo", "root"]))
+        if op == "root" or not slots:
+            if draw(st.integers(0, 9)) == 0:
+                doc = draw(values)
+            continue
+        container, key = draw(st.sampled_from(slots))
+        if op == "delete":
+            del container[key]
+        elif op == "insert":
+            if isinstance(container, dict):
+                new_key = draw(st.one_of(st.sampled_from(KEYS), st.text(max_size=8)))
+                container[new_key] = draw(values)
+            else:
+                container.insert(key, draw(values))
+        elif op == "typo" and isinstance(container, dict):
+            container[_typo(str(key), draw)] = container.pop(key)
+        else:
+            container[key] = draw(values)
+    text = json.dumps(doc, allow_nan=True)
+    cut = draw(st.integers(0, 19))
+    if cut == 0:
+        text = text[: draw(st.integers(1, max(1, len(text) - 1)))]
+    elif cut == 1 and text:
+        i = draw(st.integers(0, len(text) - 1))
+        text = (
+            text[:i]
+            + draw(st.sampled_from(list('{}[],:"\\\x00\ufffd') + ["NaN", "-"]))
+            + text[i + 1 :]
+        )
+    return text
+
+
+@pytest.fixture(scope="module")
+def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    root = tmp_path_factory.mktemp("fuzz")
+    files = root / "files"
+    files.mkdir()
+    (files / "garbage.obj").write_bytes(b"\x00\xffnot a model\n" * 20)
+    (files / "garbage.png").write_bytes(b"not a png")
+    (files / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    return root
+
+
+def _check(path: Path, check_files: bool) -> None:
+    try:
+        loaded = load_level(path, check_files=check_files)
+    except LevelError as exc:
+        assert exc.problems
+        for problem in exc.problems:
+            assert problem.file == str(path)
+            assert problem.message
+            assert "\n" not in str(problem)
+            str(problem).encode("utf-8")  # printable: no lone surrogates
+    else:
+        assert isinstance(loaded, LoadedLevel)
+
+
+@settings(
+    max_examples=1000,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+)
+@given(text=mutated_levels())
+def test_malformed_levels_only_raise_level_error(workdir: Path, text: str) -> None:
+    path = workdir / "fuzz.json"
+    path.write_text(text, encoding="utf-8")
+    _check(path, check_files=False)
+
+
+def _refs_changed(doc: dict[str, Any], draw: Any) -> dict[str, Any]:
+    doc = copy.deepcopy(doc)
+    ref = st.one_of(st.sampled_from(REFS), st.text(max_size=10))
+    for entity in doc.get("entities", []):
+        if draw(st.booleans()):
+            entity["mesh"] = draw(ref)
+        if draw(st.integers(0, 3)) == 0:
+            entity["texture"] = draw(ref)
+    if draw(st.booleans()):
+        doc.setdefault("player", {})["model"] = draw(ref)
+    if draw(st.booleans()):
+        doc["sky"] = {"cubemap": draw(ref)}
+    return doc
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_bad_asset_references_only_raise_level_error(workdir: Path, data: st.DataObject) -> None:
+    doc = _refs_changed(data.draw(st.sampled_from(BASES)), data.draw)
+    path = workdir / "refs.json"
+    path.write_text(json.dumps(doc), encoding="utf-8")
+    _check(path, check_files=True)
+
+
+@settings(max_examples=100, deadline=None)
+@given(blob=st.binary(max_size=200))
+def test_binary_garbage_only_raises_level_error(workdir: Path, blob: bytes) -> None:
+    path = workdir / "blob.json"
+    path.write_bytes(blob)
+    _check(path, check_files=False)
