@@ -19,14 +19,14 @@ flat in int v_view;
 flat in int v_source;
 out vec4 f_color;
 
-const float TAU = 6.28318530718;
 
-// The funhouse normal: tilted by sines of the position on the mirror.
+// The funhouse normal: tilted by sines of the position on the mirror
+// (frequency in radians per metre along its width and height).
 vec3 bumped_normal(MirrorData m) {
     vec3 n = m.normal.xyz;
     if (m.bump.x <= 0.0) return n;
-    float du = m.bump.x * sin(TAU * m.bump.y * v_local.x + m.bump.w);
-    float dv = m.bump.x * sin(TAU * m.bump.z * v_local.y + m.bump.w * 0.7);
+    float du = m.bump.x * sin(m.bump.y * v_local.x + m.bump.w);
+    float dv = m.bump.x * sin(m.bump.z * v_local.y + m.bump.w * 0.7);
     return normalize(n + du * m.right.xyz + dv * m.up.xyz);
 }
 

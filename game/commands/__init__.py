@@ -1,0 +1,1 @@
+"""Sub-commands of ``funhouse``; each module has ``register(subparsers)``."""
