@@ -58,7 +58,7 @@ class NullBackend:
         data = render_pass.data
         if isinstance(data, ScenePassData):
             t = data.target
-            rec.target = t.kind if t.kind != "cubes" else f"cubes:{t.pool}:{t.buffer}"
+            rec.target = t.kind if t.kind != "cubes" else f"cubes:{t.pool}"
             rec.view_proj = data.views.view_proj
             rec.layers = data.views.layer.tolist()
             inst, start = data.draws.instances, 0
@@ -72,7 +72,7 @@ class NullBackend:
                         part[:, 1].tolist(),
                     )
                 )
-            rec.mirrors = [(scene.mirrors.names[m], v) for m, v in data.draws.mirrors]
+            rec.mirrors = [(scene.mirrors.names[m], v) for m, v, _ in data.draws.mirrors]
             self.stats.scene_passes += 1
             self.stats.views += len(data.views)
             n_draws = len(inst) if data.per_object_draws else len(data.draws.commands)

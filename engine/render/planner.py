@@ -162,9 +162,9 @@ class Planner:
                     draw_sky=scene.sky is not None,
                     per_object_draws=naive,
                 )
-                graph.add(
-                    RenderPass(name, "scene", tuple(reads(everyone, src)), tuple(writes), data)
-                )
+                owners = set(sub.exclude_mirror.tolist())
+                seen = [i for i in everyone if owners - {i}]  # a mirror never sees itself
+                graph.add(RenderPass(name, "scene", tuple(reads(seen, src)), tuple(writes), data))
 
         planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
         if len(planar_rows):

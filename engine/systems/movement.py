@@ -42,25 +42,21 @@ class MovementSystem(esper.Processor):
 
 
 def _slide(pos: np.ndarray, delta: np.ndarray, player: Player, room, boxes) -> np.ndarray:
-    """Move axis by axis; an axis whose move would collide is not taken."""
+    """Move axis by axis: walls clamp the move, a box blocks that axis's step."""
     p = pos.copy()
     for axis in (0, 2):
         trial = p.copy()
         trial[axis] += delta[axis]
-        if not _blocked(trial, player, room, boxes):
+        if room is not None:
+            lo, hi = room.min[axis] + player.radius, room.max[axis] - player.radius
+            trial[axis] = min(max(trial[axis], lo), hi) if lo <= hi else p[axis]
+        if not _blocked(trial, player, boxes):
             p = trial
     return p
 
 
-def _blocked(p: np.ndarray, player: Player, room, boxes) -> bool:
+def _blocked(p: np.ndarray, player: Player, boxes) -> bool:
     r = player.radius
-    if room is not None and (
-        p[0] - r < room.min[0]
-        or p[0] + r > room.max[0]
-        or p[2] - r < room.min[2]
-        or p[2] + r > room.max[2]
-    ):
-        return True
     feet, head = p[1], p[1] + player.eye_height
     for centre, half in boxes:
         if feet >= centre[1] + half[1] or head <= centre[1] - half[1]:

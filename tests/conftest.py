@@ -1,0 +1,55 @@
+"""Shared fixtures: a private esper world per test, a GL context per session.
+
+GL tests render for real on the headless EGL context (Mesa llvmpipe here) and
+fail if they leave a GL error behind.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.ecs.world import World
+
+FAILURES = Path(__file__).parent / "_failures"
+
+
+@pytest.fixture
+def world():
+    with World() as w:
+        yield w
+
+
+@pytest.fixture(scope="session")
+def gl_context():
+    from engine.errors import GLUnavailableError
+    from engine.gl.context import headless_context
+
+    try:
+        ctx = headless_context()
+    except GLUnavailableError as exc:  # pragma: no cover - CI has llvmpipe
+        pytest.skip(str(exc))
+    yield ctx
+    ctx.release()
+
+
+@pytest.fixture
+def gl_backend(gl_context):
+    from engine.gl.backend import GLBackend
+
+    gl_context.error  # noqa: B018 - reading it clears anything a previous test left
+    backend = GLBackend(gl_context)
+    yield backend
+    backend.release()
+    assert gl_context.error == "GL_NO_ERROR"
+
+
+def save_failure(name: str, **images: np.ndarray) -> Path:
+    """Write images (and their difference) for a failed pixel comparison."""
+    FAILURES.mkdir(exist_ok=True)
+    for label, img in images.items():
+        Image.fromarray(np.asarray(img, np.uint8)[..., :3]).save(FAILURES / f"{name}-{label}.png")
+    return FAILURES

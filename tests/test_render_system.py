@@ -1,0 +1,166 @@
+"""The render-graph system on the null backend: which passes a frame runs, what
+each reads and writes and draws, without OpenGL."""
+
+from __future__ import annotations
+
+import pytest
+
+from engine.render.null_backend import NullBackend
+from tests.helpers import engine_for
+
+ROOM = {"min": [-6, 0, -6], "max": [6, 4, 6]}
+PLAYER = {"position": [0, 0, 3], "yaw": 0}
+
+
+def mirror(name, position, yaw, reflection="recursive", **kw):
+    return {"name": name, "position": position, "rotation": [yaw, 0, 0], "size": [2, 2],
+            "reflection": reflection, **kw}  # fmt: skip
+
+
+WEST = mirror("west", [-5.9, 1.6, -2], 90)
+EAST = mirror("east", [5.9, 1.6, -2], -90)
+
+
+@pytest.fixture
+def make(tmp_path):
+    engines = []
+
+    def build(mirrors, entities=(), method="default", player=PLAYER):
+        backend = NullBackend()
+        data = {"room": ROOM, "player": player, "mirrors": list(mirrors), "entities": list(entities)}
+        e = engine_for(tmp_path, data, backend)
+        e.render.planner.method = method
+        engines.append(e)
+        return e, backend
+
+    yield build
+    for e in engines:
+        e.close()
+
+
+def by_name(backend):
+    return {p.name: p for p in backend.last}
+
+
+def test_static_mirror_schedules_no_capture(make):
+    e, backend = make([mirror("window", [0, 1.6, -5.9], 0, "static")])
+    e.step()
+    assert [p.name for p in backend.last] == ["main"]
+    assert by_name(backend)["main"].mirrors == [("window", 0)]
+
+
+def test_recursive_pair_captures_into_back_reads_front_then_swaps(make):
+    e, backend = make([WEST, EAST])
+    e.step()
+    names = [p.name for p in backend.last]
+    assert names == ["capture:recursive", "main", "swap:recursive"]
+    cap, swap = by_name(backend)["capture:recursive"], by_name(backend)["swap:recursive"]
+    assert set(cap.writes) == {"cube:west:back", "cube:east:back"}
+    assert {"cube:west:front", "cube:east:front"} <= set(cap.reads)
+    assert set(swap.writes) == {"cube:west:front", "cube:east:front"}
+    assert "cube:west:back" in by_name(backend)["main"].reads
+
+
+def test_naive_recursive_pair_one_pass_per_face_and_swap_after_all(make):
+    e, backend = make([WEST, EAST], method="naive")
+    e.step()
+    names = [p.name for p in backend.last]
+    captures = [n for n in names if n.startswith("capture:")]
+    assert len(captures) == 12 and len(names) == 14
+    assert names.index("swap:recursive") > max(names.index(c) for c in captures)
+    west_px = by_name(backend)["capture:west:+x"]
+    assert west_px.writes == ("cube:west:back#+x",)
+    assert "cube:east:front#-x" in west_px.reads  # it sees the other's last frame
+    assert not any(r.startswith("cube:west") for r in west_px.reads)  # never itself
+
+
+def test_naive_draws_each_object_separately(make):
+    e, backend = make([WEST], entities=[{"mesh": "builtin:box", "position": [0, 0.5, -2]}], method="naive")
+    e.step()
+    assert backend.stats.scene_passes == 7
+    assert backend.stats.draw_calls >= backend.stats.instances
+
+
+def test_player_body_is_in_mirrors_but_not_in_own_view(make):
+    e, backend = make([WEST])
+    e.step()
+    player = e.spawned.player
+    main = by_name(backend)["main"]
+    assert all(player not in d.entities for d in main.draws)
+    cap = by_name(backend)["capture:recursive"]
+    assert any(player in d.entities for d in cap.draws)
+
+
+def test_mirror_nobody_can_see_is_not_captured(make):
+    # Behind the player, facing away from the view, and no other mirror to show it.
+    e, backend = make([mirror("behind", [0, 1.6, 5.9], 180, "dynamic")])
+    e.step()
+    assert [p.name for p in backend.last] == ["main"]
+    assert e.render.report.captured == []
+
+
+def test_mirror_seen_only_through_another_mirror_is_captured(make):
+    front = mirror("front", [0, 1.6, -5.9], 0, "recursive")
+    behind = mirror("behind", [0, 1.6, 5.9], 180, "recursive")
+    e, backend = make([front, behind])
+    e.step()
+    assert set(e.render.report.captured) == {"front", "behind"}
+
+
+def test_capture_skips_the_face_behind_a_flat_mirror_and_itself(make):
+    e, backend = make([mirror("north", [0, 1.6, -5.9], 0, "dynamic")])
+    e.step()
+    cap = by_name(backend)["capture:dynamic"]
+    faces = sorted(layer % 6 for layer in cap.layers)
+    assert faces == [0, 1, 2, 3, 4]  # -Z (layer 5) looks into the wall behind it
+    assert all(name != "north" for name, _ in cap.mirrors)
+
+
+def test_bumped_mirror_keeps_objects_behind_its_plane(make):
+    box_behind = {"mesh": "builtin:box", "position": [1.5, 1, -5.95], "scale": 0.05}
+    flat = mirror("north", [0, 1.6, -5.8], 0, "dynamic")
+    e, backend = make([flat], entities=[box_behind])
+    e.step()
+    drawn = {ent for d in by_name(backend)["capture:dynamic"].draws for ent in d.entities}
+    box = e.spawned.entities[0]
+    assert box not in drawn
+    bumped = dict(flat, bump={"amplitude": 0.1, "frequency": [6, 6]})
+    e2, backend2 = make([bumped], entities=[box_behind])
+    e2.step()
+    drawn2 = {ent for d in by_name(backend2)["capture:dynamic"].draws for ent in d.entities}
+    assert e2.spawned.entities[0] in drawn2
+
+
+def test_update_once_captures_only_the_first_frame(make):
+    e, backend = make([dict(WEST, reflection="dynamic", update="once")])
+    captured = []
+    for _ in range(4):
+        e.step()
+        captured.append(any(p.name.startswith("capture") for p in backend.last))
+    assert captured == [True, False, False, False]
+
+
+def test_update_auto_stops_when_still_and_resumes_when_something_moves(make):
+    spinning = {"mesh": "builtin:box", "position": [-3, 0.5, -2], "spin": {"axis": [0, 1, 0], "speed": 0}}
+    e, backend = make([dict(WEST, reflection="dynamic", update="auto")], entities=[spinning])
+    history = []
+    for _ in range(30):
+        e.step()
+        history.append(bool(e.render.report.captured))
+    assert history[0] and not any(history[20:])
+    import esper
+
+    from engine.components import Spin
+
+    e.world.activate()
+    esper.component_for_entity(e.spawned.entities[0], Spin).speed = 90.0
+    e.step()
+    e.step()
+    assert e.render.report.captured == ["west"]
+
+
+def test_planar_mirror_renders_a_mirrored_pass_before_main(make):
+    e, backend = make([mirror("glass", [0, 1.6, -5.9], 0, "planar")])
+    e.step()
+    assert [p.name for p in backend.last] == ["planar", "main"]
+    assert "planar:glass" in by_name(backend)["main"].reads

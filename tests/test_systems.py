@@ -1,0 +1,127 @@
+"""Input, movement and animation systems on a world with no renderer at all."""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+import pytest
+
+from engine.components import Collider, Intent, Player, RoomBounds, Spin, Transform
+from engine.input import InputState
+from engine.math3d import rotation_ypr
+from engine.systems.animation import AnimationSystem
+from engine.systems.input import InputSystem
+from engine.systems.movement import MovementSystem
+
+
+@pytest.fixture
+def player(world):
+    state = InputState()
+    esper.add_processor(InputSystem(state), priority=2)
+    esper.add_processor(MovementSystem(), priority=1)
+    e = esper.create_entity(Player(speed=3.0, radius=0.3), Intent(), Transform())
+    return e, state
+
+
+def run(seconds: float, dt: float) -> None:
+    for _ in range(round(seconds / dt)):
+        esper.process(dt)
+
+
+def position(e) -> np.ndarray:
+    return esper.component_for_entity(e, Transform).position
+
+
+def test_w_walks_toward_minus_z_at_speed(player):
+    e, state = player
+    state.press("w")
+    run(1.0, 1 / 60)
+    np.testing.assert_allclose(position(e), [0, 0, -3.0], atol=1e-4)
+
+
+def test_movement_does_not_depend_on_frame_rate(player):
+    e, state = player
+    state.press("w")
+    state.press("d")
+    run(1.0, 1 / 60)
+    fast = position(e).copy()
+    position(e)[:] = 0
+    run(1.0, 1 / 7)
+    np.testing.assert_allclose(position(e), fast, atol=1e-3)
+    assert np.linalg.norm(fast) == pytest.approx(3.0, abs=1e-3)  # diagonal not faster
+
+
+def test_shift_runs(player):
+    e, state = player
+    state.press("up")
+    state.press("lshift")
+    run(0.5, 1 / 60)
+    assert position(e)[2] == pytest.approx(-3.0, abs=1e-3)
+
+
+def test_yaw_turns_the_walking_direction(player):
+    e, state = player
+    esper.component_for_entity(e, Player).yaw = 90.0  # looks toward -X
+    state.press("w")
+    run(1.0, 1 / 60)
+    np.testing.assert_allclose(position(e), [-3.0, 0, 0], atol=1e-3)
+
+
+def test_mouse_looks_and_pitch_is_clamped(player):
+    e, state = player
+    p = esper.component_for_entity(e, Player)
+    state.mouse_dx = 100  # to the right: yaw decreases (yaw is counter-clockwise)
+    state.mouse_dy = 10_000  # far up
+    esper.process(1 / 60)
+    assert p.yaw == pytest.approx(360 - 100 * p.look_sensitivity)
+    assert p.pitch == 89.0
+
+
+def test_walls_stop_the_player(player):
+    e, state = player
+    esper.create_entity(RoomBounds(np.float32([-2, 0, -2]), np.float32([2, 3, 2])))
+    state.press("w")
+    run(3.0, 1 / 60)
+    assert position(e)[2] == pytest.approx(-2 + 0.3, abs=1e-3)
+
+
+def test_player_slides_along_a_wall(player):
+    e, state = player
+    esper.create_entity(RoomBounds(np.float32([-2, 0, -2]), np.float32([2, 3, 2])))
+    esper.component_for_entity(e, Player).yaw = 45.0  # toward -X and -Z
+    state.press("w")
+    run(3.0, 1 / 60)
+    np.testing.assert_allclose(position(e)[[0, 2]], [-1.7, -1.7], atol=1e-3)
+
+
+def test_colliding_entity_blocks_and_others_do_not(player):
+    e, state = player
+    esper.create_entity(
+        Transform(np.float32([0, 0.5, -2])), Collider(np.float32([0.5, 0.5, 0.5]))
+    )
+    state.press("w")
+    run(2.0, 1 / 60)
+    assert position(e)[2] == pytest.approx(-2 + 0.5 + 0.3, abs=0.02)
+
+
+def test_long_frame_does_not_tunnel_through_a_thin_box(player):
+    e, state = player
+    esper.create_entity(
+        Transform(np.float32([0, 0.5, -1])), Collider(np.float32([1.0, 0.5, 0.05]))
+    )
+    state.press("w")
+    esper.process(1.0)  # one 1-second frame: 3 m in one go
+    assert position(e)[2] > -1.0
+
+
+def test_spin_rotates_at_its_speed(world):
+    esper.add_processor(AnimationSystem())
+    e = esper.create_entity(Transform(), Spin(np.float32([0, 1, 0]), 90.0))
+    run(1.0, 1 / 60)
+    rot = esper.component_for_entity(e, Transform).rotation
+    np.testing.assert_allclose(rot @ [1, 0, 0], [0, 0, -1], atol=1e-4)  # +X turned to -Z
+    np.testing.assert_allclose(rot, rotation_ypr([90, 0, 0]), atol=1e-4)
+
+
+def test_each_test_has_its_own_world(world):
+    assert list(esper.get_component(Player)) == []
