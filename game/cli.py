@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     if not argv or argv[0].startswith("-") and argv[0] not in ("-h", "--help"):
         argv = ["play", *argv]
-    args = parser.parse_args(argv)
+    args = parser.parse_args(_join_negative_values(argv))
     if not getattr(args, "run", None):
         parser.print_help()
         return 0
@@ -46,6 +46,22 @@ def main(argv: list[str] | None = None) -> int:
         return 130
     except BrokenPipeError:  # output piped into head and closed early
         return 1
+
+
+def _join_negative_values(argv: list[str]) -> list[str]:
+    """``--target -2,1,0`` would read as an option to argparse: make it ``--target=-2,1,0``."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else ""
+        if arg.startswith("--") and "=" not in arg and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"{arg}={nxt}")
+            i += 2
+            continue
+        out.append(arg)
+        i += 1
+    return out
 
 
 def _has_file_prefix(line: str) -> bool:

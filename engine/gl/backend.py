@@ -20,7 +20,7 @@ from engine.render.graph import RenderPass
 from engine.resources import Resources
 
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
-UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6}
+UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7}
 BACK_COLOR = (0.25, 0.25, 0.25)
 
 
@@ -47,9 +47,13 @@ class GLBackend:
         self.texture_refs: list[str] | None = None
         self._vaos: dict[str, moderngl.VertexArray] = {}
         self._vao_key: tuple = ()
+        self._overlay: tuple[moderngl.Texture, np.ndarray] | None = None  # (texture, its image)
+        self._overlay_vao: tuple[int, moderngl.VertexArray] | None = None  # (generation, vao)
         self.stats = FrameStats()
         self.profile = profile
         self._queries: list[tuple[str, moderngl.Query]] = []
+        self._spare_queries: list[moderngl.Query] = []  # moderngl 5 queries cannot be released
+        self.last_pass_ms: dict[str, float] = {}  # GPU ms per pass of the previous frame
         gl.enable(gl.GL_TEXTURE_CUBE_MAP_SEAMLESS)
 
     # -- resources ------------------------------------------------------------
@@ -160,9 +164,11 @@ class GLBackend:
         _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
         self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
 
-    def _bind_samplers(self) -> None:
+    def _bind_samplers(self, writing: str = "") -> None:
+        """Bind every pool for sampling, except the one this pass renders into
+        (bound and attached at once would be a feedback loop, even unsampled)."""
         for name in ("dynamic", "rec0", "rec1", "planar"):
-            pool = self.pools.get(name)
+            pool = self.pools.get(name) if name != writing else None
             target = gl.GL_TEXTURE_2D_ARRAY if name == "planar" else gl.GL_TEXTURE_CUBE_MAP_ARRAY
             gl.bind_texture(UNITS[name], target, pool.color if pool else 0)
         self.sky_tex.use(UNITS["sky"])
@@ -170,7 +176,7 @@ class GLBackend:
 
     def execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
         if self.profile:
-            q = self.ctx.query(time=True)
+            q = self._spare_queries.pop() if self._spare_queries else self.ctx.query(time=True)
             with q:
                 self._execute(render_pass, scene)
             self._queries.append((render_pass.name, q))
@@ -206,7 +212,7 @@ class GLBackend:
                 gl.bind_framebuffer(pool.layer_fbo(int(data.views.layer[v])), *pool.size)
                 gl.clear(*self._scene_clear)
                 self._draw(data, scene, only_view=v)
-        self.ctx.fbo = self.frame.fbo  # moderngl must not assume its own binding survived
+        self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
     def _clear_layers(self, pool: LayeredPool, data: ScenePassData) -> None:
         """Clear the layers of the mirrors this pass captures (others keep their images)."""
@@ -232,7 +238,7 @@ class GLBackend:
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
-        self._bind_samplers()
+        self._bind_samplers(data.target.pool)
         for i, key in enumerate(("objects", "views", "mirrors")):
             self.ssbo[key].buffer.bind_to_storage_buffer(i)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
@@ -286,7 +292,7 @@ class GLBackend:
             times: dict[str, float] = {}
             for name, q in self._queries:
                 times[name] = times.get(name, 0.0) + q.elapsed / 1e6
-                q.release()
+                self._spare_queries.append(q)
             self.last_pass_ms = times
             self._queries = []
 
@@ -296,6 +302,59 @@ class GLBackend:
         data = self.frame.fbo.read(components=4)
         return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1].copy()
 
+    def read_cube(self, pool: str, slot: int) -> np.ndarray:
+        """A mirror's six faces as (6, H, W, 4) uint8, rows as GL stores them (tests, tools)."""
+        p = self.pools[pool]
+        w, h = p.size
+        raw = gl.get_texture_image(p.color, 0x1908, 0x1401, w * h * 4 * p.layers)
+        layers = np.frombuffer(raw, np.uint8).reshape(p.layers, h, w, 4)
+        per = 6 if p.cube else 1
+        return layers[slot * per : (slot + 1) * per].copy()
+
+    # -- window ---------------------------------------------------------------
+    def present(self, screen_size: tuple[int, int]) -> bool:
+        """Copy the frame target to the window's default framebuffer.
+
+        The render size follows the window's framebuffer size; a frame of another
+        size (the one rendered just before a resize) is skipped, never stretched.
+        """
+        if self.frame is None or tuple(screen_size) != self.frame.size:
+            return False
+        self.ctx.copy_framebuffer(self.ctx.screen, self.frame.fbo)
+        return True
+
+    def draw_overlay(self, rgba: np.ndarray) -> None:
+        """Alpha-blend an (H, W, 4) uint8 image (top row first) over the frame target.
+
+        The texture is re-uploaded only when a different array is passed, so a HUD
+        that redraws its image a few times a second costs one draw per frame.
+        """
+        h, w = rgba.shape[:2]
+        if self.frame is None or (w, h) != self.frame.size:
+            return  # drawn for the size before a resize; the next one will fit
+        if self._overlay is None or self._overlay[1] is not rgba:
+            tex = self._overlay[0] if self._overlay else None
+            if tex is None or tex.size != (w, h):
+                if tex is not None:
+                    tex.release()
+                tex = self.ctx.texture((w, h), 4)
+            tex.write(np.ascontiguousarray(rgba, np.uint8).tobytes())
+            self._overlay = (tex, rgba)
+        gen = self.programs.generation
+        if self._overlay_vao is None or self._overlay_vao[0] != gen:
+            if self._overlay_vao is not None:
+                self._overlay_vao[1].release()
+            self._overlay_vao = (gen, self.ctx.vertex_array(self.programs["overlay"], []))
+        ctx = self.ctx
+        self.frame.fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        self._overlay[0].use(UNITS["overlay"])
+        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        self._overlay_vao[1].render(moderngl.TRIANGLES, vertices=3)
+        ctx.disable(moderngl.BLEND)
+
     def memory_report(self) -> dict[str, int]:
         out = {name: pool.bytes for name, pool in self.pools.items()}
         if self.frame is not None:
@@ -303,12 +362,20 @@ class GLBackend:
         return out
 
     def release(self) -> None:
+        # moderngl re-binds the framebuffer it last used after creating a new one;
+        # leave it holding the default one, not the frame target released below.
+        self.ctx.detect_framebuffer(0).use()
         for pool in self.pools.values():
             pool.release()
         self.pools.clear()
         for v in self._vaos.values():
             v.release()
         self._vaos.clear()
+        if self._overlay_vao is not None:
+            self._overlay_vao[1].release()
+        if self._overlay is not None:
+            self._overlay[0].release()
+        self._overlay = self._overlay_vao = None
         for b in (*self.ssbo.values(), self.instances, self.indirect, self.mirror_instances):
             b.release()
         self.meshes.release()

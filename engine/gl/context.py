@@ -22,6 +22,23 @@ def headless_context() -> moderngl.Context:
     return check(ctx)
 
 
+def window_context() -> moderngl.Context:
+    """Wrap the GL context a window made current (pyglet's) for moderngl.
+
+    The window chose the pixel format; this only checks it is new enough, so a
+    display offering just OpenGL 2.1 or 3.x says so in one line.
+    """
+    try:
+        ctx = moderngl.create_context(require=430)
+    except Exception as exc:  # moderngl raises ValueError / plain Exception subclasses
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise GLUnavailableError(
+            f"the window's OpenGL context is not usable ({detail}); "
+            f"Funhouse needs OpenGL {REQUIRED[0]}.{REQUIRED[1]} or newer"
+        ) from None
+    return check(ctx)
+
+
 def check(ctx: moderngl.Context) -> moderngl.Context:
     """Refuse a context too old for the renderer, saying what was found."""
     major, minor = divmod(ctx.version_code, 100)

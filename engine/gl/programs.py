@@ -20,6 +20,7 @@ PROGRAMS = {
     "scene": ("scene.vert", "scene.frag"),
     "sky": ("sky.vert", "sky.frag"),
     "mirror": ("mirror.vert", "mirror.frag"),
+    "overlay": ("overlay.vert", "overlay.frag"),  # the window's HUD
 }
 
 

@@ -179,3 +179,10 @@ def clear_layers(
     _fn("glClearTexSubImage", _U, _I, _I, _I, _I, _I, _I, _I, _U, _U, _P)(
         tex, 0, 0, 0, first, w, h, count, fmt, typ, ctypes.cast(ctypes.pointer(value), _P)
     )
+
+
+def get_texture_image(tex: int, fmt: int, typ: int, nbytes: int) -> bytes:
+    """Read a whole texture level back (tests and tools only; never on the frame path)."""
+    buf = (ctypes.c_ubyte * nbytes)()
+    _fn("glGetTextureImage", _U, _I, _U, _U, _I, _P)(tex, 0, fmt, typ, nbytes, buf)
+    return bytes(buf)

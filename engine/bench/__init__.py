@@ -1,0 +1,1 @@
+"""The bench room (design/bench-room.md) and the ``funhouse bench`` runner."""

@@ -1,0 +1,452 @@
+"""``funhouse bench``: times the bench room (design/bench-room.md) headless.
+
+For each mirror count M the room is built once per method, each in its own
+engine (so each keeps its own recursive front/back parity and caches), all on
+one GL context. After the warm-up, frames are timed *interleaved*: frame i of
+every method, then frame i + 1 in the reverse order, so drift and neighbour
+noise on a shared machine hit all methods alike.
+
+A timed frame is ``engine.step()`` (every capture pass and the main pass)
+plus a synchronous read-back of the whole frame (``--finish``: one
+``ctx.finish()`` instead), timed with ``time.perf_counter``. Besides that
+wall time each frame records:
+
+* ``cpu_ms``: the Python time before the backend is called (input, movement,
+  animation, the ECS -> table work, visibility and planning, the graph);
+* ``submit_ms``: wall time inside the backend's calls (Python packing + GL
+  calls; llvmpipe also shades vertices and bins triangles in this thread);
+* ``thread_cpu_ms`` / ``process_cpu_ms``: CPU time of the main thread / of
+  the whole process (the latter includes llvmpipe's rasteriser threads).
+
+``--passes`` then runs extra, untimed frames with GL timer queries
+(``GLBackend(profile=True)``) and with a ``ctx.finish()`` after each pass, and
+reports per-pass-group medians. ``--cpu`` is the Python-CPU target: the null
+backend, 1000 drawable objects and 8 mirrors, no GL at all.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import io
+import json
+import pstats
+import sys
+import time
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from engine.app import Engine
+from engine.bench.room import MAX_MIRRORS, build_bench_room, scene_counts
+from engine.errors import FunhouseError
+
+METHODS = ("naive", "default")
+CPU_OBJECTS = 1000  # drawable objects of the --cpu scene (bench room + extra boxes)
+CPU_TARGET_MS = 1.0
+
+
+@dataclass
+class BenchOptions:
+    mirrors: tuple[int, ...] = (0, 1, 2, 4, 8)
+    methods: tuple[str, ...] = METHODS
+    frames: int = 200
+    warmup: int = 30
+    size: tuple[int, int] = (1280, 720)
+    cube: int = 256
+    update: str = "always"
+    moving: bool = False
+    passes: bool = False
+    pass_frames: int = 10
+    finish: bool = False
+    cpu: bool = False
+    profile: bool = False  # cProfile the timed frames, top functions to stderr
+
+    def check(self) -> None:
+        if not self.mirrors:
+            raise FunhouseError("--mirrors needs at least one count")
+        bad = [m for m in self.mirrors if not 0 <= m <= MAX_MIRRORS]
+        if bad:
+            raise FunhouseError(f"--mirrors must be between 0 and {MAX_MIRRORS}, got {bad[0]}")
+        unknown = [m for m in self.methods if m not in METHODS]
+        if unknown or not self.methods:
+            raise FunhouseError(
+                f"unknown --method {unknown[0] if unknown else ''!r} (use naive, default)"
+            )
+        if len(set(self.methods)) != len(self.methods):
+            raise FunhouseError("--method lists a method twice")
+        if self.frames < 1:
+            raise FunhouseError(f"--frames must be at least 1, got {self.frames}")
+        if self.warmup < 0:
+            raise FunhouseError(f"--warmup must be 0 or more, got {self.warmup}")
+        if not 1 <= self.cube <= 4096:
+            raise FunhouseError(f"--cube must be between 1 and 4096, got {self.cube}")
+        if self.update not in ("always", "auto"):
+            raise FunhouseError(f"--update must be always or auto, got {self.update!r}")
+
+
+class FrameProbe:
+    """Wraps a backend: when its part of each frame starts and ends, and per pass."""
+
+    def __init__(self, inner) -> None:
+        self.inner = inner
+        self.begin = self.end = 0.0
+        self.time_passes = False
+        self.sync_passes = False  # ctx.finish() after every pass (serialised costs)
+        self.pass_wall: dict[str, float] = {}
+
+    def begin_frame(self, scene, resources) -> None:
+        self.begin = time.perf_counter()
+        self.pass_wall = {}
+        self.inner.begin_frame(scene, resources)
+
+    def execute(self, render_pass, scene) -> None:
+        if not self.time_passes:
+            self.inner.execute(render_pass, scene)
+            return
+        t = time.perf_counter()
+        self.inner.execute(render_pass, scene)
+        if self.sync_passes:
+            self.inner.ctx.finish()
+        name = render_pass.name
+        self.pass_wall[name] = self.pass_wall.get(name, 0.0) + time.perf_counter() - t
+
+    def end_frame(self) -> None:
+        self.inner.end_frame()
+        self.end = time.perf_counter()
+
+    def __getattr__(self, name: str):
+        return getattr(self.inner, name)
+
+
+@dataclass
+class _Run:
+    """One method's engine for one mirror count, and what its frames measured."""
+
+    method: str
+    engine: Engine
+    probe: FrameProbe
+    backend: object
+    samples: dict[str, list[float]] = field(default_factory=dict)
+    pass_gpu: list[dict[str, float]] = field(default_factory=list)
+    pass_submit: list[dict[str, float]] = field(default_factory=list)
+    pass_sync: list[dict[str, float]] = field(default_factory=list)
+    profiler: cProfile.Profile | None = None
+
+    def add(self, **values: float) -> None:
+        for k, v in values.items():
+            self.samples.setdefault(k, []).append(v)
+
+
+def percentiles(values: Iterable[float]) -> tuple[float, float, float]:
+    """p10, median, p90 (numpy's linear interpolation between order statistics)."""
+    p10, p50, p90 = np.percentile(np.asarray(list(values), np.float64), [10, 50, 90])
+    return float(p10), float(p50), float(p90)
+
+
+def _group(name: str) -> str:
+    """Pass group: capture, main, swap, planar (naive capture names carry mirror:face)."""
+    return name.split(":", 1)[0]
+
+
+def _grouped_median(frames: list[dict[str, float]]) -> dict[str, float]:
+    """Median over frames of each pass group's per-frame sum (ms)."""
+    if not frames:
+        return {}
+    groups = sorted({_group(n) for f in frames for n in f})
+    out = {}
+    for g in groups:
+        out[g] = round(float(np.median([sum(v for n, v in f.items() if _group(n) == g)
+                                        for f in frames])), 3)  # fmt: skip
+    out["total"] = round(float(np.median([sum(f.values()) for f in frames])), 3)
+    return out
+
+
+def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes: int = 0) -> _Run:
+    probe = FrameProbe(backend)
+    engine = Engine(probe, size=opts.size, method=method)
+    build_bench_room(
+        mirrors,
+        moving=opts.moving,
+        resources=engine.resources,
+        cube=opts.cube,
+        update=opts.update,
+        extra_boxes=extra_boxes,
+    )
+    return _Run(method, engine, probe, backend)
+
+
+def _interleaved(runs: list[_Run], count: int, frame: Callable[[_Run], None]) -> None:
+    for i in range(count):
+        for run in runs if i % 2 == 0 else runs[::-1]:
+            frame(run)
+
+
+def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
+    backend = run.backend
+    if run.profiler is not None and record:
+        run.profiler.enable()
+    c0, p0 = time.thread_time(), time.process_time()
+    t0 = time.perf_counter()
+    run.engine.step()
+    t1 = time.perf_counter()
+    if finish:
+        backend.ctx.finish()
+    else:
+        backend.read_frame()
+    t2 = time.perf_counter()
+    c1, p1 = time.thread_time(), time.process_time()
+    if run.profiler is not None and record:
+        run.profiler.disable()
+    if record:
+        run.add(
+            ms=(t2 - t0) * 1e3,
+            cpu_ms=(run.probe.begin - t0) * 1e3,
+            submit_ms=(run.probe.end - run.probe.begin) * 1e3,
+            sync_ms=(t2 - t1) * 1e3,
+            thread_cpu_ms=(c1 - c0) * 1e3,
+            process_cpu_ms=(p1 - p0) * 1e3,
+        )
+
+
+def _measure_passes(runs: list[_Run], frames: int) -> None:
+    """Untimed frames with timer queries, then with a finish after every pass."""
+    for run in runs:
+        run.backend.profile = True
+        run.probe.time_passes = True
+    # Queries are collected one frame late: frame k's times appear after frame k + 1.
+    _interleaved(runs, 1, lambda r: _gl_frame(r, False, False))
+
+    def profiled(run: _Run) -> None:
+        _gl_frame(run, False, False)
+        run.pass_gpu.append(dict(run.backend.last_pass_ms))
+        run.pass_submit.append({k: v * 1e3 for k, v in run.probe.pass_wall.items()})
+
+    _interleaved(runs, frames, profiled)
+    for run in runs:
+        run.backend.profile = False
+        run.probe.sync_passes = True
+
+    def synced(run: _Run) -> None:
+        _gl_frame(run, False, False)
+        run.pass_sync.append({k: v * 1e3 for k, v in run.probe.pass_wall.items()})
+
+    _interleaved(runs, frames, synced)
+    for run in runs:
+        run.probe.time_passes = run.probe.sync_passes = False
+
+
+def _summary(run: _Run, mirrors: int, opts: BenchOptions, renderer: str) -> dict:
+    s = run.samples
+    p10, p50, p90 = percentiles(s["ms"])
+    stats = run.backend.stats
+    mem = run.backend.memory_report()
+    cube_bytes = sum(v for k, v in mem.items() if k in ("dynamic", "rec0", "rec1"))
+    report = run.engine.render.report
+    out = {
+        "method": run.method,
+        "mirrors": mirrors,
+        "update": opts.update,
+        "moving": opts.moving,
+        "ms_median": round(p50, 3),
+        "ms_p10": round(p10, 3),
+        "ms_p90": round(p90, 3),
+        "scene_passes": stats.scene_passes,
+        "draw_calls": stats.draw_calls,
+        "faces": stats.views - 1,  # cube-face cameras (the main view excluded)
+        "views": stats.views,
+        "instances": stats.instances,
+        "captured": len(report.captured),
+    }
+    for key in ("cpu_ms", "submit_ms", "sync_ms", "thread_cpu_ms", "process_cpu_ms"):
+        if key in s:
+            out[f"{key}_median"] = round(float(np.median(s[key])), 3)
+    out.update(
+        {
+            "renderer": renderer,
+            "gpu_memory_bytes": cube_bytes,
+            "gpu_memory_per_mirror": cube_bytes // mirrors if mirrors else 0,
+            "frame_memory_bytes": mem.get("frame", 0),
+            "frames": opts.frames,
+            "warmup": opts.warmup,
+            "size": f"{opts.size[0]}x{opts.size[1]}",
+            "cube": opts.cube,
+            "sync": "finish" if opts.finish else "readback",
+        }
+    )
+    if run.pass_gpu:
+        out["pass_gpu_ms"] = _grouped_median(run.pass_gpu)
+        out["pass_submit_ms"] = _grouped_median(run.pass_submit)
+        out["pass_sync_ms"] = _grouped_median(run.pass_sync)
+    return out
+
+
+def _print_profile(run: _Run, label: str, stream=sys.stderr, top: int = 25) -> None:
+    if run.profiler is None:
+        return
+    buf = io.StringIO()
+    stats = pstats.Stats(run.profiler, stream=buf)
+    stats.sort_stats("tottime").print_stats(top)
+    print(f"--- cProfile {label} ({run.method}), sorted by own time ---", file=stream)
+    print(buf.getvalue(), file=stream)
+
+
+def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
+    from engine.gl.backend import GLBackend
+    from engine.gl.context import headless_context
+
+    ctx = headless_context()
+    renderer = ctx.info.get("GL_RENDERER", "?")
+    results = []
+    try:
+        for mirrors in opts.mirrors:
+            runs = [_new_run(m, mirrors, opts, GLBackend(ctx)) for m in opts.methods]
+            try:
+                _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False))
+                for run in runs:
+                    run.profiler = cProfile.Profile() if opts.profile else None
+                _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True))
+                if opts.passes:
+                    _measure_passes(runs, opts.pass_frames)
+                for run in runs:
+                    line = _summary(run, mirrors, opts, renderer)
+                    results.append(line)
+                    emit(line)
+                    _print_profile(run, f"M={mirrors}")
+            finally:
+                for run in runs:
+                    run.engine.close()
+                    run.backend.release()
+    finally:
+        ctx.release()
+    return results
+
+
+def _cpu_frame(run: _Run, record: bool) -> None:
+    if run.profiler is not None and record:
+        run.profiler.enable()
+    c0 = time.thread_time()
+    t0 = time.perf_counter()
+    run.engine.step()
+    t1 = time.perf_counter()
+    c1 = time.thread_time()
+    if run.profiler is not None and record:
+        run.profiler.disable()
+    if record:
+        run.add(
+            ms=(t1 - t0) * 1e3,
+            cpu_ms=(run.probe.begin - t0) * 1e3,
+            submit_ms=(run.probe.end - run.probe.begin) * 1e3,
+            thread_cpu_ms=(c1 - c0) * 1e3,
+        )
+
+
+def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
+    """The Python-CPU target: null backend, 1000 objects, ``opts.mirrors`` mirrors."""
+    from engine.render.null_backend import NullBackend
+
+    results = []
+    for mirrors in opts.mirrors:
+        extra = CPU_OBJECTS - 73
+        runs = [_new_run(m, mirrors, opts, NullBackend(opts.size), extra) for m in opts.methods]
+        try:
+            objects = scene_counts(runs[0].engine.resources, runs[0].engine.world)[1]
+            _interleaved(runs, opts.warmup, lambda r: _cpu_frame(r, False))
+            for run in runs:
+                run.profiler = cProfile.Profile() if opts.profile else None
+            _interleaved(runs, opts.frames, lambda r: _cpu_frame(r, True))
+            for run in runs:
+                s = run.samples
+                p10, p50, p90 = percentiles(s["ms"])
+                stats = run.backend.stats
+                line = {
+                    "method": run.method,
+                    "mirrors": mirrors,
+                    "update": opts.update,
+                    "moving": opts.moving,
+                    "target": "cpu",
+                    "objects": objects,
+                    "ms_median": round(p50, 4),
+                    "ms_p10": round(p10, 4),
+                    "ms_p90": round(p90, 4),
+                    # Python before the backend: ECS systems, tables, visibility, planning
+                    "cpu_ms_median": round(float(np.median(s["cpu_ms"])), 4),
+                    # the null backend recording the passes (test instrumentation)
+                    "null_backend_ms_median": round(float(np.median(s["submit_ms"])), 4),
+                    "thread_cpu_ms_median": round(float(np.median(s["thread_cpu_ms"])), 4),
+                    "target_ms": CPU_TARGET_MS,
+                    "scene_passes": stats.scene_passes,
+                    "draw_calls": stats.draw_calls,
+                    "faces": stats.views - 1,
+                    "instances": stats.instances,
+                    "renderer": "null",
+                    "frames": opts.frames,
+                    "warmup": opts.warmup,
+                }
+                results.append(line)
+                emit(line)
+                _print_profile(run, f"--cpu M={mirrors}")
+        finally:
+            for run in runs:
+                run.engine.close()
+                run.backend.release()
+    return results
+
+
+def run_bench(opts: BenchOptions, emit: Callable[[dict], None] | None = None) -> list[dict]:
+    """Run the bench; ``emit`` gets each result line as soon as it is measured."""
+    opts.check()
+
+    def default_emit(line: dict) -> None:
+        print(json.dumps(line), flush=True)
+
+    emit = emit or default_emit
+    return run_cpu(opts, emit) if opts.cpu else run_gl(opts, emit)
+
+
+def check_plotting() -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise FunhouseError(
+            "--plot needs matplotlib (pip install 'funhouse[plot]' or pip install matplotlib)"
+        ) from None
+
+
+def plot_results(results: list[dict], path: str, title: str | None = None) -> None:
+    """ms/frame (median, p10..p90 bars) against the mirror count, one line per method."""
+    check_plotting()
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    keys = sorted({(r["method"], r.get("update", "always")) for r in results})
+    for method, update in keys:
+        rows = sorted(
+            (r for r in results if r["method"] == method and r.get("update", "always") == update),
+            key=lambda r: r["mirrors"],
+        )
+        x = [r["mirrors"] for r in rows]
+        y = np.array([r["ms_median"] for r in rows])
+        err = np.array([[m - r["ms_p10"], r["ms_p90"] - m] for r, m in zip(rows, y)]).T
+        label = method if len(keys) == len({k[0] for k in keys}) else f"{method} ({update})"
+        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label)
+    ax.set_xlabel("mirrors M")
+    ax.set_ylabel("ms / frame (median, p10-p90)")
+    ax.set_xticks(sorted({r["mirrors"] for r in results}))
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    if title is None and results:
+        r = results[0]
+        title = f"bench room, {r.get('size', '')}, cube {r.get('cube', '')}, {r['renderer']}"
+    ax.set_title(title or "bench room", fontsize=9)
+    fig.tight_layout()
+    try:
+        fig.savefig(path)
+    except OSError as exc:
+        raise FunhouseError(f"{path}: cannot write: {exc.strerror or exc}") from None
+    finally:
+        plt.close(fig)

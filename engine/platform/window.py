@@ -1,0 +1,476 @@
+"""The game window: a pyglet window running an :class:`Engine` in first person.
+
+The only module importing pyglet's window, and only when a window is opened
+(importing pyglet's window with no display raises, and ``funhouse render`` must
+work on a server). Events become :class:`InputState` keys named as in
+:data:`engine.input.BINDINGS`; the simulation advances in fixed 1/60 s steps
+while every window frame is rendered on the window's own GL context and copied
+to the screen. Game keys (mirror toggles, the level editor) come from *hooks*
+made by the game, because the engine never imports the game.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import esper
+import numpy as np
+from PIL import Image
+
+from engine.app import STEP, Engine
+from engine.components import Mirror, Player
+from engine.errors import DisplayUnavailableError, FunhouseError, GLUnavailableError, LevelError
+from engine.level.loader import LoadedLevel, load_level
+from engine.level.save import level_text
+from engine.math3d import rotation_ypr
+from engine.platform.hud import Hud, project_outline
+
+NO_DISPLAY = (
+    "no display: `funhouse play` needs a window; "
+    "use `funhouse render LEVEL -o shot.png` to render headless"
+)
+POLL_S = 0.5  # how often shader and level files are checked for edits
+HUD_REFRESH_S = 0.25  # how often the HUD's numbers change (the image is rebuilt then)
+MESSAGE_S = 4.0  # how long a status message stays on the HUD
+
+
+class WindowHooks(Protocol):
+    """What the game adds to the window: its keys, HUD lines and outlines."""
+
+    def on_key(self, key: str, ctrl: bool, shift: bool) -> str | None:
+        """A key the window does not use itself; a status message, or None if unused."""
+
+    def hud_lines(self) -> list[str]: ...
+
+    def outlines(self) -> list[np.ndarray]:
+        """Closed polygons in world space (N, 3) to outline, e.g. the selected mirror."""
+
+
+HooksFactory = Callable[[Engine], WindowHooks]
+
+
+@dataclass
+class FixedStep:
+    """Turns real frame times into whole simulation steps of ``step`` seconds.
+
+    The remainder carries over to the next frame, so the simulation runs at the
+    same speed at any frame rate. A long stall (a dragged window, a debugger)
+    counts as at most ``max_frame`` seconds instead of fast-forwarding.
+    """
+
+    step: float = STEP
+    max_frame: float = 0.25
+    acc: float = 0.0
+
+    def advance(self, dt: float) -> int:
+        self.acc += min(max(dt, 0.0), self.max_frame)
+        n = int((self.acc + 1e-9) // self.step)
+        self.acc = max(self.acc - n * self.step, 0.0)
+        return n
+
+
+@dataclass
+class Meter:
+    """Frame rate and frame time, averaged and shown at a readable pace."""
+
+    fps: float = 0.0
+    ms: float = 0.0
+    shown: tuple[float, float] = (0.0, 0.0)
+    _since: float = 0.0
+
+    def add(self, dt: float, work_ms: float) -> None:
+        if dt > 0:
+            self.fps = 1.0 / dt if self.fps == 0 else 0.9 * self.fps + 0.1 / dt
+        self.ms = work_ms if self.ms == 0 else 0.9 * self.ms + 0.1 * work_ms
+        self._since += dt
+        if self._since >= HUD_REFRESH_S or self.shown == (0.0, 0.0):
+            self.shown, self._since = (self.fps, self.ms), 0.0
+
+
+def _import_pyglet() -> Any:
+    """pyglet with its window module, or DisplayUnavailableError (never a traceback)."""
+    if not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise DisplayUnavailableError(NO_DISPLAY)
+    import pyglet
+
+    if "pyglet.gl" not in sys.modules:
+        pyglet.options["shadow_window"] = False  # one GL context: the window's own
+    try:
+        import pyglet.window
+    except Exception:
+        raise DisplayUnavailableError(NO_DISPLAY) from None
+    return pyglet
+
+
+def _open_window(pyglet: Any, size: tuple[int, int], caption: str, visible: bool) -> Any:
+    """A resizable window with an OpenGL 4.3 core context (or the best the display has)."""
+    gl = pyglet.gl
+    wanted = gl.Config(
+        major_version=4, minor_version=3, forward_compatible=True, double_buffer=True, depth_size=24
+    )
+    for config in (wanted, gl.Config(double_buffer=True, depth_size=24)):
+        try:
+            return pyglet.window.Window(
+                *size, caption=caption, resizable=True, vsync=False, config=config,
+                visible=visible,
+            )  # fmt: skip
+        except pyglet.window.NoSuchConfigException:
+            continue
+        except Exception as exc:
+            if type(exc).__name__ == "NoSuchDisplayException":
+                raise DisplayUnavailableError(NO_DISPLAY) from None
+            raise
+    raise GLUnavailableError("the display offers no OpenGL context Funhouse can use (needs 4.3)")
+
+
+def screenshot_path(folder: Path, now: time.struct_time | None = None) -> Path:
+    """``funhouse-YYYYmmdd-HHMMSS.png`` in ``folder``, never overwriting a file."""
+    stem = time.strftime("funhouse-%Y%m%d-%H%M%S", now or time.localtime())
+    path, n = folder / f"{stem}.png", 2
+    while path.exists():
+        path, n = folder / f"{stem}-{n}.png", n + 1
+    return path
+
+
+class GameWindow:
+    """A level in a window: first-person controls, HUD, screenshots, live reload."""
+
+    def __init__(
+        self,
+        level: LoadedLevel,
+        size: tuple[int, int] = (1280, 720),
+        hooks: HooksFactory | None = None,
+        *,
+        capture_mouse: bool = True,
+        visible: bool = True,
+    ) -> None:
+        pyglet = _import_pyglet()
+        self.keys = pyglet.window.key
+        title = f"Funhouse - {level.level.name}"
+        self.window = _open_window(pyglet, size, title, visible)
+        try:
+            self.window.switch_to()
+            from engine.gl.backend import GLBackend
+            from engine.gl.context import window_context
+
+            self.ctx = window_context()
+            self.backend = GLBackend(self.ctx)
+        except BaseException:
+            self.window.close()
+            raise
+        self.hooks_factory = hooks
+        self.hooks: WindowHooks | None = None
+        self.engine: Engine = self._start(level)
+        self.clock = FixedStep()
+        self.meter = Meter()
+        self.hud = Hud(self.engine.size)
+        self.hud_visible = True
+        self.running = True
+        self.minimized = False
+        self.captured = False
+        self.closed = False
+        self.message, self._message_until = "", 0.0
+        self.level_error: list[str] = []
+        self.screenshot_dir = Path.cwd()
+        self.last_screenshot: Path | None = None
+        self._want_screenshot = False
+        self._poll_in = POLL_S
+        self._level_mtime = _mtime(level.path)
+        self.window.push_handlers(self)
+        if capture_mouse:
+            self.capture(True)
+
+    # -- engine ------------------------------------------------------------------
+    def _start(self, level: LoadedLevel) -> Engine:
+        engine = Engine(self.backend, size=self.framebuffer_size())
+        engine.load(level)
+        self.hooks = self.hooks_factory(engine) if self.hooks_factory else None
+        return engine
+
+    def framebuffer_size(self) -> tuple[int, int]:
+        w, h = self.window.get_framebuffer_size()
+        return max(int(w), 1), max(int(h), 1)
+
+    def reload(self, loaded: LoadedLevel) -> None:
+        """Swap in a new version of the level; the player keeps where they stand."""
+        old = self.engine
+        pose = _player_pose(old)
+        old.close()
+        self.engine = self._start(loaded)
+        if pose is not None:
+            _set_player_pose(self.engine, *pose)
+        self._level_mtime = _mtime(loaded.path)
+
+    # -- the frame ---------------------------------------------------------------
+    def frame(self, dt: float) -> bool:
+        """Advance ``dt`` seconds of real time and draw; False when nothing was shown."""
+        start = time.perf_counter()
+        self.window.switch_to()
+        self._poll(dt)
+        engine = self.engine
+        steps = self.clock.advance(dt)
+        engine.render.enabled = False  # simulate without drawing; draw once below
+        try:
+            for _ in range(steps):
+                engine.step(STEP)
+        finally:
+            engine.render.enabled = True
+        if self.minimized:
+            return False
+        engine.world.activate()
+        engine.render.render_frame()
+        if self._want_screenshot:
+            self._write_screenshot()
+        overlay = self._overlay()
+        if overlay is not None:
+            self.backend.draw_overlay(overlay)
+        shown = self.backend.present(engine.size)
+        self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
+        return shown
+
+    def run(self) -> None:
+        """The event loop: events, one frame, flip; until Esc twice, Q or the close button."""
+        last = time.perf_counter()
+        while self.running:
+            self.window.dispatch_events()
+            if not self.running:
+                break
+            now = time.perf_counter()
+            dt, last = now - last, now
+            if self.frame(dt):
+                self.window.flip()
+            else:
+                time.sleep(0.02)  # minimised: do not spin
+
+    def close(self) -> None:
+        """Release GL objects and the window; a pending GL error is read, not raised."""
+        if self.closed:
+            return
+        self.closed = True
+        self.window.switch_to()
+        self.gl_error = self.ctx.error  # reading clears it (window.close() could raise on it)
+        self.engine.close()
+        self.backend.release()
+        self.gl_error_at_close = self.ctx.error
+        with contextlib.suppress(Exception):
+            self.window.set_exclusive_mouse(False)
+        self.window.close()
+        self.ctx.release()
+
+    # -- HUD ---------------------------------------------------------------------
+    def say(self, text: str) -> None:
+        """A status message: on the console and, for a few seconds, on the HUD."""
+        self.message, self._message_until = text, time.monotonic() + MESSAGE_S
+        print(text, flush=True)
+
+    def hud_lines(self) -> list[str]:
+        engine, stats = self.engine, self.backend.stats
+        engine.world.activate()
+        fps, ms = self.meter.shown
+        mirrors = len(esper.get_component(Mirror))
+        entities = sum(1 for _ in esper.get_entities())
+        lines = [
+            f"{fps:5.1f} fps  {ms:5.1f} ms   {engine.size[0]}x{engine.size[1]}",
+            f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
+            f"  draws {stats.draw_calls}",
+        ]
+        if self.hooks is not None:
+            lines += self.hooks.hud_lines()
+        if not self.captured:
+            lines.append("click to look around (Esc or Q quits)")
+        if self.message and time.monotonic() < self._message_until:
+            lines.append(self.message)
+        lines.append("F1 hides this  |  docs/controls.md lists every key")
+        return lines
+
+    def hud_errors(self) -> list[str]:
+        errors = []
+        if self.backend.programs.error:
+            errors.append(f"shader: {self.backend.programs.error}")
+        errors += [f"level: {line}" for line in self.level_error]
+        return errors
+
+    def _overlay(self) -> np.ndarray | None:
+        self.hud.size = self.engine.size
+        outlines = []
+        camera = self.engine.render.main_camera()
+        view_proj = camera.proj @ camera.view
+        for poly in self.hooks.outlines() if self.hooks else []:
+            px = project_outline(poly, view_proj, self.engine.size)
+            if px is not None:
+                outlines.append(px)
+        if not self.hud_visible:
+            return self.hud.image([], [], outlines)
+        return self.hud.image(self.hud_lines(), self.hud_errors(), outlines)
+
+    # -- screenshots and live reload ---------------------------------------------
+    def _write_screenshot(self) -> None:
+        self._want_screenshot = False
+        path = screenshot_path(self.screenshot_dir)
+        try:
+            Image.fromarray(self.backend.read_frame()[..., :3], "RGB").save(path)
+        except OSError as exc:
+            self.say(f"screenshot failed: {path}: {exc.strerror or exc}")
+            return
+        self.last_screenshot = path
+        self.say(f"screenshot: {path}")
+
+    def _poll(self, dt: float) -> None:
+        """Pick up edited shader files and level files (a broken edit keeps the old one)."""
+        self._poll_in -= dt
+        if self._poll_in > 0:
+            return
+        self._poll_in = POLL_S
+        if self.backend.programs.reload_if_changed():
+            self.say("shaders reloaded")
+        level = self.engine.level
+        if level is None or _mtime(level.path) == self._level_mtime:
+            return
+        self._level_mtime = _mtime(level.path)
+        try:
+            loaded = load_level(level.path)
+        except LevelError as exc:
+            lines = [str(p) for p in exc.problems]
+            self.level_error = lines[:3] + ([f"(+{len(lines) - 3} more)"] if len(lines) > 3 else [])
+            return
+        except FunhouseError as exc:
+            self.level_error = [str(exc)]
+            return
+        self.level_error = []
+        if level_text(loaded.level) != level_text(level.level):  # not just our own save
+            self.reload(loaded)
+            self.say(f"level reloaded: {loaded.path.name}")
+
+    # -- input -------------------------------------------------------------------
+    def key_name(self, symbol: int) -> str:
+        return self.keys.symbol_string(symbol).lower()
+
+    def capture(self, on: bool) -> None:
+        """Capture the pointer for mouse look (or give it back)."""
+        self.captured = on
+        self.window.set_exclusive_mouse(on)
+
+    def quit(self) -> None:
+        self.running = False
+
+    def on_key_press(self, symbol: int, modifiers: int) -> bool:
+        k = self.keys
+        name = self.key_name(symbol)
+        ctrl = bool(modifiers & (k.MOD_CTRL | k.MOD_COMMAND))
+        shift = bool(modifiers & k.MOD_SHIFT)
+        if name == "escape":
+            if self.captured:
+                self.capture(False)
+                self.say("pointer released: Esc again or Q quits, click to look again")
+            else:
+                self.quit()
+        elif name == "q" and not ctrl:
+            self.quit()
+        elif name == "f1":
+            self.hud_visible = not self.hud_visible
+        elif name == "f12":
+            self._want_screenshot = True
+        else:
+            if not ctrl:  # Ctrl+S saves; it must not also walk backwards
+                self.engine.input.press(name)
+            if self.hooks is not None:
+                self.engine.world.activate()
+                try:
+                    text = self.hooks.on_key(name, ctrl, shift)
+                except FunhouseError as exc:
+                    text = str(exc).splitlines()[0]
+                if text:
+                    self.say(text)
+        return True  # handled: pyglet's default closes the window on Esc
+
+    def on_key_release(self, symbol: int, modifiers: int) -> bool:
+        self.engine.input.release(self.key_name(symbol))
+        return True
+
+    def on_mouse_motion(self, x: int, y: int, dx: float, dy: float) -> None:
+        if self.captured:
+            self.engine.input.mouse_dx += dx
+            self.engine.input.mouse_dy += dy
+
+    def on_mouse_drag(self, x: int, y: int, dx: float, dy: float, buttons: int, mods: int) -> None:
+        self.on_mouse_motion(x, y, dx, dy)
+
+    def on_mouse_press(self, x: int, y: int, button: int, modifiers: int) -> None:
+        if not self.captured:
+            self.capture(True)
+
+    def on_deactivate(self) -> None:
+        """Focus lost: keys released elsewhere never reach us, so let go of them all."""
+        self.engine.input.held.clear()
+        self.engine.input.mouse_dx = self.engine.input.mouse_dy = 0.0
+        if self.captured:
+            self.capture(False)
+
+    def on_resize(self, width: int, height: int) -> bool:
+        if width <= 0 or height <= 0:
+            self.minimized = True  # nothing to draw into; keep simulating
+        else:
+            self.minimized = False
+            self.engine.resize(self.framebuffer_size())
+        return True  # handled: pyglet's default would set its own viewport/projection
+
+    def on_hide(self) -> None:
+        self.minimized = True
+
+    def on_show(self) -> None:
+        self.minimized = False
+
+    def on_close(self) -> bool:
+        self.quit()
+        return True
+
+
+def _mtime(path: Path) -> float | None:
+    try:
+        return path.stat().st_mtime
+    except OSError:
+        return None
+
+
+def _player_pose(engine: Engine) -> tuple[np.ndarray, float, float] | None:
+    engine.world.activate()
+    for _, player in esper.get_component(Player):
+        tf = engine.player_transform()
+        return (tf.position.copy(), player.yaw, player.pitch) if tf is not None else None
+    return None
+
+
+def _set_player_pose(engine: Engine, position: np.ndarray, yaw: float, pitch: float) -> None:
+    engine.world.activate()
+    tf = engine.player_transform()
+    for _, player in esper.get_component(Player):
+        player.yaw, player.pitch = yaw, pitch
+    if tf is not None:
+        tf.position[:] = position
+        tf.rotation[:] = rotation_ypr([yaw, 0.0, 0.0])
+
+
+def run_window(
+    level: str | Path | LoadedLevel,
+    size: tuple[int, int] = (1280, 720),
+    hooks: HooksFactory | None = None,
+) -> None:
+    """Open the level in a window and run until the player quits."""
+    loaded = level if isinstance(level, LoadedLevel) else load_level(level)
+    window = GameWindow(loaded, size, hooks)
+    print(
+        "Funhouse: WASD/arrows move, mouse looks, Shift runs, Esc frees the pointer, "
+        "F1 HUD, F12 screenshot, Q quits (docs/controls.md)",
+        flush=True,
+    )
+    try:
+        window.run()
+    finally:
+        window.close()

@@ -1,0 +1,84 @@
+"""``funhouse bench``: time the bench room (design/bench-room.md) headless.
+
+One JSON object per line per (method, mirrors); see :mod:`engine.bench.runner`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from game.commands.common import size
+
+
+def _int_list(text: str) -> tuple[int, ...]:
+    try:
+        values = tuple(int(v) for v in text.split(",") if v.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected N,N,..., got {text!r}") from None
+    if not values:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return values
+
+
+def _name_list(text: str) -> tuple[str, ...]:
+    return tuple(v.strip() for v in text.split(",") if v.strip())
+
+
+def register(subs) -> None:
+    p = subs.add_parser(
+        "bench",
+        help="time the bench room headless (one JSON line per method and mirror count)",
+        description="Time the bench room of design/bench-room.md: each timed frame is every "
+        "pass plus a synchronous read-back of the frame; methods are interleaved frame by frame.",
+    )
+    p.add_argument("--mirrors", type=_int_list, default=None, help="mirror counts (0,1,2,4,8)")
+    p.add_argument("--method", type=_name_list, default=("naive", "default"),
+                   help="render methods, interleaved (naive,default)")  # fmt: skip
+    p.add_argument("--frames", type=int, default=200, help="timed frames (200)")
+    p.add_argument("--warmup", type=int, default=30, help="untimed frames first (30)")
+    p.add_argument("--size", type=size, default=(1280, 720), help="main view WxH (1280x720)")
+    p.add_argument("--cube", type=int, default=256, help="cube face size (256)")
+    p.add_argument("--update", choices=("always", "auto"), default="always",
+                   help="the mirrors' update policy (always)")  # fmt: skip
+    p.add_argument("--moving", action="store_true", help="spin the 64 boxes about +Y")
+    p.add_argument("--plot", metavar="FILE.png", help="plot ms/frame against M (matplotlib)")
+    p.add_argument("--passes", action="store_true",
+                   help="also report per-pass times (GL timer queries, finish per pass)")  # fmt: skip
+    p.add_argument("--finish", action="store_true",
+                   help="end timed frames with ctx.finish() instead of the read-back")  # fmt: skip
+    p.add_argument("--cpu", action="store_true",
+                   help="Python-CPU target: null backend, 1000 objects, 8 mirrors")  # fmt: skip
+    p.add_argument("--profile", action="store_true",
+                   help="cProfile the timed frames; top functions to stderr")  # fmt: skip
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from engine.bench.runner import BenchOptions, check_plotting, plot_results, run_bench
+    from engine.errors import FunhouseError
+
+    if args.plot is not None:
+        if not args.plot.lower().endswith(".png"):
+            raise FunhouseError(f"{args.plot}: the plot must be a .png file")
+        check_plotting()
+    mirrors = args.mirrors or ((8,) if args.cpu else (0, 1, 2, 4, 8))
+    opts = BenchOptions(
+        mirrors=mirrors,
+        methods=args.method,
+        frames=args.frames,
+        warmup=args.warmup,
+        size=args.size,
+        cube=args.cube,
+        update=args.update,
+        moving=args.moving,
+        passes=args.passes,
+        finish=args.finish,
+        cpu=args.cpu,
+        profile=args.profile,
+    )
+    results = run_bench(opts)
+    if args.plot is not None:
+        plot_results(results, args.plot)
+        print(f"plot: {args.plot}", file=sys.stderr)
+    return 0

@@ -1,0 +1,124 @@
+"""Mirrors rendered for real: cube faces oriented right, reflections on the
+right side, the player seen in mirrors, backs not reflective, recursion settling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.helpers import engine_for
+
+UNLIT = {"ambient": 1.0, "lights": []}
+NO_BODY = {"model": None}
+C = np.array([0.0, 1.6, 0.0])
+AXES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+MARKER_COLOURS = [[1, 0, 0], [0, 1, 1], [0, 1, 0], [1, 0, 1], [0, 0, 1], [1, 1, 0]]
+
+
+def box(position, color, scale=1.0):
+    return {"mesh": "builtin:box", "position": list(map(float, position)), "color": color, "scale": scale}
+
+
+def probe_level(method_faces_all: bool):
+    entities = [box(C + 3 * a, col) for a, col in zip(AXES, MARKER_COLOURS)]
+    entities.append(box(C + 3 * AXES[0] + [0, 1.0, 0], [1, 1, 1], 0.4))  # above the +X marker
+    entities.append(box(C + 3 * AXES[4] + [1.0, 0, 0], [1, 1, 1], 0.4))  # toward +X beside +Z
+    mirror = {"name": "probe", "position": list(C), "size": [0.5, 0.5], "reflection": "dynamic", "resolution": 64}
+    return {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY}, "entities": entities, "mirrors": [mirror]}
+
+
+@pytest.mark.parametrize("method", ["naive", "default"])
+def test_cube_faces_show_the_marker_on_their_axis_right_way_up(tmp_path, gl_backend, method):
+    e = engine_for(tmp_path, probe_level(True), gl_backend)
+    e.render.planner.method = method
+    e.set_view((0, 1.6, 1.0), (0, 1.6, 0))  # looking at the probe so it is captured
+    e.step()
+    faces = gl_backend.read_cube("dynamic", 0).astype(float) / 255  # rows as GL samples them
+    rendered = range(6) if method == "naive" else range(5)  # default skips -Z: behind the mirror
+    for f in rendered:
+        centre = faces[f, 28:36, 28:36, :3].mean(axis=(0, 1))
+        np.testing.assert_allclose(centre, MARKER_COLOURS[f], atol=0.02, err_msg=f"face {f}")
+    # GL's cube convention: row 0 of a side face is +Y; on +Z, columns grow with +X.
+    white = np.all(faces[..., :3] > 0.97, axis=-1)
+    rows, _ = np.nonzero(white[0])
+    assert len(rows) and rows.mean() < 24, "the marker above +X must be in the upper rows of +X"
+    _, cols = np.nonzero(white[4])
+    assert len(cols) and cols.mean() > 40, "the marker at +X beside +Z must be on the +X side"
+    e.close()
+
+
+@pytest.mark.parametrize("reflection", ["dynamic", "planar", "recursive"])
+def test_reflection_of_what_is_on_the_left_is_on_the_left(tmp_path, gl_backend, reflection):
+    # Behind the viewer: red on the left (-X), blue on the right (+X).
+    entities = [box([-1.5, 1.6, 6], [1, 0, 0]), box([1.5, 1.6, 6], [0, 0, 1])]
+    mirror = {"name": "m", "position": [0, 1.6, 0], "size": [4, 2], "reflection": reflection,
+              "resolution": 128}  # fmt: skip
+    data = {**UNLIT, "player": {"position": [0, 0, 3], **NO_BODY}, "entities": entities, "mirrors": [mirror]}
+    e = engine_for(tmp_path, data, gl_backend, size=(160, 90))
+    img = (e.step() or gl_backend.read_frame()).astype(float) / 255
+    red = (img[..., 0] > 0.8) & (img[..., 1] < 0.2) & (img[..., 2] < 0.2)
+    blue = (img[..., 2] > 0.8) & (img[..., 0] < 0.2) & (img[..., 1] < 0.2)
+    assert red.any() and blue.any()
+    assert np.nonzero(red)[1].mean() < 80 < np.nonzero(blue)[1].mean()
+    e.close()
+
+
+def test_back_of_a_mirror_is_not_reflective(tmp_path, gl_backend):
+    mirror = {"name": "m", "position": [0, 1.6, 0], "size": [4, 3], "reflection": "dynamic", "resolution": 32}
+    data = {**UNLIT, "sky": {"cubemap": "builtin:default"}, "player": {"position": [0, 0, -3], "yaw": 180, **NO_BODY},
+            "mirrors": [mirror]}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend)
+    e.step()
+    img = gl_backend.read_frame().astype(float) / 255
+    np.testing.assert_allclose(img[45, 80, :3], [0.25, 0.25, 0.25], atol=2 / 255)
+    e.close()
+
+
+@pytest.mark.parametrize("reflection", ["planar", "dynamic"])
+def test_player_sees_themselves_in_a_mirror_but_not_in_their_own_view(tmp_path, gl_backend, reflection):
+    mirror = {"name": "m", "position": [0, 1.5, 0], "size": [2, 3], "reflection": reflection,
+              "resolution": 128, "parallax": {"min": [-4, 0, 0], "max": [4, 4, 8]}}  # fmt: skip
+    room = {"min": [-4, 0, -0.2], "max": [4, 4, 8]}
+    images = {}
+    for label, player in (("body", {"position": [0, 0, 2]}), ("none", {"position": [0, 0, 2], **NO_BODY})):
+        e = engine_for(tmp_path, {"room": room, "player": player, "mirrors": [mirror]}, gl_backend)
+        e.step()
+        e.step()
+        images[label] = gl_backend.read_frame().astype(float) / 255
+        e.close()
+    diff = np.abs(images["body"] - images["none"])[..., :3].max(axis=-1)
+    assert (diff > 0.1).mean() > 0.01, "the player's body must show in the mirror"
+    ys, xs = np.nonzero(diff > 0.1)
+    assert 50 < xs.mean() < 110  # inside the mirror, around its middle
+    # Looking straight down at their own feet shows no body.
+    for label, player in (("body", {"pitch": -89}), ("none", {"pitch": -89, **NO_BODY})):
+        e = engine_for(tmp_path, {"room": room, "player": {"position": [0, 0, 2], **player}}, gl_backend)
+        e.step()
+        images[label] = gl_backend.read_frame().astype(float)
+        e.close()
+    assert np.abs(images["body"] - images["none"]).max() == 0
+
+
+def test_two_facing_recursive_mirrors_gain_bounces_then_settle(tmp_path, gl_backend):
+    room = {"min": [-3, 0, -3], "max": [3, 3, 3]}
+    mirrors = [
+        {"name": "a", "position": [-2.95, 1.5, 0], "rotation": [90, 0, 0], "size": [3, 2.5],
+         "reflection": "recursive", "resolution": 64, "parallax": "room", "reflectance": 0.8},
+        {"name": "b", "position": [2.95, 1.5, 0], "rotation": [-90, 0, 0], "size": [3, 2.5],
+         "reflection": "recursive", "resolution": 64, "parallax": "room", "reflectance": 0.8},
+    ]  # fmt: skip
+    light = {"kind": "directional", "direction": [0.3, 1, 0.2], "intensity": 0.5}
+    data = {"room": room, "mirrors": mirrors, "entities": [box([0, 1, 1], [0.9, 0.6, 0.1], 0.6)],
+            "ambient": 0.5, "lights": [light], "player": {"position": [1.5, 0, 2], "yaw": 60}}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend)
+    frames = []
+    for _ in range(16):
+        e.step()
+        frames.append(gl_backend.read_frame().astype(float))
+    changes = [np.abs(b - a).mean() for a, b in zip(frames, frames[1:])]
+    # Each frame adds one bounce, each bounce damped by the reflectance: the
+    # changes shrink frame after frame, then the image stands still.
+    assert changes[0] > 0.2 and changes[1] > 0.05, changes
+    assert all(b <= a + 1e-9 for a, b in zip(changes[:5], changes[1:6])), changes
+    assert max(changes[-5:]) == 0.0, changes
+    e.close()

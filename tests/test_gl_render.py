@@ -1,0 +1,88 @@
+"""Real renders on the headless GL context, checked pixel by pixel."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.app import Engine
+from engine.level.loader import load_level
+from engine.paths import levels_dir
+from tests.conftest import save_failure
+from tests.helpers import engine_for, pixel
+
+GOLDEN = Path(__file__).parent / "golden"
+UNLIT = {"ambient": 1.0, "lights": [], "player": {"model": None}}  # colour = albedo exactly
+CLEAR = np.array([0.05, 0.05, 0.08])
+
+
+def frame(engine: Engine, steps: int = 1) -> np.ndarray:
+    for _ in range(steps):
+        engine.step()
+    return engine.backend.read_frame()
+
+
+def test_primitive_in_front_has_its_colour_and_corners_show_background(tmp_path, gl_backend):
+    data = {**UNLIT, "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 0, 0]}]}
+    e = engine_for(tmp_path, data, gl_backend, size=(160, 90))
+    e.set_view((0, 1.7, 3), (0, 1.7, 0))
+    img = frame(e)
+    np.testing.assert_allclose(pixel(img, 0.5, 0.5), [1, 0, 0], atol=2 / 255)
+    for x, y in ((0, 0), (0.99, 0), (0, 0.99), (0.99, 0.99)):
+        np.testing.assert_allclose(pixel(img, x, y), CLEAR, atol=2 / 255)
+    e.close()
+
+
+def test_lighting_follows_the_normal(tmp_path, gl_backend):
+    # Directional light from +Y: the top of a box is lit fully, its front only by ambient.
+    data = {"ambient": 0.25, "lights": [{"kind": "directional", "direction": [0, 1, 0], "intensity": 0.75}],
+            "entities": [{"mesh": "builtin:box", "position": [0, 0, 0], "color": [1, 1, 1], "specular": 0}]}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend, size=(160, 160))
+    e.set_view((0, 1.2, 1.2), (0, 0, 0))
+    img = frame(e)
+    top, front = pixel(img, 0.5, 0.4), pixel(img, 0.5, 0.62)
+    np.testing.assert_allclose(top, [1, 1, 1], atol=3 / 255)
+    np.testing.assert_allclose(front, [0.25] * 3, atol=3 / 255)
+    e.close()
+
+
+FACES = [  # direction, colour of builtin:axes' face (see tools/make_sky.py)
+    ((1, 0, 0), (1, 0, 0)), ((-1, 0, 0), (0, 1, 1)), ((0, 1, 0), (0, 1, 0)),
+    ((0, -1, 0), (1, 0, 1)), ((0, 0, 1), (0, 0, 1)), ((0, 0, -1), (1, 1, 0)),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize(("direction", "colour"), FACES)
+def test_each_sky_face_shows_its_image_the_right_way_up(tmp_path, gl_backend, direction, colour):
+    data = {"sky": {"cubemap": "builtin:axes"}, "player": {"model": None}}
+    e = engine_for(tmp_path, data, gl_backend, size=(64, 64))
+    e.set_view((0, 0, 0), direction, fov_y=90.0)
+    img = frame(e).astype(float) / 255
+    hue = img[20:44, 4:12, :3].mean(axis=(0, 1))  # away from the centre disc
+    assert np.argmax(hue) in np.flatnonzero(np.array(colour) == 1)
+    assert all((hue > 0.3) == (np.array(colour) == 1)), hue
+    # Top quarter of each face image is brighter: it must be at the top of the view.
+    assert img[4:12, 24:40].mean() > img[52:60, 24:40].mean() + 0.03
+    # The marker square in the image's top-left corner: seen from inside the
+    # cube (GL's cube-map convention), image-left is screen-right.
+    assert img[5:10, 53:58, :3].mean() > 0.9 and img[5:10, 6:11, :3].mean() < 0.9
+    e.close()
+
+
+def test_showcase_matches_golden_image(gl_backend):
+    e = Engine(gl_backend, size=(320, 180))
+    e.load(load_level(levels_dir() / "showcase.json"))
+    img = frame(e, steps=3)[..., :3]
+    e.close()
+    golden_path = GOLDEN / "showcase.png"
+    if not golden_path.exists():  # pragma: no cover - first run writes it, to be reviewed
+        Image.fromarray(img).save(golden_path)
+        pytest.skip("golden image written; look at it and commit it")
+    golden = np.asarray(Image.open(golden_path).convert("RGB"))
+    diff = np.abs(img.astype(int) - golden.astype(int))
+    if diff.mean() > 1.5 or np.percentile(diff, 99.5) > 40:
+        save_failure("showcase", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
+        pytest.fail(f"showcase differs from golden: mean {diff.mean():.2f}, see tests/_failures/")
