@@ -1,0 +1,323 @@
+"""How close are cubemap mirrors to the exact reflection? (issue 3, item 7)
+
+A box room with grid-textured, differently coloured walls and one flat mirror
+on the -z wall is rendered from several viewpoints with the mirror as
+``planar`` (the exact mirrored camera: ground truth), ``dynamic`` with
+``parallax: room`` and ``dynamic`` with ``parallax: none``; everything else
+is the same. The PSNR of the mirror's pixels (the projected quad, eroded so
+edge pixels do not count) against planar is printed as a table. Then objects
+are added, nearer to the mirror and more of them: the room box no longer
+describes what the cube sees, and the error grows.
+
+    python bench/accuracy.py                      # table on stdout
+    python bench/accuracy.py --docs docs          # also docs/accuracy.md + docs/img/
+    python bench/accuracy.py --size 640x360 --cube 256
+
+Importable: :func:`measure` returns the rows, :func:`accuracy_level` the level.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+ROOT = Path(__file__).resolve().parents[1]
+if str(ROOT) not in sys.path:  # run as a script from anywhere
+    sys.path.insert(0, str(ROOT))
+
+from engine.level.loader import LoadedLevel, parse_level  # noqa: E402
+from game.figures import gl_backend, mirror_mask, render_frames, view_proj  # noqa: E402
+
+ROOM_MIN, ROOM_MAX = (-3.0, 0.0, -3.0), (3.0, 2.8, 3.0)
+MIRROR = {"name": "mirror", "position": [0, 1.4, -2.98], "size": [2.4, 1.8]}
+METHODS = (
+    ("planar", {"reflection": "planar"}),
+    ("room", {"reflection": "dynamic", "parallax": "room"}),
+    ("none", {"reflection": "dynamic", "parallax": "none"}),
+)
+
+# Viewpoints: name, eye, target, vertical fov (all see the whole mirror).
+# fmt: off
+VIEWS = (
+    ("front",   (0.0, 1.6, 2.0),   (0.0, 1.4, -3.0), 60.0),
+    ("oblique", (2.2, 1.5, 0.4),   (0.0, 1.4, -3.0), 60.0),
+    ("close",   (-0.7, 1.1, -1.2), (0.0, 1.4, -3.0), 75.0),
+    ("high",    (-2.3, 2.4, 2.4),  (0.0, 1.3, -3.0), 50.0),
+)
+# fmt: on
+
+
+def _obj(mesh, pos, color, scale=1.0, rot=0.0):
+    return {"mesh": f"builtin:{mesh}", "position": list(pos), "scale": scale,
+            "rotation": [rot, 0, 0], "color": list(color), "specular": 0.0}  # fmt: skip
+
+
+RED, GREEN, BLUE, ORANGE, WHITE, PURPLE = (
+    (0.9, 0.2, 0.15), (0.2, 0.8, 0.3), (0.2, 0.4, 0.95),
+    (0.95, 0.6, 0.2), (0.9, 0.9, 0.9), (0.6, 0.25, 0.8),
+)  # fmt: skip
+
+# Scenes: the empty box, one ball ever nearer to the mirror, then more objects.
+SCENES: tuple[tuple[str, str, list], ...] = (
+    ("empty", "empty box", []),
+    ("ball_5.0m", "ball 5.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 2.0), RED)]),
+    ("ball_3.0m", "ball 3.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 0.0), RED)]),
+    ("ball_1.5m", "ball 1.5 m from the mirror", [_obj("sphere", (0.3, 0.5, -1.5), RED)]),
+    ("ball_0.7m", "ball 0.7 m from the mirror", [_obj("sphere", (0.3, 0.5, -2.3), RED)]),
+    ("3_objects", "3 objects, 1.5-4 m away", [
+        _obj("sphere", (-1.2, 0.5, 1.0), RED),
+        _obj("box", (1.2, 0.5, 0.0), ORANGE, 1.0, 25),
+        _obj("cylinder", (0.0, 1.0, -1.5), BLUE, [0.5, 2.0, 0.5]),
+    ]),
+    ("6_objects", "6 objects, 0.6-5 m away", [
+        _obj("sphere", (-1.2, 0.5, 1.0), RED),
+        _obj("box", (1.2, 0.5, 0.0), ORANGE, 1.0, 25),
+        _obj("cylinder", (0.0, 1.0, -1.5), BLUE, [0.5, 2.0, 0.5]),
+        _obj("capsule", (-2.0, 0.9, 2.2), GREEN, 1.6),
+        _obj("box", (1.6, 0.3, -2.3), WHITE, 0.6, 40),
+        _obj("sphere", (-0.8, 1.6, -2.3), PURPLE, 0.5),
+    ]),
+)  # fmt: skip
+
+
+def accuracy_level(method: str, objects: list | None = None, cube: int = 512) -> LoadedLevel:
+    """The accuracy room with its mirror as ``method`` (planar, room or none)."""
+    mirror = dict(MIRROR, **dict(METHODS)[method])
+    if mirror["reflection"] != "planar":
+        mirror["resolution"] = cube
+    data = {
+        "format": 1,
+        "name": f"accuracy ({method})",
+        "room": {"min": list(ROOM_MIN), "max": list(ROOM_MAX), "texture": "builtin:grid"},
+        "ambient": 0.5,
+        "lights": [{"kind": "point", "position": [0.5, 2.6, 0.5], "intensity": 0.9, "range": 12}],
+        "player": {"position": [0, 0, 2.5], "model": None},
+        "entities": objects or [],
+        "mirrors": [mirror],
+    }
+    level = parse_level(json.dumps(data), "accuracy.json")
+    return LoadedLevel(level, ROOT / "bench" / "accuracy.json", ROOT / "bench")
+
+
+def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float:
+    """PSNR in dB (peak 255) of ``a`` against ``b`` over the pixels in ``mask``."""
+    d = a[mask].astype(np.float64) - b[mask].astype(np.float64)
+    mse = float(np.mean(d * d))
+    return float("inf") if mse == 0 else 10.0 * np.log10(255.0**2 / mse)
+
+
+@dataclass
+class Row:
+    scene: str
+    view: str
+    psnr_room: float
+    psnr_none: float
+    pixels: int
+    images: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
+    mask: np.ndarray | None = field(default=None, repr=False)
+
+
+def measure(
+    size: tuple[int, int] = (960, 540),
+    cube: int = 512,
+    scenes=SCENES,
+    views=VIEWS,
+    keep_images: bool = False,
+    backend=None,
+) -> list[Row]:
+    """Render every scene x view x method; PSNR of room and none against planar."""
+    if backend is None:
+        with gl_backend() as b:
+            return measure(size, cube, scenes, views, keep_images, b)
+    rows = []
+    for key, _, objects in scenes:
+        levels = {m: accuracy_level(m, objects, cube) for m, _ in METHODS}
+        mirror = levels["planar"].level.mirrors[0]
+        for vname, eye, target, fov in views:
+            mask = mirror_mask(mirror, view_proj(eye, target, fov, size), size, erode=2)
+            img = {
+                m: render_frames(backend, lv, eye, target, fov, size, 1)[-1]
+                for m, lv in levels.items()
+            }
+            rows.append(
+                Row(
+                    key, vname,
+                    psnr(img["room"], img["planar"], mask),
+                    psnr(img["none"], img["planar"], mask),
+                    int(mask.sum()),
+                    img if keep_images else {},
+                    mask if keep_images else None,
+                )
+            )  # fmt: skip
+    return rows
+
+
+def table(rows: list[Row], markdown: bool = False) -> str:
+    """PSNR (dB) per scene and view: ``room / none`` in each cell."""
+    views = list(dict.fromkeys(r.view for r in rows))
+    scenes = list(dict.fromkeys(r.scene for r in rows))
+    label = {k: text for k, text, _ in SCENES}
+    cell = {(r.scene, r.view): r for r in rows}
+    head = ["scene", *[f"{v} room / none" for v in views], "mean room / none"]
+    lines = []
+    for s in scenes:
+        rs = [cell[(s, v)] for v in views]
+        mean_room = np.mean([r.psnr_room for r in rs])
+        mean_none = np.mean([r.psnr_none for r in rs])
+        lines.append(
+            [label.get(s, s)]
+            + [f"{r.psnr_room:5.1f} / {r.psnr_none:4.1f}" for r in rs]
+            + [f"{mean_room:5.1f} / {mean_none:4.1f}"]
+        )
+    if markdown:
+        out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        out += ["| " + " | ".join(line) + " |" for line in lines]
+        return "\n".join(out)
+    widths = [max(len(x) for x in col) for col in zip(head, *lines)]
+    fmt = "  ".join(f"{{:<{w}}}" for w in widths)
+    return "\n".join([fmt.format(*head), *(fmt.format(*line) for line in lines)])
+
+
+# -- images for the docs ---------------------------------------------------------
+def crop_box(mask: np.ndarray, pad: int = 4) -> tuple[int, int, int, int]:
+    ys, xs = np.nonzero(mask)
+    h, w = mask.shape
+    return (max(xs.min() - pad, 0), max(ys.min() - pad, 0),
+            min(xs.max() + pad + 1, w), min(ys.max() + pad + 1, h))  # fmt: skip
+
+
+def heat_map(a: np.ndarray, b: np.ndarray, mask: np.ndarray, full: float = 64.0) -> Image.Image:
+    """Per-pixel error (mean absolute over RGB), black 0 to white ``full``; outside grey-blue."""
+    err = np.abs(a.astype(np.float32) - b.astype(np.float32)).mean(axis=2)
+    t = np.clip(err / full, 0, 1)
+    rgb = np.stack([np.clip(3 * t, 0, 1), np.clip(3 * t - 1, 0, 1), np.clip(3 * t - 2, 0, 1)], -1)
+    rgb = (rgb * 255).astype(np.uint8)
+    rgb[~mask] = (40, 50, 70)
+    return Image.fromarray(rgb)
+
+
+def strip(row: Row, with_heat: bool = True) -> Image.Image:
+    """Mirror crops: planar | room | none (| |room - planar| | |none - planar|)."""
+    box = crop_box(row.mask)
+    img = row.images
+    tiles = [Image.fromarray(img[m]).crop(box) for m in ("planar", "room", "none")]
+    if with_heat:
+        tiles += [heat_map(img[m], img["planar"], row.mask).crop(box) for m in ("room", "none")]
+    gap = 4
+    w, h = tiles[0].size
+    out = Image.new("RGB", (len(tiles) * w + (len(tiles) - 1) * gap, h), "white")
+    for i, t in enumerate(tiles):
+        out.paste(t, (i * (w + gap), 0))
+    return out
+
+
+def write_docs(rows: list[Row], docs: Path, command: str, size, cube: int) -> None:
+    img_dir = docs / "img"
+    img_dir.mkdir(parents=True, exist_ok=True)
+    cell = {(r.scene, r.view): r for r in rows}
+    shots = []
+    for scene, view in (("empty", "front"), ("empty", "oblique"), ("empty", "close"),
+                        ("6_objects", "front"), ("ball_0.7m", "oblique")):  # fmt: skip
+        r = cell.get((scene, view))
+        if r is None or not r.images:
+            continue
+        name = f"accuracy_{scene}_{view}.png"
+        im = strip(r)
+        if im.width > 1280:
+            im = im.resize((1280, round(im.height * 1280 / im.width)), Image.Resampling.LANCZOS)
+        im.save(img_dir / name, optimize=True)
+        shots.append((scene, view, name, r))
+    label = {k: text for k, text, _ in SCENES}
+    text = [
+        "# Mirror accuracy: cubemaps against the exact planar reflection",
+        "",
+        "Measured by `bench/accuracy.py` (issue 3, item 7). A 6 x 2.8 x 6 m box room with",
+        "`builtin:grid` walls in six different colours and one flat 2.4 x 1.8 m mirror on the",
+        "-z wall is rendered with the mirror as `planar` (the exact mirrored camera: ground",
+        "truth), as `dynamic` with `parallax: room` and as `dynamic` with `parallax: none`,",
+        f"everything else equal ({size[0]}x{size[1]} frame, {cube} px cube faces). Each cell",
+        "is the PSNR (dB, peak 255, over RGB) of the mirror's pixels against planar: the",
+        "mirror's four corners projected with the camera's view-projection, the polygon",
+        "filled and eroded by 2 pixels so edge pixels do not count. Higher is better;",
+        "each cell reads `room / none`.",
+        "",
+        "Command:",
+        "",
+        "```",
+        command,
+        "```",
+        "",
+        table(rows, markdown=True),
+        "",
+        "Viewpoints (eye -> target, vertical fov):",
+        "",
+    ]
+    text += [f"- `{v}`: {e} -> {t}, {f:g} deg" for v, e, t, f in VIEWS]
+    text += [
+        "",
+        "## What it shows",
+        "",
+        "- In the empty box the room box *is* the scene, so the parallax-corrected cube",
+        "  is an exact reflection up to resampling: the remaining error is the cube's",
+        "  texels (bilinear filtering of 512 px faces, seen magnified when the camera is",
+        "  close) and the room's faint specular highlight, which the cube sees from the",
+        "  mirror's centre instead of from the mirrored eye. Without correction the",
+        "  reflection is the room as seen from infinitely far: walls and floor are in",
+        "  the wrong place and the PSNR drops by 10-20 dB.",
+        "- Objects inside the room are not on the box, so the correction puts them on",
+        "  the wall behind them: the nearer an object is to the mirror (the farther from",
+        "  the box), the larger its error and the more mirror pixels it covers. Far",
+        "  objects near the opposite wall cost little; a ball 0.7 m from the mirror",
+        "  costs the most. Uncorrected cubes are bad everywhere, and for very near",
+        "  objects both are wrong.",
+        "",
+        "## Mirror crops",
+        "",
+        "Each strip: planar (truth) | parallax room | parallax none | error of room |",
+        "error of none (mean absolute RGB error, black = 0, white >= 64).",
+        "",
+    ]
+    for scene, view, name, r in shots:
+        text += [
+            f"**{label.get(scene, scene)}, `{view}` view** "
+            f"(room {r.psnr_room:.1f} dB, none {r.psnr_none:.1f} dB)",
+            "",
+            f"![{scene} {view}](img/{name})",
+            "",
+        ]
+    (docs / "accuracy.md").write_text("\n".join(text))
+
+
+def _size(text: str) -> tuple[int, int]:
+    w, h = (int(v) for v in text.lower().split("x"))
+    return w, h
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--size", type=_size, default=(960, 540), help="WIDTHxHEIGHT (960x540)")
+    p.add_argument("--cube", type=int, default=512, help="cube face resolution (512)")
+    p.add_argument("--scenes", help="comma-separated scene keys (default: all)")
+    p.add_argument("--docs", type=Path, help="write DOCS/accuracy.md and DOCS/img/accuracy_*.png")
+    args = p.parse_args(argv)
+    scenes = SCENES
+    if args.scenes:
+        keep = args.scenes.split(",")
+        scenes = tuple(s for s in SCENES if s[0] in keep)
+    rows = measure(args.size, args.cube, scenes, keep_images=args.docs is not None)
+    print(table(rows))
+    if args.docs is not None:
+        command = "python bench/accuracy.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        write_docs(rows, args.docs, command.strip(), args.size, args.cube)
+        print(f"wrote {args.docs / 'accuracy.md'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
