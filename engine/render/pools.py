@@ -1,8 +1,9 @@
 """Stable layers for mirrors in the cube pools and the planar array.
 
 A mirror keeps its slot while it lives, so its cubemap (and a recursive
-mirror's history) survives other mirrors coming and going. Capacity grows in
-powers of two, so adding and removing mirrors does not reallocate every time.
+mirror's history) survives other mirrors coming and going. Freed slots are
+reused first; a pool holds exactly as many mirrors as its highest slot needs,
+so GPU memory is what the level's budget check computed.
 """
 
 from __future__ import annotations
@@ -13,10 +14,6 @@ from engine.render.frame import KIND_CODES
 
 POOL_OF_KIND = {KIND_CODES["dynamic"]: "dynamic", KIND_CODES["recursive"]: "recursive",
                 KIND_CODES["planar"]: "planar"}  # fmt: skip
-
-
-def _capacity(n: int) -> int:
-    return 1 << max(0, (n - 1).bit_length()) if n > 0 else 0
 
 
 class SlotPools:
@@ -40,8 +37,6 @@ class SlotPools:
             for e in sorted(members - table.keys()):
                 table[e] = next(free)
                 self.fresh.add(e)
-            need = _capacity(max(table.values(), default=-1) + 1)
-            if need > self.capacity[pool] or need * 4 <= self.capacity[pool]:
-                self.capacity[pool] = need
+            self.capacity[pool] = max(table.values(), default=-1) + 1
             out.update(table)
         return out

@@ -56,6 +56,7 @@ class RenderSystem(esper.Processor):
         self.settle_frames = settle_frames  # frames an "auto" mirror keeps capturing after a change
         self._dirty_until: dict[int, int] = {}
         self._captured_once: set[int] = set()
+        self._pool_shape: dict[str, tuple[int, int]] = {}
         self._last_mirror_state: dict[int, bytes] = {}
         self.report = FrameReport()
         self.camera_override: ViewCamera | None = None
@@ -105,6 +106,7 @@ class RenderSystem(esper.Processor):
             sel = mt.kind == KIND_CODES[kind]
             res[pool] = int(mt.resolution[sel].max()) if sel.any() else 16
         cap = self.pools.capacity
+        self._reallocated_pools(mt, res, cap)
         return FrameScene(
             objects=objects,
             mirrors=mt,
@@ -129,6 +131,17 @@ class RenderSystem(esper.Processor):
                 "planar": cap["planar"],
             },
         )
+
+    def _reallocated_pools(self, mt, res: dict[str, int], cap: dict[str, int]) -> None:
+        """A pool whose size changes is reallocated (its images are lost): its
+        mirrors must be captured again, whatever their update policy."""
+        shape = {p: (res[p], cap[p]) for p in ("dynamic", "recursive")}
+        for pool, kind in (("dynamic", "dynamic"), ("recursive", "recursive")):
+            if self._pool_shape.get(pool) != shape[pool]:
+                members = {int(e) for e in mt.entity[mt.kind == KIND_CODES[kind]]}
+                self.pools.fresh |= members
+                self._captured_once -= members
+        self._pool_shape = shape
 
     # -- which mirrors to capture -------------------------------------------
     def capture_mask(self, scene: FrameScene, needed: np.ndarray) -> np.ndarray:
