@@ -66,6 +66,18 @@ class Engine:
         self.level = loaded
         self.spawned = build_level(loaded, self.resources)
 
+    def reload(self, loaded: LoadedLevel) -> None:
+        """Load a new version of the level, keeping where the player stands and looks."""
+        self.world.activate()
+        keep = None
+        for _, (p, t) in esper.get_components(Player, Transform):
+            keep = (t.position.copy(), p.yaw, p.pitch)
+        self.resources.cache.clear()
+        self.load(loaded)
+        if keep is not None:
+            for _, (p, t) in esper.get_components(Player, Transform):
+                t.position[:], p.yaw, p.pitch = keep
+
     def step(self, dt: float = STEP) -> None:
         """One frame: input, movement, animation, render."""
         self.world.activate()

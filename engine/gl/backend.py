@@ -302,6 +302,13 @@ class GLBackend:
         data = self.frame.fbo.read(components=4)
         return np.frombuffer(data, np.uint8).reshape(h, w, 4)[::-1].copy()
 
+    def reload_shaders(self) -> tuple[bool, str | None]:
+        """Rebuild programs whose files changed; (changed, error of a broken edit)."""
+        if not self.programs.changed():
+            return False, None
+        changed = self.programs.reload_if_changed()
+        return changed, None if changed else self.programs.error
+
     def read_cube(self, pool: str, slot: int) -> np.ndarray:
         """A mirror's six faces as (6, H, W, 4) uint8, rows as GL stores them (tests, tools)."""
         p = self.pools[pool]

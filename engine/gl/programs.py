@@ -25,15 +25,12 @@ PROGRAMS = {
 
 
 def build(
-    ctx: moderngl.Context, vert: str, frag: str, folder: Path, defines: str = ""
+    ctx: moderngl.Context, vert: str, frag: str, folder: Path
 ) -> tuple[moderngl.Program, list[ShaderSource]]:
     stages = {
         "vertex_shader": load_source(vert, folder),
         "fragment_shader": load_source(frag, folder),
     }
-    if defines:
-        for s in stages.values():
-            s.text = s.text.replace("\n", "\n" + defines + "\n", 1)
     try:
         prog = ctx.program(**{k: v.text for k, v in stages.items()})
     except moderngl.Error as exc:
@@ -45,7 +42,6 @@ def build(
 class ProgramSet:
     ctx: moderngl.Context
     folder: Path = field(default_factory=shaders_dir)
-    defines: str = ""
     programs: dict[str, moderngl.Program] = field(default_factory=dict)
     sources: dict[str, list[ShaderSource]] = field(default_factory=dict)
     error: str | None = None
@@ -54,9 +50,7 @@ class ProgramSet:
     def load_all(self) -> None:
         """Build every program; raises ShaderError on the first broken one."""
         for name, (vert, frag) in PROGRAMS.items():
-            self.programs[name], self.sources[name] = build(
-                self.ctx, vert, frag, self.folder, self.defines
-            )
+            self.programs[name], self.sources[name] = build(self.ctx, vert, frag, self.folder)
         self.generation += 1
 
     def __getitem__(self, name: str) -> moderngl.Program:
@@ -81,9 +75,7 @@ class ProgramSet:
         fresh_src: dict[str, list[ShaderSource]] = {}
         try:
             for name, (vert, frag) in PROGRAMS.items():
-                fresh[name], fresh_src[name] = build(
-                    self.ctx, vert, frag, self.folder, self.defines
-                )
+                fresh[name], fresh_src[name] = build(self.ctx, vert, frag, self.folder)
         except ShaderError as exc:
             for p in fresh.values():
                 p.release()

@@ -24,48 +24,53 @@ _LOCATIONS = [
 
 @dataclass
 class ShaderSource:
-    """Expanded GLSL text plus the file behind each source-string number."""
+    """Expanded GLSL text, and for each of its lines the file and line it came from.
+
+    (Drivers number lines in the text they were given; Mesa ignores ``#line``'s
+    source-string number, so the map is kept here instead.)
+    """
 
     text: str
     files: list[Path] = field(default_factory=list)
     mtimes: dict[Path, float] = field(default_factory=dict)
+    origin: list[tuple[Path, int]] = field(default_factory=list)
+
+    def locate(self, line: int) -> tuple[Path, int]:
+        if 1 <= line <= len(self.origin):
+            return self.origin[line - 1]
+        return (self.files[0] if self.files else Path("?"), line)
 
 
 def load_source(name: str, folder: Path | None = None) -> ShaderSource:
     """Read ``folder/name`` and expand ``#include "file"`` (once per file)."""
     folder = folder or shaders_dir()
     src = ShaderSource("")
-    src.text = _expand(folder / name, folder, src, set())
+    lines: list[str] = []
+    _expand(folder / name, folder, src, set(), lines)
+    src.text = "\n".join(lines) + "\n"
     return src
 
 
-def _expand(path: Path, folder: Path, src: ShaderSource, seen: set[Path]) -> str:
+def _expand(path: Path, folder: Path, src: ShaderSource, seen: set[Path], out: list[str]) -> None:
     try:
         text = path.read_text(encoding="utf-8")
         src.mtimes[path] = path.stat().st_mtime
     except (OSError, UnicodeDecodeError) as exc:
         raise ShaderError(f"{_rel(path)}: cannot read shader: {exc}") from None
-    number = len(src.files)
     src.files.append(path)
-    out: list[str] = []
-    lines = text.splitlines()
-    for i, line in enumerate(lines, start=1):
+    for i, line in enumerate(text.splitlines(), start=1):
         m = _INCLUDE.match(line)
         if not m:
             out.append(line)
-            if line.lstrip().startswith("#version"):
-                out.append(f"#line {i + 1} {number}")
+            src.origin.append((path, i))
             continue
         inc = (folder / m.group(1)).resolve()
         if inc in seen:
-            out.append(f"#line {i + 1} {number}")
             continue
         seen.add(inc)
         if not inc.is_file():
             raise ShaderError(f"{_rel(path)}:{i}: included file not found: {m.group(1)}")
-        out.append(_expand(inc, folder, src, seen))
-        out.append(f"#line {i + 1} {number}")
-    return "\n".join(out) + "\n"
+        _expand(inc, folder, src, seen, out)
 
 
 def _rel(path: Path) -> str:
@@ -87,9 +92,8 @@ def explain(log: str, stages: dict[str, ShaderSource]) -> str:
         for pattern in _LOCATIONS:
             m = pattern.search(raw)
             if m and source is not None:
-                n = int(m.group("src"))
-                where = source.files[n] if n < len(source.files) else source.files[0]
-                return f"{_rel(where)}:{m.group('line')}: {m.group('msg').strip()}"
+                where, line = source.locate(int(m.group("line")))
+                return f"{_rel(where)}:{line}: {m.group('msg').strip()}"
     detail = next(
         (s.strip() for s in log.splitlines() if "error" in s.lower() and "failed" not in s.lower()),
         log.strip().splitlines()[0] if log.strip() else "unknown error",

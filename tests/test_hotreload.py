@@ -1,0 +1,117 @@
+"""Editing shaders and the level while the game runs: reload, or keep the last good one."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+
+import numpy as np
+import pytest
+
+from engine.app import Engine
+from engine.errors import ShaderError
+from engine.gl.backend import GLBackend
+from engine.gl.programs import ProgramSet
+from engine.hotreload import HotReload
+from engine.level.loader import load_level
+from engine.paths import shaders_dir
+from tests.helpers import write_level
+
+LEVEL = {"ambient": 1.0, "player": {"model": None},
+         "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 0, 0]}]}  # fmt: skip
+
+
+def bump_mtime(path):
+    st = path.stat()
+    os.utime(path, ns=(st.st_atime_ns, st.st_mtime_ns + 10_000_000))
+
+
+@pytest.fixture
+def shader_copy(tmp_path):
+    folder = tmp_path / "shaders"
+    shutil.copytree(shaders_dir(), folder)
+    return folder
+
+
+def centre(engine) -> np.ndarray:
+    engine.step()
+    img = engine.backend.read_frame()
+    return img[img.shape[0] // 2, img.shape[1] // 2, :3]
+
+
+def test_level_edit_reloads_and_a_broken_edit_keeps_the_last_good(tmp_path, gl_backend):
+    path = write_level(tmp_path, LEVEL)
+    e = Engine(gl_backend, size=(64, 36))
+    e.load(load_level(path))
+    e.set_view((0, 1.7, 3), (0, 1.7, 0))
+    hot = HotReload(e)
+    assert tuple(centre(e)) == (255, 0, 0)
+
+    data = json.loads(path.read_text())
+    data["entities"][0]["color"] = [0, 1, 0]
+    path.write_text(json.dumps(data))
+    bump_mtime(path)
+    assert hot.poll(force=True) == "level.json reloaded"
+    assert tuple(centre(e)) == (0, 255, 0)
+
+    data["entities"][0]["colour"] = [0, 0, 1]  # a typo
+    path.write_text(json.dumps(data))
+    bump_mtime(path)
+    message = hot.poll(force=True)
+    assert "the last good one keeps running" in message
+    assert "entities[0].colour: unknown key (did you mean 'color'?)" in message
+    assert hot.error == message
+    assert tuple(centre(e)) == (0, 255, 0)  # still running the good version
+    e.close()
+
+
+def test_player_keeps_its_place_across_a_reload(tmp_path, gl_backend):
+    path = write_level(tmp_path, LEVEL)
+    e = Engine(gl_backend, size=(32, 18))
+    e.load(load_level(path))
+    e.player_transform().position[:] = (1.0, 0.0, 2.0)
+    e.reload(load_level(path))
+    np.testing.assert_allclose(e.player_transform().position, (1, 0, 2))
+    e.close()
+
+
+def test_shader_error_names_file_and_line(gl_context, shader_copy):
+    frag = shader_copy / "scene.frag"
+    lines = frag.read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if "f_color = vec4(c, 1.0);" in line)
+    lines[at] = "    f_color = vec3(c);"
+    frag.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ShaderError) as info:
+        ProgramSet(gl_context, folder=shader_copy).load_all()
+    message = str(info.value)
+    assert f"scene.frag:{at + 1}:" in message and "vec3" in message
+    gl_context.error  # noqa: B018 - compile failures leave no GL error behind
+
+
+def test_error_in_an_included_file_names_that_file(gl_context, shader_copy):
+    inc = shader_copy / "parallax.glsl"
+    text = inc.read_text()
+    inc.write_text(text.replace("vec3 dir = hit - capture;", "vec3 dir = hit - capture_point;"))
+    line = next(i for i, s in enumerate(inc.read_text().splitlines(), 1) if "capture_point" in s)
+    with pytest.raises(ShaderError, match=rf"parallax.glsl:{line}:"):
+        ProgramSet(gl_context, folder=shader_copy).load_all()
+
+
+def test_broken_shader_edit_keeps_the_last_good_programs(gl_context, shader_copy):
+    backend = GLBackend(gl_context)
+    backend.programs = ProgramSet(gl_context, folder=shader_copy)
+    backend.programs.load_all()
+    good = dict(backend.programs.programs)
+    frag = shader_copy / "mirror.frag"
+    frag.write_text(frag.read_text().replace("void main() {", "void main() { oops;", 1))
+    bump_mtime(frag)
+    changed, error = backend.reload_shaders()
+    assert not changed and "mirror.frag:" in error and "oops" in error
+    assert backend.programs.programs == good  # still the old ones
+    assert backend.reload_shaders() == (False, None)  # not retried until the file changes again
+    frag.write_text(frag.read_text().replace("void main() { oops;", "void main() {", 1))
+    bump_mtime(frag)
+    assert backend.reload_shaders() == (True, None)
+    backend.release()
+    assert gl_context.error == "GL_NO_ERROR"
