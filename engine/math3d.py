@@ -7,6 +7,8 @@ from pyrr (which stores row-vector matrices; we transpose once here).
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pyrr
 
@@ -124,10 +126,17 @@ def cube_face_views(eye: np.ndarray) -> np.ndarray:
     return np.stack([look_at(eye, eye + d, u) for d, u in zip(CUBE_DIRS, CUBE_UPS)])
 
 
+@cache
+def _cube_base() -> np.ndarray:
+    base = cube_face_views(np.zeros(3, dtype=F32))
+    base.setflags(write=False)
+    return base
+
+
 def cube_face_views_batch(eyes: np.ndarray) -> np.ndarray:
     """Cube views for many capture points at once: (M,3) -> (M,6,4,4)."""
     eyes = np.asarray(eyes, dtype=F32).reshape(-1, 3)
-    base = cube_face_views(np.zeros(3, dtype=F32))  # rotation part is shared
+    base = _cube_base()  # rotation part is shared
     out = np.repeat(base[None], len(eyes), axis=0)
     out[:, :, :3, 3] = -np.einsum("fij,mj->mfi", base[:, :3, :3], eyes)
     return out
@@ -146,8 +155,15 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
 
 def spheres_visible(planes: np.ndarray, spheres: np.ndarray) -> np.ndarray:
     """(V,N) mask: sphere n (centre xyz, radius w) touches frustum v."""
-    d = np.einsum("vpk,nk->vnp", planes[..., :3], spheres[:, :3]) + planes[:, None, :, 3]
-    return np.all(d >= -spheres[None, :, 3:4], axis=-1)
+    # Element-wise on (V*6, N): einsum took ~4 ms at 40 views x 1000 spheres, and a
+    # matmul wakes BLAS threads that fight the rasteriser's on a small CPU.
+    p = np.asarray(planes).reshape(-1, 4)[:, :, None]
+    c = np.asarray(spheres).T
+    d = p[:, 0] * c[0]
+    d += p[:, 1] * c[1]
+    d += p[:, 2] * c[2]
+    d += p[:, 3]
+    return (d >= -c[3]).reshape(len(planes), 6, len(spheres)).all(axis=1)
 
 
 def reflect_matrix(point: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -125,9 +125,13 @@ class GLBackend:
             self.textures.release()
         data = np.ascontiguousarray(np.stack(layers)).tobytes()
         self.textures = self.ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 4, data)
-        self.textures.build_mipmaps()
-        self.textures.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        self.textures.anisotropy = 8.0
+        if scene.textures:
+            self.textures.build_mipmaps()
+            self.textures.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            self.textures.anisotropy = 8.0
+        else:  # a placeholder nothing samples; but a CPU rasteriser (llvmpipe) runs the
+            # masked-off fetch for every fragment, so keep it as cheap as possible
+            self.textures.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.texture_refs = list(scene.textures)
 
     # -- frame ------------------------------------------------------------------
@@ -320,14 +324,18 @@ class GLBackend:
 
     # -- window ---------------------------------------------------------------
     def present(self, screen_size: tuple[int, int]) -> bool:
-        """Copy the frame target to the window's default framebuffer.
+        """Draw the frame target onto the window's default framebuffer.
 
         The render size follows the window's framebuffer size; a frame of another
         size (the one rendered just before a resize) is skipped, never stretched.
+        A draw rather than a blit: a blit would also copy depth, which must match
+        the window's depth format exactly.
         """
         if self.frame is None or tuple(screen_size) != self.frame.size:
             return False
-        self.ctx.copy_framebuffer(self.ctx.screen, self.frame.fbo)
+        self.ctx.screen.use()
+        self._draw_image(self.frame.color, screen_size, top_first=False, blend=False)
+        self.frame.fbo.use()
         return True
 
     def draw_overlay(self, rgba: np.ndarray) -> None:
@@ -347,18 +355,27 @@ class GLBackend:
                 tex = self.ctx.texture((w, h), 4)
             tex.write(np.ascontiguousarray(rgba, np.uint8).tobytes())
             self._overlay = (tex, rgba)
+        self.frame.fbo.use()
+        self._draw_image(self._overlay[0], (w, h), top_first=True, blend=True)
+
+    def _draw_image(
+        self, tex: moderngl.Texture, size: tuple[int, int], top_first: bool, blend: bool
+    ) -> None:
+        """One full-screen triangle of ``tex`` into the bound framebuffer."""
         gen = self.programs.generation
         if self._overlay_vao is None or self._overlay_vao[0] != gen:
             if self._overlay_vao is not None:
                 self._overlay_vao[1].release()
             self._overlay_vao = (gen, self.ctx.vertex_array(self.programs["overlay"], []))
         ctx = self.ctx
-        self.frame.fbo.use()
-        ctx.viewport = (0, 0, w, h)
-        self._overlay[0].use(UNITS["overlay"])
+        ctx.viewport = (0, 0, *size)
+        ctx.scissor = None
+        _set(self.programs["overlay"], "u_top_first", top_first)
+        tex.use(UNITS["overlay"])
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        ctx.enable(moderngl.BLEND)
-        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        if blend:
+            ctx.enable(moderngl.BLEND)
+            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         self._overlay_vao[1].render(moderngl.TRIANGLES, vertices=3)
         ctx.disable(moderngl.BLEND)
 

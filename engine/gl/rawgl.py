@@ -186,3 +186,24 @@ def get_texture_image(tex: int, fmt: int, typ: int, nbytes: int) -> bytes:
     buf = (ctypes.c_ubyte * nbytes)()
     _fn("glGetTextureImage", _U, _I, _U, _U, _I, _P)(tex, 0, fmt, typ, nbytes, buf)
     return bytes(buf)
+
+
+def live_objects() -> dict[str, int]:
+    """How many textures, buffers, framebuffers and vertex arrays exist now.
+
+    Counted by asking ``glIs*`` of every name given out so far (Mesa never
+    reuses names). For the soak test; never on the frame path.
+    """
+    out = {}
+    for kind, gen, delete, is_ in (
+        ("textures", "glGenTextures", "glDeleteTextures", "glIsTexture"),
+        ("buffers", "glGenBuffers", "glDeleteBuffers", "glIsBuffer"),
+        ("framebuffers", "glGenFramebuffers", "glDeleteFramebuffers", "glIsFramebuffer"),
+        ("vertex_arrays", "glGenVertexArrays", "glDeleteVertexArrays", "glIsVertexArray"),
+    ):
+        name = ctypes.c_uint(0)
+        _fn(gen, _I, ctypes.POINTER(ctypes.c_uint))(1, ctypes.byref(name))
+        _fn(delete, _I, ctypes.POINTER(ctypes.c_uint))(1, ctypes.byref(name))
+        check = _fn(is_, _U, restype=ctypes.c_ubyte)
+        out[kind] = sum(check(n) for n in range(1, name.value))
+    return out

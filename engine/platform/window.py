@@ -152,6 +152,7 @@ class GameWindow:
         visible: bool = True,
     ) -> None:
         pyglet = _import_pyglet()
+        self.pyglet = pyglet
         self.keys = pyglet.window.key
         title = f"Funhouse - {level.level.name}"
         self.window = _open_window(pyglet, size, title, visible)
@@ -234,6 +235,13 @@ class GameWindow:
         shown = self.backend.present(engine.size)
         self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
         return shown
+
+    def read_screen(self) -> np.ndarray:
+        """What the window shows (its back buffer) as (H, W, 3) uint8, top row first."""
+        self.window.switch_to()
+        buf = self.pyglet.image.get_buffer_manager().get_color_buffer().get_image_data()
+        data = np.frombuffer(buf.get_data("RGB", buf.width * 3), np.uint8)
+        return data.reshape(buf.height, buf.width, 3)[::-1].copy()
 
     def run(self) -> None:
         """The event loop: events, one frame, flip; until Esc twice, Q or the close button."""
@@ -384,8 +392,10 @@ class GameWindow:
                 self.engine.world.activate()
                 try:
                     text = self.hooks.on_key(name, ctrl, shift)
-                except FunhouseError as exc:
-                    text = str(exc).splitlines()[0]
+                except FunhouseError as exc:  # e.g. a save that fails validation
+                    text, *rest = str(exc).splitlines() or [type(exc).__name__]
+                    for line in rest:
+                        print(line, flush=True)
                 if text:
                     self.say(text)
         return True  # handled: pyglet's default closes the window on Esc
