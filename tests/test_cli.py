@@ -1,0 +1,98 @@
+"""The command line as a user meets it: exit codes, one-line errors, real PNGs."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.paths import levels_dir
+from game.cli import main
+from tests.helpers import write_level
+
+SHOWCASE = str(levels_dir() / "showcase.json")
+
+
+def test_render_writes_a_png_of_the_players_view(tmp_path, capsys):
+    out = tmp_path / "shot.png"
+    assert main(["render", SHOWCASE, "-o", str(out), "--size", "160x90", "--frames", "2"]) == 0
+    img = np.asarray(Image.open(out))
+    assert img.shape == (90, 160, 3)
+    assert len(np.unique(img.reshape(-1, 3), axis=0)) > 50  # a lit room, not a flat colour
+
+
+def test_render_from_an_eye_with_negative_coordinates(tmp_path):
+    out = tmp_path / "eye.png"
+    args = ["render", SHOWCASE, "-o", str(out), "--size", "64x36", "--eye", "-2,1.7,3", "--target", "-5,1,-2"]
+    assert main(args) == 0 and out.exists()
+
+
+def test_bad_level_gives_one_line_per_problem_and_exit_1(tmp_path, capsys):
+    path = write_level(tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": "big"}], "ambiant": 1})
+    code = main(["render", str(path), "-o", str(tmp_path / "x.png")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 1
+    assert f"{path}: ambiant: unknown key (did you mean 'ambient'?)" in err
+    assert any(line.startswith(f"{path}: mirrors[0].size: ") for line in err)
+    assert not (tmp_path / "x.png").exists()
+
+
+def test_validate_exit_codes(tmp_path, capsys):
+    good = [str(p) for p in sorted(levels_dir().rglob("*.json")) if not p.name.endswith(".schema.json")]
+    assert main(["validate", *good]) == 0
+    bad = write_level(tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": [0, 2]}]})
+    assert main(["validate", good[0], str(bad)]) == 1
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines == [f"{bad}: mirrors[0].size[0]: must be > 0, got 0"]
+
+
+def test_missing_file_is_one_line(tmp_path, capsys):
+    assert main(["render", str(tmp_path / "nope.json"), "-o", str(tmp_path / "x.png")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nope.json" in err[0] and "cannot read" in err[0]
+
+
+def test_schema_is_json_schema_for_the_level(capsys):
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert schema["title"].startswith("Funhouse level")
+    assert {"format", "room", "mirrors", "entities"} <= set(schema["properties"])
+
+
+def test_no_opengl_is_one_line(tmp_path, capsys, monkeypatch):
+    import moderngl
+
+    def refuse(*a, **k):
+        raise Exception("eglInitialize failed (0x3001)")
+
+    monkeypatch.setattr(moderngl, "create_standalone_context", refuse)
+    assert main(["render", SHOWCASE, "-o", str(tmp_path / "x.png")]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "OpenGL 4.3" in err[0] and "eglInitialize failed" in err[0]
+
+
+def test_too_old_opengl_says_what_was_found():
+    from engine.errors import GLUnavailableError
+    from engine.gl.context import check
+
+    class Old:
+        version_code = 330
+        info = {"GL_VERSION": "3.3 (Core Profile) Mesa 20.0", "GL_RENDERER": "softpipe"}
+
+    with pytest.raises(GLUnavailableError, match=r"OpenGL 3.3 .*softpipe.* needs OpenGL 4.3"):
+        check(Old())
+
+
+def test_installed_command_runs_without_traceback(tmp_path):
+    bad = write_level(tmp_path, {"room": {"min": [0, 0, 0], "max": [-1, 2, 2]}})
+    proc = subprocess.run(
+        [sys.executable, "-m", "game.cli", "validate", str(bad)], capture_output=True, text=True
+    )
+    assert proc.returncode == 1
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert proc.stdout.strip() == f"{bad}: room.max: must be greater than min on every axis"
