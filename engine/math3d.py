@@ -154,16 +154,15 @@ def frustum_planes(view_proj: np.ndarray) -> np.ndarray:
 
 
 def spheres_visible(planes: np.ndarray, spheres: np.ndarray) -> np.ndarray:
-    """(V,N) mask: sphere n (centre xyz, radius w) touches frustum v."""
-    # Element-wise on (V*6, N): einsum took ~4 ms at 40 views x 1000 spheres, and a
-    # matmul wakes BLAS threads that fight the rasteriser's on a small CPU.
-    p = np.asarray(planes).reshape(-1, 4)[:, :, None]
-    c = np.asarray(spheres).T
-    d = p[:, 0] * c[0]
-    d += p[:, 1] * c[1]
-    d += p[:, 2] * c[2]
-    d += p[:, 3]
-    return (d >= -c[3]).reshape(len(planes), 6, len(spheres)).all(axis=1)
+    """(V,N) mask: sphere n (centre xyz, radius w) touches frustum v.
+
+    Three fused multiply-adds over (V,6,N) in float32 (faster here than einsum,
+    and than a BLAS product on a busy 2-core machine).
+    """
+    p = planes.astype(np.float32, copy=False)[..., None]  # (V,6,4,1)
+    s = spheres.astype(np.float32, copy=False)
+    d = p[:, :, 0] * s[:, 0] + p[:, :, 1] * s[:, 1] + p[:, :, 2] * s[:, 2] + p[:, :, 3]
+    return (d >= -s[:, 3]).all(axis=1)
 
 
 def reflect_matrix(point: np.ndarray, normal: np.ndarray) -> np.ndarray:

@@ -67,6 +67,11 @@ class GrowingBuffer:
             self.buffer = self.ctx.buffer(reserve=size, dynamic=True)
             self.version += 1
             replaced = True
+        elif data:
+            # Fresh storage before rewriting: draws still queued may read the old
+            # contents (llvmpipe shades fragments later and does not wait for them
+            # on glBufferSubData into a storage buffer, so passes raced).
+            self.buffer.orphan()
         if data:
             self.buffer.write(data)
         return replaced

@@ -15,8 +15,8 @@ from engine.resources import Resources
 @dataclass
 class DrawRecord:
     mesh: str
-    entities: list[int]
-    views: list[int]
+    entities: np.ndarray  # entity ids, one per instance
+    views: np.ndarray  # the view of each instance
 
 
 @dataclass
@@ -68,8 +68,8 @@ class NullBackend:
                 rec.draws.append(
                     DrawRecord(
                         scene.meshes[mesh_id],
-                        scene.objects.entity[part[:, 0]].tolist(),
-                        part[:, 1].tolist(),
+                        scene.objects.entity[part[:, 0]],
+                        part[:, 1],
                     )
                 )
             rec.mirrors = [(scene.mirrors.names[m], v) for m, v, _ in data.draws.mirrors]

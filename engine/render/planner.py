@@ -100,7 +100,7 @@ class Planner:
         m = scene.mirrors
         back = "rec1" if front == "rec0" else "rec0"
         kind = m.kind
-        capture = capture & (m.slot >= 0) & np.isin(kind, (DYN, REC))
+        capture = capture & (m.slot >= 0) & ((kind == DYN) | (kind == REC))
         graph = RenderGraph()
         graph.add_history(
             r for i in np.flatnonzero(kind == REC) for r in self._res(m, i, "front", naive)
@@ -158,7 +158,7 @@ class Planner:
                         "cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1
                     ),
                     views=sub,
-                    draws=draw_list(scene.objects, m, sub, src, behind),
+                    draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6),
                     draw_sky=scene.sky is not None,
                     per_object_draws=naive,
                 )
@@ -221,7 +221,7 @@ class Planner:
         """Planes of each view's own mirror: a flat mirror never samples behind it."""
         n = m.normal[owners]
         planes = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
-        planes[m.bump[owners, 0] > 0] = (0, 0, 0, 1)  # a bump may look slightly behind
+        planes[m.bump[owners, 0] > 0] = 0  # no plane: a bump may look slightly behind
         return planes
 
     @staticmethod

@@ -98,6 +98,15 @@ class ObjectTables:
             if body or esper.has_component(e, Spin) or esper.has_component(e, Moving):
                 moving.append((row, t))
         n = len(ent)
+        # Rows sorted by mesh: draw lists then come out grouped by mesh for free.
+        order = np.argsort(np.array(mesh_ids, np.int64), kind="stable")
+        inv = np.empty(n, np.int64)
+        inv[order] = np.arange(n)
+        ent, mesh_ids, colors, mats, hidden, pos, rot, scl, local = (
+            [seq[i] for i in order]
+            for seq in (ent, mesh_ids, colors, mats, hidden, pos, rot, scl, local)
+        )
+        moving = [(int(inv[r]), t) for r, t in moving]
         model = trs(
             np.array(pos).reshape(n, 3), np.array(rot).reshape(n, 3, 3), np.array(scl).reshape(n, 3)
         )

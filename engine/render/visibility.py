@@ -75,7 +75,7 @@ def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
     if not needed.any():
         return needed
     sees = mirror_sees(mirrors)
-    reflects_others = np.isin(mirrors.kind, CUBE_KINDS + (KIND_CODES["planar"],))
+    reflects_others = mirrors.kind != KIND_CODES["static"]
     frontier = needed & reflects_others
     while frontier.any():
         new = sees[frontier].any(axis=0) & ~needed
@@ -84,38 +84,87 @@ def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
     return needed
 
 
+_FACE_AXES = ((0, 1, 2), (0, 1, 2), (1, 0, 2), (1, 0, 2), (2, 0, 1), (2, 0, 1))
+_FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
+
+
+def cube_faces_visible(
+    owners: np.ndarray,
+    eyes: np.ndarray,
+    faces: np.ndarray,
+    spheres: np.ndarray,
+    normals: np.ndarray | None = None,
+) -> np.ndarray:
+    """(V,N) mask for 90-degree cube-face views: the sphere overlaps the face's
+    pyramid, i.e. ``major - |other| >= -r*sqrt(2)`` for both other axes.
+
+    Equivalent to the four side planes of a cube face (near and far are left
+    out: conservative, so the image is the same), computed once per capture
+    point for all six faces, then picked per view. With ``normals`` (V,3; zero
+    for none) objects wholly behind the capturing mirror's plane are dropped.
+    """
+    uniq, first, inv = np.unique(owners, return_index=True, return_inverse=True)
+    d = spheres[None, :, :3] - eyes[first][:, None, :].astype(np.float32)  # (U,N,3)
+    absd = np.abs(d)
+    reach = -np.float32(np.sqrt(2.0)) * spheres[:, 3]
+    per_face = np.empty((len(uniq), 6, len(spheres)), bool)
+    for f, ((a, b, c), sign) in enumerate(
+        zip(_FACE_AXES, _FACE_SIGN)
+    ):  # 6 fixed faces, not per object
+        major = d[..., a] * sign
+        per_face[:, f] = (major - absd[..., b] >= reach) & (major - absd[..., c] >= reach)
+    if normals is not None:
+        n = normals[first].astype(np.float32)[:, None, :]
+        ahead = (d * n).sum(axis=-1) > -spheres[:, 3]
+        ahead |= ~n.any(axis=-1)  # no plane for this owner (a bumped mirror)
+        per_face &= ahead[:, None, :]
+    return per_face[inv, faces]
+
+
 def draw_list(
     objects: ObjectTable,
     mirrors: MirrorTable,
     views: Views,
     sources: np.ndarray,
     behind_plane: np.ndarray | None = None,
+    cube_faces: np.ndarray | None = None,
 ) -> DrawList:
-    """Frustum-culled (object, view) instances grouped by mesh, and mirror instances.
+    """Culled (object, view) instances grouped by mesh, and mirror instances.
 
     ``sources`` (M,) says what each mirror samples in this pass. ``behind_plane``
     (V,4) optionally drops objects wholly behind a plane (a capture never
-    samples behind its flat mirror).
+    samples behind its flat mirror). ``cube_faces`` (V,) marks cube-face views
+    (faster culling). Object rows are sorted by mesh (see tables.py), so
+    object-major order groups instances by mesh with no sort here.
     """
-    planes = frustum_planes(views.view_proj)
-    vis = (
-        spheres_visible(planes, objects.sphere) if len(objects) else np.zeros((len(views), 0), bool)
-    )
+    n = len(objects)
+    if n == 0:
+        vis = np.zeros((len(views), 0), bool)
+    elif cube_faces is not None:
+        normals = None if behind_plane is None else behind_plane[:, :3]
+        vis = cube_faces_visible(
+            views.exclude_mirror, views.eye, cube_faces, objects.sphere, normals
+        )
+        behind_plane = None  # done per capture point above
+    else:
+        vis = spheres_visible(frustum_planes(views.view_proj), objects.sphere)
     hide = views.hide_for[:, None]
-    vis &= ~((hide >= 0) & (objects.hidden_for[None, :] == hide))
-    if behind_plane is not None and len(objects):
-        dist = behind_plane[:, :3] @ objects.sphere[:, :3].T + behind_plane[:, 3:4]
-        vis &= dist > -objects.sphere[None, :, 3]
-    v_idx, n_idx = np.nonzero(vis)
-    order = np.argsort(objects.mesh[n_idx], kind="stable")
-    v_idx, n_idx = v_idx[order], n_idx[order]
-    mesh_ids, counts = np.unique(objects.mesh[n_idx], return_counts=True)
+    if (hide >= 0).any():
+        vis &= ~((hide >= 0) & (objects.hidden_for[None, :] == hide))
+    if behind_plane is not None and n:
+        s = objects.sphere
+        bp = behind_plane[:, :, None]
+        dist = bp[:, 0] * s[:, 0] + bp[:, 1] * s[:, 1] + bp[:, 2] * s[:, 2] + bp[:, 3]
+        vis &= dist > -s[:, 3]
+    n_idx, v_idx = np.nonzero(vis.T)
     instances = np.stack([n_idx, v_idx], axis=1).astype(np.int32)
-    commands = np.stack([mesh_ids, counts], axis=1).astype(np.int32)
+    counts = np.bincount(objects.mesh[n_idx], minlength=1)
+    mesh_ids = np.flatnonzero(counts)
+    commands = np.stack([mesh_ids, counts[mesh_ids]], axis=1).astype(np.int32)
 
     if len(mirrors):
-        spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]])
-        mvis = spheres_visible(planes, spheres)
+        spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]]).astype(np.float32)
+        mvis = spheres_visible(frustum_planes(views.view_proj), spheres)
         mvis &= np.arange(len(mirrors))[None, :] != views.exclude_mirror[:, None]
         mv, mm = np.nonzero(mvis)
         mirror_instances = np.stack([mm, mv, sources[mm]], axis=1).astype(np.int32)

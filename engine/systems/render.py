@@ -147,7 +147,7 @@ class RenderSystem(esper.Processor):
     def capture_mask(self, scene: FrameScene, needed: np.ndarray) -> np.ndarray:
         """Apply each mirror's ``update`` policy to the mirrors someone sees."""
         m = scene.mirrors
-        is_cube = np.isin(m.kind, CUBE_KINDS)
+        is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])  # (np.isin is slow)
         cap = np.zeros(len(m), bool)
         if not len(m):
             return cap
