@@ -15,7 +15,7 @@ BINDINGS: dict[str, tuple[str, ...]] = {
     "back": ("s", "down"),
     "left": ("a", "left"),
     "right": ("d", "right"),
-    "run": ("lshift", "rshift"),
+    "run": ("lshift", "rshift", "gamepad_run"),
 }
 
 
