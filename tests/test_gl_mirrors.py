@@ -27,15 +27,29 @@ def probe_level(method_faces_all: bool):
     return {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY}, "entities": entities, "mirrors": [mirror]}
 
 
-@pytest.mark.parametrize("method", ["naive", "default"])
-def test_cube_faces_show_the_marker_on_their_axis_right_way_up(tmp_path, gl_backend, method):
-    e = engine_for(tmp_path, probe_level(True), gl_backend)
+def texel_directions(size: int) -> np.ndarray:
+    """(6, size, size, 3) world direction of each cube texel (GL spec, table 8.19)."""
+    c = (np.arange(size) + 0.5) / size * 2 - 1
+    tc, sc = np.meshgrid(c, c, indexing="ij")  # row -> t, column -> s
+    one = np.ones_like(sc)
+    faces = [(one, -tc, -sc), (-one, -tc, sc), (sc, one, tc), (sc, -one, -tc), (sc, -tc, one), (-sc, -tc, -one)]
+    d = np.stack([np.stack(f, axis=-1) for f in faces])
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def captured_cube(tmp_path, backend, method):
+    e = engine_for(tmp_path, probe_level(True), backend)
     e.render.planner.method = method
     e.set_view((0, 1.6, 1.0), (0, 1.6, 0))  # looking at the probe so it is captured
     e.step()
-    faces = gl_backend.read_cube("dynamic", 0).astype(float) / 255  # rows as GL samples them
-    rendered = range(6) if method == "naive" else range(5)  # default skips -Z: behind the mirror
-    for f in rendered:
+    faces = backend.read_cube("dynamic", 0).astype(float) / 255  # rows as GL samples them
+    e.close()
+    return faces
+
+
+def test_cube_faces_show_the_marker_on_their_axis_right_way_up(tmp_path, gl_backend):
+    faces = captured_cube(tmp_path, gl_backend, "naive")  # every face, nothing culled
+    for f in range(6):
         centre = faces[f, 28:36, 28:36, :3].mean(axis=(0, 1))
         np.testing.assert_allclose(centre, MARKER_COLOURS[f], atol=0.02, err_msg=f"face {f}")
     # GL's cube convention: row 0 of a side face is +Y; on +Z, columns grow with +X.
@@ -44,7 +58,18 @@ def test_cube_faces_show_the_marker_on_their_axis_right_way_up(tmp_path, gl_back
     assert len(rows) and rows.mean() < 24, "the marker above +X must be in the upper rows of +X"
     _, cols = np.nonzero(white[4])
     assert len(cols) and cols.mean() > 40, "the marker at +X beside +Z must be on the +X side"
-    e.close()
+    d = texel_directions(64)
+    marker_dir = np.array([3.0, 1.0, 0.0]) / np.linalg.norm([3.0, 1.0, 0.0])
+    assert (d[0][white[0]] @ marker_dir).mean() > 0.99  # and where its direction says
+
+
+def test_default_capture_matches_the_naive_one_wherever_the_mirror_can_look(tmp_path, gl_backend):
+    naive = captured_cube(tmp_path, gl_backend, "naive")
+    fast = captured_cube(tmp_path, gl_backend, "default")
+    front = texel_directions(64) @ np.array([0.0, 0.0, 1.0]) > 0.05  # the mirror faces +Z
+    diff = np.abs(naive - fast)[..., :3].max(axis=-1)
+    assert front.sum() > 5 * 64 * 64 // 2
+    assert diff[front].mean() < 0.01 and np.percentile(diff[front], 99.9) < 0.2
 
 
 @pytest.mark.parametrize("reflection", ["dynamic", "planar", "recursive"])

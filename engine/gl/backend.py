@@ -52,6 +52,7 @@ class GLBackend:
         self.stats = FrameStats()
         self.profile = profile
         self._queries: list[tuple[str, moderngl.Query]] = []
+        self._objects_table: object = None
         self._spare_queries: list[moderngl.Query] = []  # moderngl 5 queries cannot be released
         self.last_pass_ms: dict[str, float] = {}  # GPU ms per pass of the previous frame
         gl.enable(gl.GL_TEXTURE_CUBE_MAP_SEAMLESS)
@@ -149,7 +150,9 @@ class GLBackend:
         for name in ("dynamic", "rec0", "rec1"):
             self._ensure_pool(name, True, (res[name], res[name]), cap[name])
         self._ensure_pool("planar", False, scene.size, cap["planar"])
-        self.ssbo["objects"].write(objects_bytes(scene.objects))
+        if scene.objects_changed or self._objects_table is not scene.objects:
+            self.ssbo["objects"].write(objects_bytes(scene.objects))  # else: still on the GPU
+            self._objects_table = scene.objects
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
         lt = scene.lights
         n = min(len(lt.vectors), 16)

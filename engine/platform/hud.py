@@ -22,7 +22,7 @@ OUTLINE = (255, 220, 40, 255)
 
 def font_size(height: int) -> int:
     """Readable at 180 px high and not huge at 1440."""
-    return int(np.clip(height // 36, 11, 20))
+    return int(np.clip(height // 32, 11, 22))
 
 
 @dataclass

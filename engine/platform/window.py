@@ -239,6 +239,7 @@ class GameWindow:
     def read_screen(self) -> np.ndarray:
         """What the window shows (its back buffer) as (H, W, 3) uint8, top row first."""
         self.window.switch_to()
+        self.ctx.screen.use()  # pyglet reads GL_BACK, which only the default framebuffer has
         buf = self.pyglet.image.get_buffer_manager().get_color_buffer().get_image_data()
         data = np.frombuffer(buf.get_data("RGB", buf.width * 3), np.uint8)
         return data.reshape(buf.height, buf.width, 3)[::-1].copy()
@@ -314,8 +315,8 @@ class GameWindow:
             px = project_outline(poly, view_proj, self.engine.size)
             if px is not None:
                 outlines.append(px)
-        if not self.hud_visible:
-            return self.hud.image([], [], outlines)
+        if not self.hud_visible:  # errors stay visible: they say why an edit did nothing
+            return self.hud.image([], self.hud_errors(), outlines)
         return self.hud.image(self.hud_lines(), self.hud_errors(), outlines)
 
     # -- screenshots and live reload ---------------------------------------------

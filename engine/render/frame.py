@@ -99,6 +99,7 @@ class FrameScene:
     # "planar" 2-D array. Resolution and capacity (layers) per pool.
     pool_resolution: dict[str, int] = field(default_factory=dict)
     pool_capacity: dict[str, int] = field(default_factory=dict)
+    objects_changed: bool = True  # False: same table as last frame, no row moved
 
 
 @dataclass(eq=False)

@@ -38,6 +38,7 @@ from engine.render.graph import RenderGraph, RenderPass
 from engine.render.visibility import draw_list, needed_faces
 
 CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
+CLIP_MARGIN = 0.05  # metres behind a mirror's plane still rendered in its capture
 DYN, REC, PLANAR = KIND_CODES["dynamic"], KIND_CODES["recursive"], KIND_CODES["planar"]
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -138,7 +139,7 @@ class Planner:
                 [SOURCE_SKY if k == DYN else SOURCE_DYNAMIC, POOL_SOURCE[front]],
                 SOURCE_SKY,
             )
-            views = self._capture_views(scene, rows, faces)
+            views = self._capture_views(scene, rows, faces, clip_behind=not naive)
             res = int(scene.pool_resolution.get(pool, 256))
             chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
             for chunk in chunks:
@@ -225,14 +226,32 @@ class Planner:
         return planes
 
     @staticmethod
-    def _capture_views(scene: FrameScene, rows: np.ndarray, faces: np.ndarray) -> Views:
+    def _capture_views(
+        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, clip_behind: bool
+    ) -> Views:
+        """Cube-face cameras of the mirrors ``rows``, for their needed faces.
+
+        With ``clip_behind``, geometry behind a flat mirror's plane is clipped:
+        the mirror can never sample it, so its fragments are not worth shading
+        (a small margin keeps filtering at the horizon unchanged).
+        """
         m = scene.mirrors
         cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
         r_idx, f_idx = np.nonzero(faces[rows])
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         owners = rows[r_idx]
+        clip = None
+        if clip_behind:
+            n = m.normal[owners]
+            clip = np.hstack([n, CLIP_MARGIN - np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
+            clip[m.bump[owners, 0] > 0] = (0, 0, 0, 1)  # a bumped mirror looks a little behind
         return make_views(
-            cube[r_idx, f_idx], proj, m.center[owners], 6 * m.slot[owners] + f_idx, owners
+            cube[r_idx, f_idx],
+            proj,
+            m.center[owners],
+            6 * m.slot[owners] + f_idx,
+            owners,
+            clip=clip,
         )
 
     @staticmethod

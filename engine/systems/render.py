@@ -118,6 +118,7 @@ class RenderSystem(esper.Processor):
             clear_color=env.clear_color,
             time=env.time,
             size=self.size,
+            objects_changed=bool(changed.any()),
             pool_resolution={
                 "dynamic": res["dynamic"],
                 "rec0": res["recursive"],
