@@ -4,14 +4,16 @@ A box room with grid-textured, differently coloured walls and one flat mirror
 on the -z wall is rendered from several viewpoints with the mirror as
 ``planar`` (the exact mirrored camera: ground truth), ``dynamic`` with
 ``parallax: room`` and ``dynamic`` with ``parallax: none``; everything else
-is the same. The PSNR of the mirror's pixels (the projected quad, eroded so
-edge pixels do not count) against planar is printed as a table. Then objects
+is the same. The PSNR of the mirror's pixels (the projected quad less what
+objects hide of it, eroded so edge pixels do not count) against planar is
+printed as a table. Then objects
 are added, nearer to the mirror and more of them: the room box no longer
 describes what the cube sees, and the error grows.
 
     python bench/accuracy.py                      # table on stdout
     python bench/accuracy.py --docs docs          # also docs/accuracy.md + docs/img/
     python bench/accuracy.py --size 640x360 --cube 256
+    python bench/accuracy.py --sweep 128,256,512,1024,2048   # empty box per cube size
 
 Importable: :func:`measure` returns the rows, :func:`accuracy_level` the level.
 """
@@ -25,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from PIL import Image
+from PIL import Image, ImageFilter
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:  # run as a script from anywhere
@@ -87,8 +89,12 @@ SCENES: tuple[tuple[str, str, list], ...] = (
 
 
 def accuracy_level(method: str, objects: list | None = None, cube: int = 512) -> LoadedLevel:
-    """The accuracy room with its mirror as ``method`` (planar, room or none)."""
-    mirror = dict(MIRROR, **dict(METHODS)[method])
+    """The accuracy room with its mirror as ``method`` (planar, room or none).
+
+    ``black``: a mirror that reflects nothing (static, reflectance 0), for masks.
+    """
+    black = {"reflection": "static", "reflectance": 0.0}
+    mirror = dict(MIRROR, **(black if method == "black" else dict(METHODS)[method]))
     if mirror["reflection"] != "planar":
         mirror["resolution"] = cube
     data = {
@@ -103,6 +109,11 @@ def accuracy_level(method: str, objects: list | None = None, cube: int = 512) ->
     }
     level = parse_level(json.dumps(data), "accuracy.json")
     return LoadedLevel(level, ROOT / "bench" / "accuracy.json", ROOT / "bench")
+
+
+def erode(mask: np.ndarray, pixels: int) -> np.ndarray:
+    img = Image.fromarray(mask.astype(np.uint8) * 255)
+    return np.asarray(img.filter(ImageFilter.MinFilter(2 * pixels + 1))) > 127
 
 
 def psnr(a: np.ndarray, b: np.ndarray, mask: np.ndarray) -> float:
@@ -138,12 +149,17 @@ def measure(
     rows = []
     for key, _, objects in scenes:
         levels = {m: accuracy_level(m, objects, cube) for m, _ in METHODS}
+        # The mirror drawn black: which of its pixels no object hides.
+        levels["black"] = accuracy_level("black", objects, cube)
         mirror = levels["planar"].level.mirrors[0]
         for vname, eye, target, fov in views:
-            mask = mirror_mask(mirror, view_proj(eye, target, fov, size), size, erode=2)
+            quad = mirror_mask(mirror, view_proj(eye, target, fov, size), size, erode=0)
+            black = render_frames(backend, levels["black"], eye, target, fov, size, 1)[-1]
+            mask = erode(quad & (black.max(axis=2) == 0), 2)
             img = {
                 m: render_frames(backend, lv, eye, target, fov, size, 1)[-1]
                 for m, lv in levels.items()
+                if m != "black"
             }
             rows.append(
                 Row(
@@ -217,10 +233,29 @@ def strip(row: Row, with_heat: bool = True) -> Image.Image:
     return out
 
 
-def write_docs(rows: list[Row], docs: Path, command: str, size, cube: int) -> None:
+def sweep_table(sweep: dict[int, list[Row]], markdown: bool = False) -> str:
+    """Empty-box PSNR of ``parallax: room`` per cube resolution and view."""
+    views = [r.view for r in next(iter(sweep.values()))]
+    head = ["cube", *views, "mean"]
+    lines = [
+        [str(c)]
+        + [f"{r.psnr_room:.1f}" for r in rs]
+        + [f"{np.mean([r.psnr_room for r in rs]):.1f}"]
+        for c, rs in sweep.items()
+    ]
+    if markdown:
+        out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+        return "\n".join(out + ["| " + " | ".join(line) + " |" for line in lines])
+    return "\n".join("  ".join(f"{x:>8}" for x in line) for line in [head, *lines])
+
+
+def write_docs(
+    rows: list[Row], docs: Path, command: str, size, cube: int, sweep: dict | None = None
+) -> None:
     img_dir = docs / "img"
     img_dir.mkdir(parents=True, exist_ok=True)
     cell = {(r.scene, r.view): r for r in rows}
+    label = {k: text for k, text, _ in SCENES}
     shots = []
     for scene, view in (("empty", "front"), ("empty", "oblique"), ("empty", "close"),
                         ("6_objects", "front"), ("ball_0.7m", "oblique")):  # fmt: skip
@@ -232,8 +267,12 @@ def write_docs(rows: list[Row], docs: Path, command: str, size, cube: int) -> No
         if im.width > 1280:
             im = im.resize((1280, round(im.height * 1280 / im.width)), Image.Resampling.LANCZOS)
         im.save(img_dir / name, optimize=True)
-        shots.append((scene, view, name, r))
-    label = {k: text for k, text, _ in SCENES}
+        shots.append((label.get(scene, scene), view, name, r))
+    big = (sweep or {}).get(2048)
+    if big and big[0].images:  # the aliasing of an over-resolved cube
+        name = "accuracy_cube_2048_front.png"
+        strip(big[0]).save(img_dir / name, optimize=True)
+        shots.append(("empty box, 2048 px cube", big[0].view, name, big[0]))
     text = [
         "# Mirror accuracy: cubemaps against the exact planar reflection",
         "",
@@ -243,9 +282,10 @@ def write_docs(rows: list[Row], docs: Path, command: str, size, cube: int) -> No
         "truth), as `dynamic` with `parallax: room` and as `dynamic` with `parallax: none`,",
         f"everything else equal ({size[0]}x{size[1]} frame, {cube} px cube faces). Each cell",
         "is the PSNR (dB, peak 255, over RGB) of the mirror's pixels against planar: the",
-        "mirror's four corners projected with the camera's view-projection, the polygon",
-        "filled and eroded by 2 pixels so edge pixels do not count. Higher is better;",
-        "each cell reads `room / none`.",
+        "mirror's four corners projected with the camera's view-projection and the",
+        "polygon filled, less the pixels objects hide (found by rendering the mirror",
+        "black), eroded by 2 pixels so edge pixels do not count. Higher is better; each",
+        "cell reads `room / none`.",
         "",
         "Command:",
         "",
@@ -277,21 +317,40 @@ def write_docs(rows: list[Row], docs: Path, command: str, size, cube: int) -> No
         "  costs the most. Uncorrected cubes are bad everywhere, and for very near",
         "  objects both are wrong.",
         "",
+        *_sweep_section(sweep),
         "## Mirror crops",
         "",
         "Each strip: planar (truth) | parallax room | parallax none | error of room |",
         "error of none (mean absolute RGB error, black = 0, white >= 64).",
         "",
     ]
-    for scene, view, name, r in shots:
+    for title, view, name, r in shots:
         text += [
-            f"**{label.get(scene, scene)}, `{view}` view** "
-            f"(room {r.psnr_room:.1f} dB, none {r.psnr_none:.1f} dB)",
+            f"**{title}, `{view}` view** (room {r.psnr_room:.1f} dB, none {r.psnr_none:.1f} dB)",
             "",
-            f"![{scene} {view}](img/{name})",
+            f"![{title}, {view}](img/{name})",
             "",
         ]
     (docs / "accuracy.md").write_text("\n".join(text))
+
+
+def _sweep_section(sweep: dict | None) -> list[str]:
+    if not sweep:
+        return []
+    return [
+        "## Cube resolution (empty box, `parallax: room`)",
+        "",
+        sweep_table(sweep, markdown=True),
+        "",
+        "PSNR rises up to about 512 px faces and then *falls*: the cube pools have no",
+        "mipmaps and are sampled bilinearly, so a cube much finer than the screen",
+        "footprint of its texels is minified without filtering. Its walls are also",
+        "captured from nearer, with sharper texture mip levels, than the planar view",
+        "sees them; the fine grid lines then alias (see the 2048 px strip below).",
+        "A cube whose texels roughly match the screen's pixels (here 512) is the",
+        "best; mipmapping the cubes after capture would remove the fall-off.",
+        "",
+    ]
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -305,6 +364,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cube", type=int, default=512, help="cube face resolution (512)")
     p.add_argument("--scenes", help="comma-separated scene keys (default: all)")
     p.add_argument("--docs", type=Path, help="write DOCS/accuracy.md and DOCS/img/accuracy_*.png")
+    p.add_argument("--sweep", help="also measure the empty box at these cube sizes (128,256,...)")
     args = p.parse_args(argv)
     scenes = SCENES
     if args.scenes:
@@ -312,9 +372,17 @@ def main(argv: list[str] | None = None) -> int:
         scenes = tuple(s for s in SCENES if s[0] in keep)
     rows = measure(args.size, args.cube, scenes, keep_images=args.docs is not None)
     print(table(rows))
+    sweep = {}
+    if args.sweep:
+        with gl_backend() as backend:
+            for c in (int(v) for v in args.sweep.split(",")):
+                keep = args.docs is not None and c == 2048
+                sweep[c] = measure(args.size, c, SCENES[:1], keep_images=keep, backend=backend)
+        print()
+        print(sweep_table(sweep))
     if args.docs is not None:
         command = "python bench/accuracy.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        write_docs(rows, args.docs, command.strip(), args.size, args.cube)
+        write_docs(rows, args.docs, command.strip(), args.size, args.cube, sweep)
         print(f"wrote {args.docs / 'accuracy.md'}")
     return 0
 

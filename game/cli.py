@@ -55,7 +55,13 @@ def _join_negative_values(argv: list[str]) -> list[str]:
     while i < len(argv):
         arg = argv[i]
         nxt = argv[i + 1] if i + 1 < len(argv) else ""
-        if arg.startswith("--") and "=" not in arg and len(nxt) > 1 and nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+        if (
+            arg.startswith("--")
+            and "=" not in arg
+            and len(nxt) > 1
+            and nxt[0] == "-"
+            and (nxt[1].isdigit() or nxt[1] == ".")
+        ):
             out.append(f"{arg}={nxt}")
             i += 2
             continue

@@ -195,7 +195,9 @@ def render_figure(backend, fig: Figure, size=DEFAULT_SIZE, frames=DEFAULT_FRAMES
 def side_by_side(left: Image.Image, right: Image.Image, labels: Sequence[str] = ()) -> Image.Image:
     """Two images next to each other with a small gap and optional labels on top."""
     gap = max(4, left.width // 120)
-    out = Image.new("RGB", (left.width + gap + right.width, max(left.height, right.height)), "white")
+    out = Image.new(
+        "RGB", (left.width + gap + right.width, max(left.height, right.height)), "white"
+    )
     out.paste(left, (0, 0))
     out.paste(right, (left.width + gap, 0))
     draw = ImageDraw.Draw(out)

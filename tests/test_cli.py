@@ -27,12 +27,25 @@ def test_render_writes_a_png_of_the_players_view(tmp_path, capsys):
 
 def test_render_from_an_eye_with_negative_coordinates(tmp_path):
     out = tmp_path / "eye.png"
-    args = ["render", SHOWCASE, "-o", str(out), "--size", "64x36", "--eye", "-2,1.7,3", "--target", "-5,1,-2"]
+    args = [
+        "render",
+        SHOWCASE,
+        "-o",
+        str(out),
+        "--size",
+        "64x36",
+        "--eye",
+        "-2,1.7,3",
+        "--target",
+        "-5,1,-2",
+    ]
     assert main(args) == 0 and out.exists()
 
 
 def test_bad_level_gives_one_line_per_problem_and_exit_1(tmp_path, capsys):
-    path = write_level(tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": "big"}], "ambiant": 1})
+    path = write_level(
+        tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": "big"}], "ambiant": 1}
+    )
     code = main(["render", str(path), "-o", str(tmp_path / "x.png")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 1
@@ -42,7 +55,9 @@ def test_bad_level_gives_one_line_per_problem_and_exit_1(tmp_path, capsys):
 
 
 def test_validate_exit_codes(tmp_path, capsys):
-    good = [str(p) for p in sorted(levels_dir().rglob("*.json")) if not p.name.endswith(".schema.json")]
+    good = [
+        str(p) for p in sorted(levels_dir().rglob("*.json")) if not p.name.endswith(".schema.json")
+    ]
     assert main(["validate", *good]) == 0
     bad = write_level(tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": [0, 2]}]})
     assert main(["validate", good[0], str(bad)]) == 1

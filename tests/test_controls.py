@@ -150,7 +150,9 @@ def test_b_toggles_the_bump(showcase):
 
 
 def test_b_without_bumpy_mirrors_says_so(tmp_path):
-    engine = engine_for(tmp_path, {"mirrors": [{"position": [0, 1, -3], "size": [1, 1]}]}, NullBackend())
+    engine = engine_for(
+        tmp_path, {"mirrors": [{"position": [0, 1, -3], "size": [1, 1]}]}, NullBackend()
+    )
     try:
         assert controls.toggle_bump(engine) == "bump: no mirror has one"
     finally:

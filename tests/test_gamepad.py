@@ -55,7 +55,9 @@ def test_left_stick_forward_walks_forward(rig):
     state, pad, gamepad, player = rig
     pad.left_analog.y = 1.0
     frames(gamepad, 60)
-    np.testing.assert_allclose(esper.component_for_entity(player, Transform).position, [0, 0, -3], atol=1e-3)
+    np.testing.assert_allclose(
+        esper.component_for_entity(player, Transform).position, [0, 0, -3], atol=1e-3
+    )
 
 
 def test_stick_drift_does_not_move(rig):

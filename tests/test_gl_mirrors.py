@@ -16,15 +16,31 @@ MARKER_COLOURS = [[1, 0, 0], [0, 1, 1], [0, 1, 0], [1, 0, 1], [0, 0, 1], [1, 1, 
 
 
 def box(position, color, scale=1.0):
-    return {"mesh": "builtin:box", "position": list(map(float, position)), "color": color, "scale": scale}
+    return {
+        "mesh": "builtin:box",
+        "position": list(map(float, position)),
+        "color": color,
+        "scale": scale,
+    }
 
 
 def probe_level(method_faces_all: bool):
     entities = [box(C + 3 * a, col) for a, col in zip(AXES, MARKER_COLOURS)]
     entities.append(box(C + 3 * AXES[0] + [0, 1.0, 0], [1, 1, 1], 0.4))  # above the +X marker
     entities.append(box(C + 3 * AXES[4] + [1.0, 0, 0], [1, 1, 1], 0.4))  # toward +X beside +Z
-    mirror = {"name": "probe", "position": list(C), "size": [0.5, 0.5], "reflection": "dynamic", "resolution": 64}
-    return {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY}, "entities": entities, "mirrors": [mirror]}
+    mirror = {
+        "name": "probe",
+        "position": list(C),
+        "size": [0.5, 0.5],
+        "reflection": "dynamic",
+        "resolution": 64,
+    }
+    return {
+        **UNLIT,
+        "player": {"position": [0, 0, 30], **NO_BODY},
+        "entities": entities,
+        "mirrors": [mirror],
+    }
 
 
 def texel_directions(size: int) -> np.ndarray:
@@ -32,7 +48,14 @@ def texel_directions(size: int) -> np.ndarray:
     c = (np.arange(size) + 0.5) / size * 2 - 1
     tc, sc = np.meshgrid(c, c, indexing="ij")  # row -> t, column -> s
     one = np.ones_like(sc)
-    faces = [(one, -tc, -sc), (-one, -tc, sc), (sc, one, tc), (sc, -one, -tc), (sc, -tc, one), (-sc, -tc, -one)]
+    faces = [
+        (one, -tc, -sc),
+        (-one, -tc, sc),
+        (sc, one, tc),
+        (sc, -one, -tc),
+        (sc, -tc, one),
+        (-sc, -tc, -one),
+    ]
     d = np.stack([np.stack(f, axis=-1) for f in faces])
     return d / np.linalg.norm(d, axis=-1, keepdims=True)
 
@@ -78,7 +101,12 @@ def test_reflection_of_what_is_on_the_left_is_on_the_left(tmp_path, gl_backend, 
     entities = [box([-1.5, 1.6, 6], [1, 0, 0]), box([1.5, 1.6, 6], [0, 0, 1])]
     mirror = {"name": "m", "position": [0, 1.6, 0], "size": [4, 2], "reflection": reflection,
               "resolution": 128}  # fmt: skip
-    data = {**UNLIT, "player": {"position": [0, 0, 3], **NO_BODY}, "entities": entities, "mirrors": [mirror]}
+    data = {
+        **UNLIT,
+        "player": {"position": [0, 0, 3], **NO_BODY},
+        "entities": entities,
+        "mirrors": [mirror],
+    }
     e = engine_for(tmp_path, data, gl_backend, size=(160, 90))
     img = (e.step() or gl_backend.read_frame()).astype(float) / 255
     red = (img[..., 0] > 0.8) & (img[..., 1] < 0.2) & (img[..., 2] < 0.2)
@@ -89,7 +117,13 @@ def test_reflection_of_what_is_on_the_left_is_on_the_left(tmp_path, gl_backend, 
 
 
 def test_back_of_a_mirror_is_not_reflective(tmp_path, gl_backend):
-    mirror = {"name": "m", "position": [0, 1.6, 0], "size": [4, 3], "reflection": "dynamic", "resolution": 32}
+    mirror = {
+        "name": "m",
+        "position": [0, 1.6, 0],
+        "size": [4, 3],
+        "reflection": "dynamic",
+        "resolution": 32,
+    }
     data = {**UNLIT, "sky": {"cubemap": "builtin:default"}, "player": {"position": [0, 0, -3], "yaw": 180, **NO_BODY},
             "mirrors": [mirror]}  # fmt: skip
     e = engine_for(tmp_path, data, gl_backend)
@@ -100,12 +134,17 @@ def test_back_of_a_mirror_is_not_reflective(tmp_path, gl_backend):
 
 
 @pytest.mark.parametrize("reflection", ["planar", "dynamic"])
-def test_player_sees_themselves_in_a_mirror_but_not_in_their_own_view(tmp_path, gl_backend, reflection):
+def test_player_sees_themselves_in_a_mirror_but_not_in_their_own_view(
+    tmp_path, gl_backend, reflection
+):
     mirror = {"name": "m", "position": [0, 1.5, 0], "size": [2, 3], "reflection": reflection,
               "resolution": 128, "parallax": {"min": [-4, 0, 0], "max": [4, 4, 8]}}  # fmt: skip
     room = {"min": [-4, 0, -0.2], "max": [4, 4, 8]}
     images = {}
-    for label, player in (("body", {"position": [0, 0, 2]}), ("none", {"position": [0, 0, 2], **NO_BODY})):
+    for label, player in (
+        ("body", {"position": [0, 0, 2]}),
+        ("none", {"position": [0, 0, 2], **NO_BODY}),
+    ):
         e = engine_for(tmp_path, {"room": room, "player": player, "mirrors": [mirror]}, gl_backend)
         e.step()
         e.step()
@@ -117,7 +156,9 @@ def test_player_sees_themselves_in_a_mirror_but_not_in_their_own_view(tmp_path, 
     assert 50 < xs.mean() < 110  # inside the mirror, around its middle
     # Looking straight down at their own feet shows no body.
     for label, player in (("body", {"pitch": -89}), ("none", {"pitch": -89, **NO_BODY})):
-        e = engine_for(tmp_path, {"room": room, "player": {"position": [0, 0, 2], **player}}, gl_backend)
+        e = engine_for(
+            tmp_path, {"room": room, "player": {"position": [0, 0, 2], **player}}, gl_backend
+        )
         e.step()
         images[label] = gl_backend.read_frame().astype(float)
         e.close()

@@ -26,7 +26,10 @@ def frame(engine: Engine, steps: int = 1) -> np.ndarray:
 
 
 def test_primitive_in_front_has_its_colour_and_corners_show_background(tmp_path, gl_backend):
-    data = {**UNLIT, "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 0, 0]}]}
+    data = {
+        **UNLIT,
+        "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 0, 0]}],
+    }
     e = engine_for(tmp_path, data, gl_backend, size=(160, 90))
     e.set_view((0, 1.7, 3), (0, 1.7, 0))
     img = frame(e)

@@ -27,7 +27,12 @@ def make(tmp_path):
 
     def build(mirrors, entities=(), method="default", player=PLAYER):
         backend = NullBackend()
-        data = {"room": ROOM, "player": player, "mirrors": list(mirrors), "entities": list(entities)}
+        data = {
+            "room": ROOM,
+            "player": player,
+            "mirrors": list(mirrors),
+            "entities": list(entities),
+        }
         e = engine_for(tmp_path, data, backend)
         e.render.planner.method = method
         engines.append(e)
@@ -75,7 +80,9 @@ def test_naive_recursive_pair_one_pass_per_face_and_swap_after_all(make):
 
 
 def test_naive_draws_each_object_separately(make):
-    e, backend = make([WEST], entities=[{"mesh": "builtin:box", "position": [0, 0.5, -2]}], method="naive")
+    e, backend = make(
+        [WEST], entities=[{"mesh": "builtin:box", "position": [0, 0.5, -2]}], method="naive"
+    )
     e.step()
     assert backend.stats.scene_passes == 7
     assert backend.stats.draw_calls >= backend.stats.instances
@@ -141,7 +148,11 @@ def test_update_once_captures_only_the_first_frame(make):
 
 
 def test_update_auto_stops_when_still_and_resumes_when_something_moves(make):
-    spinning = {"mesh": "builtin:box", "position": [-3, 0.5, -2], "spin": {"axis": [0, 1, 0], "speed": 0}}
+    spinning = {
+        "mesh": "builtin:box",
+        "position": [-3, 0.5, -2],
+        "spin": {"axis": [0, 1, 0], "speed": 0},
+    }
     e, backend = make([dict(WEST, reflection="dynamic", update="auto")], entities=[spinning])
     history = []
     for _ in range(30):

@@ -96,9 +96,7 @@ def test_player_slides_along_a_wall(player):
 
 def test_colliding_entity_blocks_and_others_do_not(player):
     e, state = player
-    esper.create_entity(
-        Transform(np.float32([0, 0.5, -2])), Collider(np.float32([0.5, 0.5, 0.5]))
-    )
+    esper.create_entity(Transform(np.float32([0, 0.5, -2])), Collider(np.float32([0.5, 0.5, 0.5])))
     state.press("w")
     run(2.0, 1 / 60)
     assert position(e)[2] == pytest.approx(-2 + 0.5 + 0.3, abs=0.02)
@@ -106,9 +104,7 @@ def test_colliding_entity_blocks_and_others_do_not(player):
 
 def test_long_frame_does_not_tunnel_through_a_thin_box(player):
     e, state = player
-    esper.create_entity(
-        Transform(np.float32([0, 0.5, -1])), Collider(np.float32([1.0, 0.5, 0.05]))
-    )
+    esper.create_entity(Transform(np.float32([0, 0.5, -1])), Collider(np.float32([1.0, 0.5, 0.05])))
     state.press("w")
     esper.process(1.0)  # one 1-second frame: 3 m in one go
     assert position(e)[2] > -1.0

@@ -1,0 +1,394 @@
+"""The game window for real: pyglet under Xvfb, GL through GLX on Mesa.
+
+The X server is started here on a free display number (``-displayfd``); the
+tests skip only when the Xvfb binary is missing. Rendering is slow on a
+software rasteriser, so windows are tiny and frames few.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import json
+import os
+import shutil
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import esper
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.app import STEP
+from engine.errors import DisplayUnavailableError
+from engine.level.loader import load_level
+from engine.paths import levels_dir
+from engine.platform.window import NO_DISPLAY, FixedStep, run_window, screenshot_path
+from game.cli import main
+
+SHOWCASE = levels_dir() / "showcase.json"
+ONE_MIRROR = levels_dir() / "examples" / "one_mirror.json"
+SIZE = (192, 108)
+
+
+# -- without a display ---------------------------------------------------------------
+def test_fixed_step_carries_the_remainder():
+    clock = FixedStep()
+    assert [clock.advance(STEP / 2) for _ in range(4)] == [0, 1, 0, 1]
+    assert clock.advance(STEP * 3) == 3
+    assert clock.advance(10.0) == 15  # a stall counts as at most 0.25 s
+    assert clock.advance(-1.0) == 0
+
+
+def test_screenshot_names_never_overwrite(tmp_path):
+    now = time.strptime("2024-05-06 07:08:09", "%Y-%m-%d %H:%M:%S")
+    first = screenshot_path(tmp_path, now)
+    assert first.name == "funhouse-20240506-070809.png"
+    first.touch()
+    assert screenshot_path(tmp_path, now).name == "funhouse-20240506-070809-2.png"
+
+
+def test_no_display_is_one_line(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(DisplayUnavailableError) as err:
+        run_window(SHOWCASE, SIZE)
+    assert str(err.value) == NO_DISPLAY
+    assert main([]) == 1
+    assert capsys.readouterr().err == f"funhouse: {NO_DISPLAY}\n"
+
+
+def test_play_checks_the_level_before_opening_a_window(tmp_path, monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"format": 1, "mirrors": [{"position": [0, 1, 0], "size": [1, -1]}]}')
+    assert main(["play", str(bad)]) == 1
+    out = capsys.readouterr().out.splitlines()
+    assert out and all(line.startswith(f"{bad}: mirrors[0].size") for line in out)
+
+
+# -- a real window ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def display():
+    """A private Xvfb server; DISPLAY points at it while this module runs."""
+    if shutil.which("Xvfb") is None:
+        pytest.skip("Xvfb is not installed (apt-get install xvfb) - real-window tests need it")
+    read, write = os.pipe()
+    server = subprocess.Popen(
+        ["Xvfb", "-displayfd", str(write), "-screen", "0", "800x600x24", "-nolisten", "tcp"],
+        pass_fds=(write,),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    os.close(write)
+    number = b""
+    deadline = time.monotonic() + 20
+    while not number.endswith(b"\n") and time.monotonic() < deadline:
+        chunk = os.read(read, 16)
+        if not chunk:
+            break
+        number += chunk
+    os.close(read)
+    if not number.strip():
+        server.kill()
+        pytest.fail("Xvfb did not start")
+    saved = os.environ.get("DISPLAY")
+    os.environ["DISPLAY"] = f":{number.decode().strip()}"
+    try:
+        with _keep_egl_current():
+            yield os.environ["DISPLAY"]
+    finally:
+        if saved is None:
+            os.environ.pop("DISPLAY", None)
+        else:
+            os.environ["DISPLAY"] = saved
+        server.terminate()
+        server.wait(10)
+
+
+@contextlib.contextmanager
+def _keep_egl_current():
+    """Park the session's headless EGL context while windows run, then give it back.
+
+    libglvnd lets a thread have one current context across EGL and GLX, so the
+    other GL tests' EGL context must be released for a window's GLX context to
+    become current, and made current again afterwards.
+    """
+    try:
+        egl, glx = ctypes.CDLL("libEGL.so.1"), ctypes.CDLL("libGL.so.1")
+    except OSError:
+        yield
+        return
+    vp = ctypes.c_void_p
+    for lib, name in ((egl, "eglGetCurrentDisplay"), (egl, "eglGetCurrentContext"),
+                      (glx, "glXGetCurrentContext"), (glx, "glXGetCurrentDisplay")):  # fmt: skip
+        getattr(lib, name).restype = vp
+    egl.eglGetCurrentSurface.restype, egl.eglGetCurrentSurface.argtypes = vp, [ctypes.c_int]
+    egl.eglMakeCurrent.argtypes = [vp] * 4
+    glx.glXMakeCurrent.argtypes = [vp, ctypes.c_ulong, vp]
+    state = (
+        egl.eglGetCurrentDisplay(),
+        egl.eglGetCurrentSurface(0x3059),  # EGL_DRAW
+        egl.eglGetCurrentSurface(0x305A),  # EGL_READ
+        egl.eglGetCurrentContext(),
+    )
+    if state[3]:
+        egl.eglMakeCurrent(state[0], None, None, None)
+    try:
+        yield
+    finally:
+        if glx.glXGetCurrentContext():
+            glx.glXMakeCurrent(glx.glXGetCurrentDisplay(), 0, None)
+        if state[3]:
+            egl.eglMakeCurrent(*state)
+
+
+def open_window(level, hooks=None, size=SIZE):
+    from engine.platform.window import GameWindow
+
+    gw = GameWindow(load_level(level), size, hooks, capture_mouse=False)
+    gw.hud_visible = False
+    return gw
+
+
+def press(gw, symbol: int, modifiers: int = 0) -> None:
+    gw.window.dispatch_event("on_key_press", symbol, modifiers)
+    gw.window.dispatch_events()  # pyglet queues events sent while it is not dispatching
+
+
+def release(gw, symbol: int) -> None:
+    gw.window.dispatch_event("on_key_release", symbol, 0)
+    gw.window.dispatch_events()
+
+
+def show(gw, dt: float = STEP) -> np.ndarray:
+    """One window frame; what the window shows (read before the flip)."""
+    assert gw.frame(dt)
+    image = gw.read_screen()
+    gw.window.flip()
+    return image
+
+
+@pytest.fixture(scope="module")
+def showcase(display):
+    gw = open_window(SHOWCASE)
+    yield gw
+    gw.close()
+
+
+def headless(level: Path, frames: int, tmp: Path) -> np.ndarray:
+    out = tmp / "headless.png"
+    cmd = [sys.executable, "-m", "game.cli", "render", str(level), "-o", str(out)]
+    cmd += ["--size", f"{SIZE[0]}x{SIZE[1]}", "--frames", str(frames)]
+    subprocess.run(cmd, check=True, capture_output=True, timeout=60)
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
+def test_window_shows_the_level_as_render_does(showcase, tmp_path):
+    for _ in range(2):
+        show(showcase)
+    image = show(showcase)  # three fixed steps, three frames: as `render --frames 3`
+    assert image.shape == (SIZE[1], SIZE[0], 3)
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200  # not blank
+    reference = headless(SHOWCASE, 3, tmp_path)
+    diff = np.abs(image.astype(int) - reference.astype(int))
+    if diff.mean() >= 2 or (diff.max(axis=2) > 24).mean() >= 0.01:
+        from tests.conftest import save_failure
+
+        save_failure("window-vs-render", window=image, render=reference, diff=diff * 4)
+    assert diff.mean() < 2
+    assert (diff.max(axis=2) > 24).mean() < 0.01
+    assert showcase.ctx.error == "GL_NO_ERROR"
+
+
+def test_hud_draws_over_the_frame_but_not_into_screenshots(showcase, tmp_path, capsys):
+    showcase.hud_visible = True
+    showcase.screenshot_dir = tmp_path
+    press(showcase, showcase.keys.F12)
+    with_hud = show(showcase)
+    showcase.hud_visible = False
+    shot = np.asarray(Image.open(showcase.last_screenshot).convert("RGB"))
+    assert showcase.last_screenshot.parent == tmp_path
+    assert showcase.last_screenshot.name.startswith("funhouse-")
+    assert f"screenshot: {showcase.last_screenshot}" in capsys.readouterr().out
+    assert shot.shape == with_hud.shape
+    corner = (slice(2, 12), slice(2, 40))  # the HUD panel: darker, with text
+    assert with_hud[corner].mean() < shot[corner].mean() - 10
+    bottom = (slice(SIZE[1] - 20, SIZE[1]), slice(None))  # below the HUD: the same
+    assert np.abs(with_hud[bottom].astype(int) - shot[bottom].astype(int)).mean() < 1
+
+
+def test_f1_toggles_the_hud(showcase):
+    press(showcase, showcase.keys.F1)
+    assert showcase.hud_visible
+    lines = showcase.hud_lines()
+    assert "fps" in lines[0] and "mirrors 5" in lines[1] and "scene passes" in lines[1]
+    press(showcase, showcase.keys.F1)
+    assert not showcase.hud_visible
+
+
+def test_resize_follows_the_framebuffer_and_survives_zero(showcase):
+    showcase.window.set_size(256, 144)
+    showcase.window.dispatch_events()
+    show(showcase)  # the drawable may lag the window by one swap
+    image = show(showcase)
+    assert showcase.engine.size == (256, 144) == showcase.backend.frame.size
+    assert image.shape == (144, 256, 3)
+    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 200
+    assert image[:, SIZE[0] :].std() > 5 and image[SIZE[1] :, :].std() > 5  # all of it drawn
+
+    showcase.window.dispatch_event("on_resize", 0, 0)  # minimised
+    showcase.window.dispatch_events()
+    assert showcase.frame(STEP) is False
+    assert showcase.ctx.error == "GL_NO_ERROR"
+
+    showcase.window.set_size(*SIZE)
+    showcase.window.dispatch_events()
+    show(showcase)
+    assert show(showcase).shape == (SIZE[1], SIZE[0], 3)
+    assert showcase.engine.size == SIZE
+
+
+def test_w_walks_toward_minus_z_and_shift_runs(showcase):
+    key = showcase.keys
+    start = showcase.engine.player_transform().position.copy()
+    press(showcase, key.W)
+    showcase.frame(0.25)  # 15 fixed steps of 1/60 s
+    release(showcase, key.W)
+    showcase.frame(0.25)
+    walked = showcase.engine.player_transform().position - start
+    assert walked[2] == pytest.approx(-0.75, abs=1e-3)  # 3 m/s for 0.25 s, at yaw 0
+    assert abs(walked[0]) < 1e-4
+
+    start = showcase.engine.player_transform().position.copy()
+    press(showcase, key.LSHIFT)
+    press(showcase, key.DOWN)
+    showcase.frame(0.25)
+    release(showcase, key.DOWN)
+    release(showcase, key.LSHIFT)
+    assert (showcase.engine.player_transform().position - start)[2] == pytest.approx(1.5, abs=1e-3)
+
+
+def test_mouse_looks_only_while_the_pointer_is_captured(showcase):
+    from engine.components import Player
+
+    def yaw() -> float:
+        showcase.engine.world.activate()
+        return next(p.yaw for _, p in esper.get_component(Player))
+
+    before = yaw()
+    showcase.window.dispatch_event("on_mouse_motion", 10, 10, 100, 0)
+    showcase.window.dispatch_events()
+    showcase.frame(STEP)
+    assert yaw() == before  # not captured: the pointer is the user's
+    showcase.capture(True)
+    try:
+        showcase.window.dispatch_event("on_mouse_motion", 10, 10, 100, 0)
+        showcase.window.dispatch_events()
+        showcase.frame(STEP)
+        assert yaw() == pytest.approx((before - 15.0) % 360.0)  # right turns right
+    finally:
+        showcase.capture(False)
+        showcase.engine.input.mouse_dx = 0.0
+
+
+def test_losing_focus_lets_go_of_the_keys(showcase):
+    press(showcase, showcase.keys.A)
+    showcase.window.dispatch_event("on_deactivate")
+    showcase.window.dispatch_events()
+    start = showcase.engine.player_transform().position.copy()
+    showcase.frame(0.25)
+    np.testing.assert_allclose(showcase.engine.player_transform().position, start)
+
+
+def test_editor_in_the_window_saves_one_more_mirror(display, tmp_path):
+    from game.editor import GameKeys
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level, GameKeys)
+    try:
+        key = gw.keys
+        show(gw)
+        press(gw, key.N)
+        gw.hud_visible = True
+        image = show(gw)
+        assert "placed mirror 1" in gw.message
+        Image.fromarray(image).save(tmp_path / "editor-hud.png")
+        press(gw, key.S, key.MOD_CTRL)
+        assert gw.message.startswith(f"saved {level}")
+        assert not gw.engine.input.action("back")  # Ctrl+S does not walk back
+        saved = json.loads(level.read_text())
+        assert [m["name"] for m in saved["mirrors"]] == ["north", "mirror 1"]
+        assert (tmp_path / "one_mirror.json.bak").is_file()
+        gw.frame(1.0)  # the window's file watch sees our own save: no reload
+        assert gw.level_error == [] and "reloaded" not in gw.message
+
+        press(gw, key.ESCAPE)  # pointer not captured: Esc quits
+        assert not gw.running
+        gw.running = True
+        gw.capture(True)
+        press(gw, key.ESCAPE)
+        assert gw.running and not gw.captured  # first Esc only releases the pointer
+        gw.window.dispatch_event("on_key_press", key.Q, 0)
+        gw.run()  # dispatches the queued Q and returns
+        assert not gw.running
+        assert gw.ctx.error == "GL_NO_ERROR"
+    finally:
+        gw.close()
+    assert gw.gl_error == "GL_NO_ERROR" and gw.gl_error_at_close == "GL_NO_ERROR"
+
+
+def test_an_edited_level_is_reloaded_and_a_broken_one_reported(display, tmp_path):
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level)
+    try:
+        gw.frame(STEP)
+        data = json.loads(level.read_text())
+        data["mirrors"][0]["reflection"] = "planar"
+        level.write_text(json.dumps(data))
+        os.utime(level, (time.time() + 5, time.time() + 5))
+        gw.frame(1.0)
+        assert "level reloaded" in gw.message
+        assert gw.engine.level.level.mirrors[0].reflection == "planar"
+        level.write_text('{"format": 1, "ambient": 7}')
+        os.utime(level, (time.time() + 10, time.time() + 10))
+        gw.frame(1.0)
+        assert gw.level_error and "ambient" in gw.level_error[0]
+        assert gw.engine.level.level.mirrors[0].reflection == "planar"  # the old level runs on
+        assert gw.hud_errors()[0].startswith("level: ")
+    finally:
+        gw.close()
+    assert gw.gl_error_at_close == "GL_NO_ERROR"
+
+
+def test_a_broken_shader_edit_keeps_the_last_good_program(display, tmp_path):
+    from engine.paths import shaders_dir
+
+    folder = tmp_path / "shaders"
+    shutil.copytree(shaders_dir(), folder)
+    gw = open_window(ONE_MIRROR)
+    try:
+        programs = gw.backend.programs
+        programs.folder = folder
+        programs.load_all()  # now built from (and watching) the copies
+        gw.frame(STEP)
+        frag = folder / "overlay.frag"
+        frag.write_text(frag.read_text().replace("f_color = texture", "f_color = nope"))
+        os.utime(frag, (time.time() + 5, time.time() + 5))
+        assert gw.frame(1.0)  # still draws, with the old programs
+        assert gw.hud_errors()[0].startswith("shader: ") and "overlay.frag" in gw.hud_errors()[0]
+        assert gw.ctx.error == "GL_NO_ERROR"
+    finally:
+        gw.close()
+
+
+def test_showcase_window_closes_cleanly(showcase):
+    assert showcase.ctx.error == "GL_NO_ERROR"
+    showcase.close()
+    assert showcase.gl_error == "GL_NO_ERROR" and showcase.gl_error_at_close == "GL_NO_ERROR"
+    showcase.close()  # twice is fine
