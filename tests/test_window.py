@@ -9,8 +9,10 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import itertools
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -22,11 +24,13 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from engine.app import STEP
+from engine.app import STEP, Engine
 from engine.errors import DisplayUnavailableError
 from engine.level.loader import load_level
 from engine.paths import levels_dir
+from engine.platform.hud import PassTimes, pass_lines
 from engine.platform.window import NO_DISPLAY, FixedStep, run_window, screenshot_path
+from engine.render.null_backend import NullBackend
 from game.cli import main
 
 SHOWCASE = levels_dir() / "showcase.json"
@@ -49,6 +53,45 @@ def test_screenshot_names_never_overwrite(tmp_path):
     assert first.name == "funhouse-20240506-070809.png"
     first.touch()
     assert screenshot_path(tmp_path, now).name == "funhouse-20240506-070809-2.png"
+
+
+def test_pass_lines_list_the_frames_passes_in_order_and_fit():
+    engine = Engine(NullBackend(), size=SIZE)  # no GL: the pass list the planner makes
+    engine.load(load_level(SHOWCASE))
+    engine.step()
+    names = engine.render.report.pass_names
+    engine.close()
+    assert names == ["capture:dynamic", "capture:recursive", "planar", "main", "swap:recursive"]
+    ms = dict(zip(names, [4.12, 2.0, 0.5, 9.7, 0.0]))
+    assert pass_lines(names, ms) == [
+        "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms, capture:recursive 2.0 ms, "
+        "planar 0.5 ms, main 9.7 ms, swap:recursive 0.0 ms"
+    ]
+    narrow = pass_lines(names, ms, fits=lambda t: len(t) <= 44)
+    assert narrow == [
+        "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms",
+        "  capture:recursive 2.0 ms, planar 0.5 ms",
+        "  main 9.7 ms, swap:recursive 0.0 ms",
+    ]
+    assert pass_lines(names, ms, fits=lambda t: len(t) <= 46, max_lines=2) == [
+        "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms",
+        "  capture:recursive 2.0 ms, +3 more (10.2 ms)",
+    ]
+    assert pass_lines(names, None) == ["passes 5: GPU times from the next frame"]
+    assert pass_lines([], {}) == []
+    assert pass_lines(["main", "main"], {"main": 3.0}) == ["passes 2 (GPU 3.0 ms): main 3.0 ms"]
+
+
+def test_pass_times_show_the_first_frame_then_interval_means():
+    times = PassTimes(refresh_s=0.25)
+    times.add(["a", "main"], {"a": 1.0, "main": 5.0}, 0.1)
+    assert times.shown == (["a", "main"], {"a": 1.0, "main": 5.0})  # at once: nothing shown yet
+    times.add(["a", "main"], {"a": 3.0, "main": 7.0}, 0.1)
+    assert times.shown == (["a", "main"], {"a": 1.0, "main": 5.0})  # held until 0.25 s
+    times.add(["main"], {"main": 9.0}, 0.2)
+    assert times.shown == (["main"], {"main": 8.0})  # the last frame's passes, averaged
+    times.reset()
+    assert times.shown is None
 
 
 def test_no_display_is_one_line(monkeypatch, capsys):
@@ -304,6 +347,42 @@ def test_losing_focus_lets_go_of_the_keys(showcase):
     np.testing.assert_allclose(showcase.engine.player_transform().position, start)
 
 
+def test_hud_gives_the_gpu_time_of_every_pass(showcase):
+    """After the other tests of the showcase window that resize it or read its pixels."""
+    # a frame read back leaves the default framebuffer bound: the backend's resize
+    # (releasing the bound frame target) would otherwise leave a GL error for pyglet
+    show(showcase)
+    showcase.window.set_size(320, 180)  # wide enough for all five passes on three lines
+    for _ in range(10):  # the X server may take a few round trips to resize
+        showcase.window.dispatch_events()
+        show(showcase)
+        if showcase.engine.size == (320, 180):
+            break
+    assert showcase.engine.size == (320, 180)
+    press(showcase, showcase.keys.F1)
+    assert showcase.hud_visible
+    for _ in range(3):
+        show(showcase)
+    assert showcase.backend.profile  # timer queries only while the HUD is up
+    names = showcase.engine.render.report.pass_names
+    assert showcase.pass_times.shown[0] == names  # the times shown are this pass list's
+    text = showcase.hud.text
+    first = next(i for i, line in enumerate(text) if line.startswith("passes "))
+    rows = [text[first], *itertools.takewhile(lambda t: t.startswith("  "), text[first + 1 :])]
+    joined = ", ".join(line.strip() for line in rows)
+    head = re.match(rf"passes {len(names)} \(GPU (\d+\.\d) ms\): ", joined)
+    assert head, text
+    found = re.findall(r"([\w:]+) (\d+\.\d) ms", joined[head.end() :])
+    assert [n for n, _ in found] == names, text  # every pass, as executed, each with its ms
+    total = sum(float(v) for _, v in found)
+    assert abs(total - float(head.group(1))) <= 0.05 * (len(names) + 1)  # each rounded
+    assert showcase.backend.last_pass_ms["main"] > 0  # measured: the GPU drew the main view
+    assert all(showcase.hud.fits(line) for line in rows)
+    press(showcase, showcase.keys.F1)
+    show(showcase)
+    assert not showcase.backend.profile
+
+
 def test_editor_in_the_window_saves_one_more_mirror(display, tmp_path):
     from game.editor import GameKeys
 
@@ -317,6 +396,8 @@ def test_editor_in_the_window_saves_one_more_mirror(display, tmp_path):
         gw.hud_visible = True
         image = show(gw)
         assert "placed mirror 1" in gw.message
+        toggles = r"\[P\] parallax (on|off|-)  \[B\] bump (on|off|-)  \[R\] recursion (on|off|-)"
+        assert any(re.match(toggles, line) for line in gw.hud.text), gw.hud.text
         Image.fromarray(image).save(tmp_path / "editor-hud.png")
         press(gw, key.S, key.MOD_CTRL)
         assert gw.message.startswith(f"saved {level}")

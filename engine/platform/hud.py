@@ -8,7 +8,7 @@ one textured triangle per frame.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,6 +18,8 @@ TEXT = (240, 240, 240, 255)
 ERROR = (255, 120, 110, 255)
 PANEL = (0, 0, 0, 150)
 OUTLINE = (255, 220, 40, 255)
+PASS_LINES = 3  # at most this many HUD lines of pass times (the naive method has dozens)
+INDENT = "  "  # continuation lines of the pass times
 
 
 def font_size(height: int) -> int:
@@ -30,9 +32,11 @@ class Hud:
     """Builds (and caches) the overlay image for one screen size."""
 
     size: tuple[int, int] = (1280, 720)
+    text: tuple[str, ...] = ()  # the lines, then the errors, of the image last built
     _key: tuple = ()
     _image: np.ndarray | None = None
     _fonts: dict[int, ImageFont.ImageFont | ImageFont.FreeTypeFont] = field(default_factory=dict)
+    _ruler: ImageDraw.ImageDraw | None = None  # measures text for fits()
 
     def font(self) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
         px = font_size(self.size[1])
@@ -57,6 +61,7 @@ class Hud:
         if key == self._key:
             return self._image
         self._key = key
+        self.text = tuple(lines) + tuple(errors)
         if not lines and not errors and not shapes:
             self._image = None
             return None
@@ -70,17 +75,103 @@ class Hud:
         self._image = np.asarray(img)
         return self._image
 
+    def _pad(self) -> int:
+        return max(4, font_size(self.size[1]) // 3)
+
+    def fits(self, text: str) -> bool:
+        """Whether one line of ``text`` fits across the HUD at this size."""
+        if self._ruler is None:
+            self._ruler = ImageDraw.Draw(Image.new("L", (1, 1)))
+        return self._ruler.textlength(text, font=self.font()) <= self.size[0] - 2 * self._pad()
+
     def _text(self, draw: ImageDraw.ImageDraw, rows: list[tuple[str, tuple]]) -> None:
         if not rows:
             return
         font = self.font()
-        pad = max(4, font_size(self.size[1]) // 3)
+        pad = self._pad()
         step = font_size(self.size[1]) + pad // 2
         width = max(draw.textlength(t, font=font) for t, _ in rows)
         width = min(width, self.size[0] - 2 * pad)
         draw.rectangle((0, 0, width + 2 * pad, pad + step * len(rows) + pad // 2), fill=PANEL)
         for i, (t, colour) in enumerate(rows):
             draw.text((pad, pad + i * step), t, font=font, fill=colour)
+
+
+@dataclass
+class PassTimes:
+    """GPU milliseconds per render pass, averaged and shown at a readable pace.
+
+    ``add`` takes one measured frame: its pass names as executed and the GPU ms
+    of each (grouped by name, as the GL backend's ``last_pass_ms`` has them).
+    ``shown`` is (names, ms) of the last frame of the last finished interval,
+    each pass's time averaged over the frames of that interval that ran it; the
+    first frame after a ``reset`` is shown at once.
+    """
+
+    refresh_s: float = 0.25
+    shown: tuple[list[str], dict[str, float]] | None = None
+    _sums: dict[str, list[float]] = field(default_factory=dict)  # name -> [sum, frames]
+    _since: float = 0.0
+
+    def reset(self) -> None:
+        self.shown, self._sums, self._since = None, {}, 0.0
+
+    def add(self, names: Sequence[str], ms: Mapping[str, float], dt: float) -> None:
+        for name in dict.fromkeys(names):
+            if name in ms:
+                acc = self._sums.setdefault(name, [0.0, 0])
+                acc[0] += float(ms[name])
+                acc[1] += 1
+        self._since += max(dt, 0.0)
+        if self.shown is None or self._since >= self.refresh_s:
+            means = {n: s / k for n, (s, k) in self._sums.items() if k and n in names}
+            self.shown = (list(names), means)
+            self._sums, self._since = {}, 0.0
+
+
+def pass_lines(
+    names: Sequence[str],
+    ms: Mapping[str, float] | None,
+    fits: Callable[[str], bool] = lambda text: True,
+    max_lines: int = PASS_LINES,
+) -> list[str]:
+    """The HUD's lines for a frame's passes, in the order they ran, e.g.
+    ``passes 3 (GPU 13.9 ms): capture:dynamic 4.1 ms, main 9.8 ms, swap:recursive 0.0 ms``.
+
+    ``ms`` is GPU milliseconds per pass name (None: not measured yet). A line that
+    would not ``fit`` wraps onto indented lines; past ``max_lines`` the rest is
+    summed up as ``+N more (X ms)``. A pass name that runs several times in a
+    frame is listed once, with its total.
+    """
+    if not names:
+        return []
+    order = list(dict.fromkeys(names))
+    if ms is None:
+        return [f"passes {len(names)}: GPU times from the next frame"]
+    total = sum(ms.get(n, 0.0) for n in order)
+    head = f"passes {len(names)} (GPU {total:.1f} ms): "
+    items = [f"{n} {ms[n]:.1f} ms" if n in ms else f"{n} - ms" for n in order]
+
+    def text(row: list[str], first: bool) -> str:
+        return (head if first else INDENT) + ", ".join(row)
+
+    rows: list[list[str]] = [[]]
+    for item in items:
+        if rows[-1] and not fits(text([*rows[-1], item], len(rows) == 1)):
+            rows.append([])
+        rows[-1].append(item)
+    if len(rows) > max_lines:
+        rows = rows[:max_lines]
+        last = rows[-1]
+        while True:
+            shown = sum(len(r) for r in rows)
+            rest = sum(ms.get(n, 0.0) for n in order[shown:])
+            more = f"+{len(order) - shown} more ({rest:.1f} ms)"
+            if not last or fits(text([*last, more], len(rows) == 1)):
+                last.append(more)
+                break
+            last.pop()
+    return [text(row, i == 0) for i, row in enumerate(rows)]
 
 
 def project_outline(corners: np.ndarray, view_proj: np.ndarray, size: tuple[int, int]):

@@ -30,7 +30,7 @@ from engine.errors import DisplayUnavailableError, FunhouseError, GLUnavailableE
 from engine.level.loader import LoadedLevel, load_level
 from engine.level.save import level_text
 from engine.math3d import rotation_ypr
-from engine.platform.hud import Hud, project_outline
+from engine.platform.hud import Hud, PassTimes, pass_lines, project_outline
 
 NO_DISPLAY = (
     "no display: `funhouse play` needs a window; "
@@ -173,6 +173,8 @@ class GameWindow:
         self.meter = Meter()
         self.hud = Hud(self.engine.size)
         self.hud_visible = True
+        self.pass_times = PassTimes(HUD_REFRESH_S)
+        self._timed_passes: list[str] | None = None  # the passes of the frame being timed
         self.running = True
         self.minimized = False
         self.captured = False
@@ -226,7 +228,9 @@ class GameWindow:
         if self.minimized:
             return False
         engine.world.activate()
+        self._profile(self.hud_visible)
         engine.render.render_frame()
+        self._collect_pass_times(dt)
         if self._want_screenshot:
             self._write_screenshot()
         overlay = self._overlay()
@@ -279,6 +283,29 @@ class GameWindow:
         self.message, self._message_until = text, time.monotonic() + MESSAGE_S
         print(text, flush=True)
 
+    def _profile(self, on: bool) -> None:
+        """GPU timer queries around every pass while the HUD shows their times."""
+        if self.backend.profile != on:
+            self.backend.profile = on
+            self.pass_times.reset()  # times from an earlier showing are stale
+
+    def _collect_pass_times(self, dt: float) -> None:
+        """After a frame: the GPU times of the frame before it.
+
+        The backend reads a frame's queries back when the next frame begins, not
+        right after each pass: the CPU waits at most for the previous frame to finish.
+        """
+        if self._timed_passes is not None:
+            self.pass_times.add(self._timed_passes, self.backend.last_pass_ms, dt)
+        self._timed_passes = self.engine.render.report.pass_names if self.backend.profile else None
+
+    def pass_lines(self) -> list[str]:
+        """The HUD's pass times, or the passes of the last frame before any is timed."""
+        shown = self.pass_times.shown
+        if shown is None:
+            return pass_lines(self.engine.render.report.pass_names, None, self.hud.fits)
+        return pass_lines(*shown, fits=self.hud.fits)
+
     def hud_lines(self) -> list[str]:
         engine, stats = self.engine, self.backend.stats
         engine.world.activate()
@@ -289,6 +316,7 @@ class GameWindow:
             f"{fps:5.1f} fps  {ms:5.1f} ms   {engine.size[0]}x{engine.size[1]}",
             f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
             f"  draws {stats.draw_calls}",
+            *self.pass_lines(),
         ]
         if self.hooks is not None:
             lines += self.hooks.hud_lines()
