@@ -2,6 +2,8 @@
 #extension GL_ARB_shader_viewport_layer_array : enable
 #include "common.glsl"
 
+out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
+
 in vec2 in_corner;   // (-1..1, -1..1) on the unit quad
 in ivec3 in_inst;    // (mirror row, view, what it samples)
 
@@ -22,6 +24,7 @@ void main() {
     v_source = in_inst.z;
     gl_Position = v.view_proj * vec4(world, 1.0);
     gl_ClipDistance[0] = dot(world, v.clip.xyz) + v.clip.w;
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(vec4(world, 1.0), v.cone[k]);
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;
 #endif

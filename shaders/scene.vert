@@ -2,6 +2,8 @@
 #extension GL_ARB_shader_viewport_layer_array : enable
 #include "common.glsl"
 
+out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
+
 in vec3 in_pos;
 in vec3 in_normal;
 in vec2 in_uv;
@@ -27,6 +29,7 @@ void main() {
     v_view = in_inst.y;
     gl_Position = v.view_proj * world;
     gl_ClipDistance[0] = dot(world.xyz, v.clip.xyz) + v.clip.w;
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;
 #endif

@@ -2,6 +2,8 @@
 #extension GL_ARB_shader_viewport_layer_array : enable
 #include "common.glsl"
 
+out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
+
 // One full-screen triangle per view (instance = view), drawn at the far plane.
 uniform int u_view_offset;
 out vec2 v_ndc;
@@ -12,6 +14,11 @@ void main() {
     v_ndc = p;
     v_view = gl_InstanceID + u_view_offset;
     gl_Position = vec4(p, 1.0, 1.0);
+    // The cone planes on homogeneous world points: linear across the triangle,
+    // so the interpolated distance is exact (w > 0 in front of the camera).
+    vec4 world = views[v_view].inv_view_proj * gl_Position;
+    gl_ClipDistance[0] = 1.0;  // the sky lies at infinity, never behind a mirror's margin
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, views[v_view].cone[k]);
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = views[v_view].info.x;
 #endif

@@ -184,7 +184,8 @@ def test_naive_runs_6m_plus_1_passes_one_draw_per_object():
 
 
 def test_default_layers_the_captures_and_skips_faces_behind_the_mirrors():
-    engine, backend = null_engine("default", 2)
+    # Cubes kept for later frames ("auto") hold every face a mirror can sample.
+    engine, backend = null_engine("default", 2, update="auto")
     engine.step()
     passes = scene_passes(backend)
     assert [p.name for p in passes] == ["capture:recursive", "main"]
@@ -194,26 +195,52 @@ def test_default_layers_the_captures_and_skips_faces_behind_the_mirrors():
     skipped = {(0, "-x"), (1, "+x")}
     expected = [6 * i + f for i in range(2) for f in range(6) if (i, FACE_NAMES[f]) not in skipped]
     assert sorted(capture.layers) == expected
-    assert backend.stats.views == 10 + 1
+    assert backend.stats.faces == 10 and backend.stats.views == 10 + 1
     # one instanced draw per mesh (room, box, sphere) + one for the mirrors
     assert [d.mesh for d in capture.draws] == ["bench:room", "builtin:box", "builtin:sphere"]
     assert backend.stats.draw_calls == 2 * 3 + 2
     engine.close()
 
 
+def test_captured_every_frame_only_the_windows_viewers_sample_are_rendered():
+    engine, backend = null_engine("default", 2)  # update "always"
+    engine.step()
+    capture = scene_passes(backend)[0]
+    full, fb = null_engine("default", 2, update="auto")
+    full.step()
+    whole = scene_passes(fb)[0]
+    # Fewer faces, each only once, never one the mirror cannot sample ...
+    assert set(capture.layers) < set(whole.layers)
+    assert len(capture.layers) == len(set(capture.layers)) == backend.stats.faces
+    # ... each clipped to a window (four planes through the mirror's centre) ...
+    planes = capture.cones
+    assert planes.shape == (len(capture.layers), 4, 4)
+    assert (np.abs(planes[:, :, :3]).sum(axis=(1, 2)) > 0).all()
+    # ... that leaves objects out: less vertex work than whole faces.
+    assert backend.stats.instances < fb.stats.instances
+    engine.close()
+    full.close()
+
+
 def test_default_at_eight_mirrors_renders_40_faces():
-    engine, backend = null_engine("default", 8)
+    engine, backend = null_engine("default", 8, update="auto")
     engine.step()
     capture = scene_passes(backend)[0]
     skipped = {0: "-x", 1: "+x", 2: "-z", 3: "-x", 4: "+x", 5: "+z", 6: "+z", 7: "-z"}
     expected = [6 * i + f for i in range(8) for f in range(6) if FACE_NAMES[f] != skipped[i]]
     assert sorted(capture.layers) == expected
+    assert backend.stats.faces == 40
     naive, nb = null_engine("naive", 8)
     naive.step()
     assert nb.stats.scene_passes == 49 and nb.stats.views == 49
     assert backend.stats.instances <= nb.stats.instances  # behind-mirror culling too
+    always, ab = null_engine("default", 8)
+    always.step()
+    assert set(scene_passes(ab)[0].layers) <= set(expected)
+    assert ab.stats.instances <= nb.stats.instances
     engine.close()
     naive.close()
+    always.close()
 
 
 def test_auto_mirrors_stop_capturing_when_nothing_moves():
@@ -255,10 +282,12 @@ def _render(method: str, mirrors: int, gl_context, frames: int = 3) -> np.ndarra
         backend.release()
 
 
-def test_naive_and_default_render_the_same_image(gl_context):
+@pytest.mark.parametrize("mirrors", [2, 8])
+def test_naive_and_default_render_the_same_image(gl_context, mirrors):
+    # "always": default captures only the windows the camera and the other mirrors sample
     gl_context.error  # noqa: B018 - clear what an earlier test left
-    naive = _render("naive", 2, gl_context)
-    default = _render("default", 2, gl_context)
+    naive = _render("naive", mirrors, gl_context)
+    default = _render("default", mirrors, gl_context)
     empty = _render("default", 0, gl_context)
     assert gl_context.error == "GL_NO_ERROR"
     mirror = np.any(default != empty, axis=-1)  # where the two mirrors (or their images) are
@@ -270,7 +299,9 @@ def test_naive_and_default_render_the_same_image(gl_context):
         and np.mean(diff[mirror].max(axis=-1) > 24) < 0.005
     )
     if not ok:
-        save_failure("bench-methods", naive=naive, default=default, diff=np.minimum(diff * 8, 255))
+        save_failure(
+            f"bench-methods-{mirrors}", naive=naive, default=default, diff=np.minimum(diff * 8, 255)
+        )
     assert mirror.sum() > 0.04 * mirror.size, "the two mirrors must be visible"
     assert diff.mean() < 0.5, f"mean |naive - default| = {diff.mean():.3f}"
     assert diff[mirror].mean() < 1.5, f"on the mirrors: {diff[mirror].mean():.3f}"
@@ -313,7 +344,7 @@ def test_bench_gl_line_has_the_contract_fields(capsys):
                 "draw_calls", "faces", "cpu_ms_median", "renderer", "gpu_memory_bytes",
                 "frames", "update"):  # fmt: skip
         assert key in line, key
-    assert line["faces"] == 5 and line["scene_passes"] == 2
+    assert 1 <= line["faces"] <= 5 and line["scene_passes"] == 2  # faces: what the camera sees
     assert line["gpu_memory_bytes"] == 2 * 6 * 16 * 16 * 8  # rec0 + rec1, RGBA8 + depth
     assert set(line["pass_gpu_ms"]) >= {"capture", "main", "total"}
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from tests.conftest import save_failure
 from tests.helpers import engine_for
 
 UNLIT = {"ambient": 1.0, "lights": []}
@@ -34,6 +35,7 @@ def probe_level(method_faces_all: bool):
         "size": [0.5, 0.5],
         "reflection": "dynamic",
         "resolution": 64,
+        "update": "auto",  # a kept cube: every face it can sample, whoever looks
     }
     return {
         **UNLIT,
@@ -93,6 +95,32 @@ def test_default_capture_matches_the_naive_one_wherever_the_mirror_can_look(tmp_
     diff = np.abs(naive - fast)[..., :3].max(axis=-1)
     assert front.sum() > 5 * 64 * 64 // 2
     assert diff[front].mean() < 0.01 and np.percentile(diff[front], 99.9) < 0.2
+
+
+def test_a_mirror_captured_every_frame_looks_the_same_with_a_fraction_of_the_cube(
+    tmp_path, gl_backend
+):
+    # Captured every frame, a flat mirror renders only the window of its cube
+    # that the camera samples (engine/render/cones.py); the picture is unchanged,
+    # sky included.
+    level = probe_level(True)
+    level["mirrors"][0].update(update="always", size=[1.2, 0.9], rotation=[20, 0, 0])
+    level["sky"] = {"cubemap": "builtin:default"}
+    shots, cubes = {}, {}
+    for method in ("naive", "default"):
+        e = engine_for(tmp_path, level, gl_backend)
+        e.render.planner.method = method
+        e.set_view((0.8, 1.9, 2.5), (0, 1.6, 0), 50)
+        e.step()
+        shots[method] = gl_backend.read_frame()[..., :3].astype(np.int16)
+        cubes[method] = gl_backend.read_cube("dynamic", 0)[..., :3]
+        e.close()
+    diff = np.abs(shots["naive"] - shots["default"]).max(axis=-1)
+    if (diff > 12).mean() > 0.001:
+        save_failure("window-capture", naive=shots["naive"], default=shots["default"])
+    assert (diff > 12).mean() <= 0.001 and diff.mean() < 0.3
+    differs = np.any(cubes["naive"] != cubes["default"], axis=-1)
+    assert differs.mean() > 0.5, "most of the cube is left unrendered"
 
 
 @pytest.mark.parametrize("reflection", ["dynamic", "planar", "recursive"])

@@ -89,13 +89,29 @@ def test_naive_draws_each_object_separately(make):
 
 
 def test_player_body_is_in_mirrors_but_not_in_own_view(make):
-    e, backend = make([WEST])
+    # In front of the west mirror, looking at it: they see themselves.
+    e, backend = make([WEST], player={"position": [-3, 0, -2], "yaw": 90})
     e.step()
     player = e.spawned.player
     main = by_name(backend)["main"]
     assert all(player not in d.entities for d in main.draws)
     cap = by_name(backend)["capture:recursive"]
     assert any(player in d.entities for d in cap.draws)
+
+
+def test_a_mirror_captured_every_frame_draws_only_what_its_viewers_can_see(make):
+    # Looking past the west mirror at a grazing angle, the player's body cannot
+    # appear in it; the capture is clipped to the reflected view and leaves it out.
+    e, backend = make([{**WEST, "update": "always"}])
+    e.step()
+    cap = by_name(backend)["capture:recursive"]
+    drawn = {ent for d in cap.draws for ent in d.entities}
+    assert e.spawned.player not in drawn
+    # Standing in front of it, the body is in the capture again.
+    e2, backend2 = make([{**WEST, "update": "always"}], player={"position": [-3, 0, -2], "yaw": 90})
+    e2.step()
+    cap2 = by_name(backend2)["capture:recursive"]
+    assert e2.spawned.player in {ent for d in cap2.draws for ent in d.entities}
 
 
 def test_mirror_nobody_can_see_is_not_captured(make):
@@ -115,7 +131,8 @@ def test_mirror_seen_only_through_another_mirror_is_captured(make):
 
 
 def test_capture_skips_the_face_behind_a_flat_mirror_and_itself(make):
-    e, backend = make([mirror("north", [0, 1.6, -5.9], 0, "dynamic")])
+    # "auto": the cube is kept for later frames, so it holds every face it can sample
+    e, backend = make([mirror("north", [0, 1.6, -5.9], 0, "dynamic", update="auto")])
     e.step()
     cap = by_name(backend)["capture:dynamic"]
     faces = sorted(layer % 6 for layer in cap.layers)

@@ -253,7 +253,7 @@ def _summary(run: _Run, mirrors: int, opts: BenchOptions, renderer: str) -> dict
         "ms_p90": round(p90, 3),
         "scene_passes": stats.scene_passes,
         "draw_calls": stats.draw_calls,
-        "faces": stats.views - 1,  # cube-face cameras (the main view excluded)
+        "faces": stats.faces,  # cube faces rendered into
         "views": stats.views,
         "instances": stats.instances,
         "captured": len(report.captured),
@@ -377,7 +377,8 @@ def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
                     "target_ms": CPU_TARGET_MS,
                     "scene_passes": stats.scene_passes,
                     "draw_calls": stats.draw_calls,
-                    "faces": stats.views - 1,
+                    "faces": stats.faces,
+                    "views": stats.views,
                     "instances": stats.instances,
                     "renderer": "null",
                     "frames": opts.frames,

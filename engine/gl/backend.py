@@ -144,6 +144,7 @@ class GLBackend:
         self._ensure_textures(scene, resources)
         if self.frame is None or self.frame.size != scene.size:
             if self.frame is not None:
+                self.ctx.detect_framebuffer(0).use()  # never leave a deleted FBO bound
                 self.frame.release()
             self.frame = FrameTarget(self.ctx, scene.size)
         res, cap = scene.pool_resolution, scene.pool_capacity
@@ -198,6 +199,8 @@ class GLBackend:
         assert isinstance(data, ScenePassData)
         self.stats.scene_passes += 1
         self.stats.views += len(data.views)
+        if data.target.kind != "frame":
+            self.stats.faces += len(np.unique(data.views.layer))
         t = data.target
         if t.kind == "frame":
             self.frame.fbo.use()
@@ -251,7 +254,13 @@ class GLBackend:
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
         ctx.front_face = "cw" if data.mirrored else "ccw"
-        gl.enable(gl.GL_CLIP_DISTANCE0)
+        for k in range(5):  # 0: the mirror's plane; 1-4: the sampled window (views.cone)
+            gl.enable(gl.GL_CLIP_DISTANCE0 + k)
+        if len(mirrors):  # first: the walls they hide are then not shaded (early z)
+            ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
+            self._vaos["mirror"].render(moderngl.TRIANGLES, instances=len(mirrors))
+            self.stats.draw_calls += 1
+            ctx.enable(moderngl.CULL_FACE)
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
             self.indirect.write(commands.tobytes())
@@ -264,10 +273,6 @@ class GLBackend:
                 vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, len(commands))
                 self.stats.draw_calls += 1
             self.stats.instances += len(inst)
-        if len(mirrors):
-            ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
-            self._vaos["mirror"].render(moderngl.TRIANGLES, instances=len(mirrors))
-            self.stats.draw_calls += 1
         if data.draw_sky:
             ctx.depth_func = "<="
             sky = self.programs["sky"]
@@ -278,7 +283,8 @@ class GLBackend:
                 instances=1 if only_view is not None else len(data.views),
             )
             self.stats.draw_calls += 1
-        gl.disable(gl.GL_CLIP_DISTANCE0)
+        for k in range(5):
+            gl.disable(gl.GL_CLIP_DISTANCE0 + k)
         ctx.front_face = "ccw"
 
     def _swap(self, data: SwapData) -> None:

@@ -28,13 +28,14 @@ def objects_bytes(t: ObjectTable) -> bytes:
 def views_bytes(v: Views) -> bytes:
     n = len(v)
     vp = v.view_proj.astype(np.float64)
-    out = np.zeros((n, 60), np.float32)
+    out = np.zeros((n, 76), np.float32)
     out[:, 0:16] = _columns(vp.astype(np.float32))
     out[:, 16:32] = _columns(np.linalg.inv(vp).astype(np.float32))
     out[:, 32:48] = _columns(v.view)
     out[:, 48:51] = v.eye
     out[:, 52:56] = v.clip
-    info = out[:, 56:60].view(np.int32)
+    out[:, 56:72] = v.cone.reshape(n, 16)
+    info = out[:, 72:76].view(np.int32)
     info[:, 0] = v.layer
     info[:, 1] = v.exclude_mirror
     return out.tobytes()

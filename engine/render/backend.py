@@ -21,6 +21,7 @@ from engine.resources import Resources
 class FrameStats:
     scene_passes: int = 0
     views: int = 0  # cameras rendered (a layered pass renders several)
+    faces: int = 0  # cube faces (and planar layers) rendered into, the main view excluded
     draw_calls: int = 0
     instances: int = 0
     pass_gpu_ms: dict[str, float] = field(default_factory=dict)

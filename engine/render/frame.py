@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 KIND_CODES = {"static": 0, "dynamic": 1, "recursive": 2, "planar": 3}
+NO_PLANE = np.float32([0, 0, 0, 1])  # a clip plane every point passes
 
 
 @dataclass(eq=False)
@@ -113,6 +114,13 @@ class Views:
     exclude_mirror: np.ndarray  # (V,) int32 mirror row not drawn (its own capture), -1
     hide_for: np.ndarray  # (V,) int64 player whose body is omitted, -1
     clip: np.ndarray  # (V,4) plane; points with dot(p, xyz) + w < 0 are clipped
+    # (V,4,4) four more clip planes: the part of a cube face someone can sample
+    # (see planner.sample_cones); (0, 0, 0, 1) planes clip nothing.
+    cone: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4), np.float32))
+
+    def __post_init__(self) -> None:
+        if len(self.cone) != len(self.eye):
+            self.cone = np.tile(NO_PLANE, (len(self.eye), 4, 1))
 
     def __len__(self) -> int:
         return len(self.eye)

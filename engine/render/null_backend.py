@@ -28,6 +28,7 @@ class PassRecord:
     writes: tuple[str, ...]
     view_proj: np.ndarray | None = None
     layers: list[int] = field(default_factory=list)
+    cones: np.ndarray | None = None  # (V,4,4) each view's window planes (planner.py)
     draws: list[DrawRecord] = field(default_factory=list)
     mirrors: list[tuple[str, int]] = field(default_factory=list)  # (mirror name, view)
 
@@ -61,6 +62,7 @@ class NullBackend:
             rec.target = t.kind if t.kind != "cubes" else f"cubes:{t.pool}"
             rec.view_proj = data.views.view_proj
             rec.layers = data.views.layer.tolist()
+            rec.cones = data.views.cone
             inst, start = data.draws.instances, 0
             for mesh_id, count in data.draws.commands:
                 part = inst[start : start + count]
@@ -75,6 +77,8 @@ class NullBackend:
             rec.mirrors = [(scene.mirrors.names[m], v) for m, v, _ in data.draws.mirrors]
             self.stats.scene_passes += 1
             self.stats.views += len(data.views)
+            if t.kind != "frame":
+                self.stats.faces += len(np.unique(data.views.layer))
             n_draws = len(inst) if data.per_object_draws else len(data.draws.commands)
             self.stats.draw_calls += n_draws + (1 if len(data.draws.mirrors) else 0)
             self.stats.instances += len(inst)

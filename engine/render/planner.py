@@ -22,8 +22,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.math3d import cube_face_views_batch, perspective, reflect_matrix
+from engine.render.cones import (
+    cone_edges,
+    face_windows,
+    spheres_in_cones,
+    viewer_pairs,
+    window_planes,
+)
 from engine.render.frame import (
     KIND_CODES,
+    NO_PLANE,
     POOL_SOURCE,
     SOURCE_DYNAMIC,
     SOURCE_PLANAR,
@@ -35,7 +43,7 @@ from engine.render.frame import (
     Views,
 )
 from engine.render.graph import RenderGraph, RenderPass
-from engine.render.visibility import draw_list, needed_faces
+from engine.render.visibility import draw_list, mirror_sees, mirrors_in_view, needed_faces
 
 CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
 CLIP_MARGIN = 0.05  # metres behind a mirror's plane still rendered in its capture
@@ -59,7 +67,7 @@ def cube_resources(name: str, kind: int, which: str, naive: bool) -> list[str]:
     return [f"{base}#{f}" for f in FACE_NAMES] if naive else [base]
 
 
-def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None) -> Views:
+def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None, cone=None) -> Views:
     v = len(eye)
     return Views(
         view=np.asarray(view, np.float32).reshape(v, 4, 4),
@@ -68,7 +76,8 @@ def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None) -> Views:
         layer=np.asarray(layer, np.int32).reshape(v),
         exclude_mirror=np.broadcast_to(np.asarray(exclude, np.int32), (v,)).copy(),
         hide_for=np.full(v, hide, np.int64),
-        clip=np.tile(np.float32([0, 0, 0, 1]), (v, 1)) if clip is None else np.float32(clip),
+        clip=np.tile(NO_PLANE, (v, 1)) if clip is None else np.float32(clip),
+        cone=np.tile(NO_PLANE, (v, 4, 1)) if cone is None else np.float32(cone),
     )
 
 
@@ -76,7 +85,7 @@ def subset(views: Views, idx) -> Views:
     idx = np.asarray(idx)
     return Views(
         views.view[idx], views.proj[idx], views.eye[idx], views.layer[idx],
-        views.exclude_mirror[idx], views.hide_for[idx], views.clip[idx],
+        views.exclude_mirror[idx], views.hide_for[idx], views.clip[idx], views.cone[idx],
     )  # fmt: skip
 
 
@@ -85,6 +94,7 @@ class Planner:
         if method not in ("default", "naive"):
             raise ValueError(f"unknown render method {method!r}")
         self.method = method
+        self.clip_cones = True  # see cones.py; off only to measure what it saves
 
     def plan(
         self,
@@ -130,6 +140,10 @@ class Planner:
             return out
 
         everyone = range(len(m))
+        planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
+        cones = None
+        if self.clip_cones and not naive and capture.any():
+            cones = self._cones(scene, camera, capture, planar_rows)
         for pool, k in (("dynamic", DYN), (back, REC)):
             rows = np.flatnonzero(capture & (kind == k))
             if not len(rows):
@@ -139,7 +153,7 @@ class Planner:
                 [SOURCE_SKY if k == DYN else SOURCE_DYNAMIC, POOL_SOURCE[front]],
                 SOURCE_SKY,
             )
-            views = self._capture_views(scene, rows, faces, clip_behind=not naive)
+            views, keep = self._capture_views(scene, rows, faces, not naive, cones)
             res = int(scene.pool_resolution.get(pool, 256))
             chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
             for chunk in chunks:
@@ -150,16 +164,18 @@ class Planner:
                     name = f"capture:{m.names[owner]}:{FACE_NAMES[face]}"
                     writes = [self._res(m, owner, "back", True)[face]]
                     behind = None
+                    sub_keep = None
                 else:
                     name = f"capture:{'dynamic' if k == DYN else 'recursive'}"
                     writes = [w for i in rows for w in self._res(m, i, "back", False)]
                     behind = self._behind_planes(m, sub.exclude_mirror)
+                sub_keep = None if keep is None else keep[chunk]
                 data = ScenePassData(
                     target=Target(
                         "cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1
                     ),
                     views=sub,
-                    draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6),
+                    draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6, sub_keep),
                     draw_sky=scene.sky is not None,
                     per_object_draws=naive,
                 )
@@ -167,7 +183,6 @@ class Planner:
                 seen = [i for i in everyone if owners - {i}]  # a mirror never sees itself
                 graph.add(RenderPass(name, "scene", tuple(reads(seen, src)), tuple(writes), data))
 
-        planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
         if len(planar_rows):
             src = np.where(kind == PLANAR, SOURCE_SKY, final)
             pv = self._planar_views(scene, camera, planar_rows)
@@ -226,33 +241,70 @@ class Planner:
         return planes
 
     @staticmethod
+    def _cones(scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows) -> tuple:
+        """(clipped (M,), windows (M,6,4)): which captures are limited to what this
+        frame's viewers sample, and the window of each face they need (cones.py)."""
+        m = scene.mirrors
+        in_view = mirrors_in_view(m, camera.proj @ camera.view, camera.eye)
+        planar_eyes = {}
+        for p in planar_rows.tolist():
+            refl = reflect_matrix(m.center[p], m.normal[p])
+            planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
+        pair_mirror, pair_eye, clipped = viewer_pairs(
+            m, np.flatnonzero(capture), in_view, camera.eye, mirror_sees(m), planar_eyes
+        )
+        return clipped, face_windows(len(m), pair_mirror, cone_edges(m, pair_mirror, pair_eye))
+
+    @staticmethod
     def _capture_views(
-        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, clip_behind: bool
-    ) -> Views:
-        """Cube-face cameras of the mirrors ``rows``, for their needed faces.
+        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, clip_behind: bool, cones=None
+    ) -> tuple[Views, np.ndarray | None]:
+        """Cube-face cameras of the mirrors ``rows``, for their needed faces, and
+        which objects each may draw (None: no limit beyond culling).
 
         With ``clip_behind``, geometry behind a flat mirror's plane is clipped:
         the mirror can never sample it, so its fragments are not worth shading
-        (a small margin keeps filtering at the horizon unchanged).
+        (a small margin keeps filtering at the horizon unchanged). With
+        ``cones``, a mirror sampled only by this frame's viewers renders just
+        the faces they reach, each clipped to the window they sample.
         """
         m = scene.mirrors
         cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
-        r_idx, f_idx = np.nonzero(faces[rows])
-        proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
+        need = faces[rows]
+        win = None
+        if cones is not None:
+            clipped, windows = cones
+            win = windows[rows]  # (R,6,4)
+            empty = (win[..., 0] > win[..., 1]) | (win[..., 2] > win[..., 3])
+            need = need & ~(clipped[rows, None] & empty)
+        r_idx, f_idx = np.nonzero(need)
         owners = rows[r_idx]
+        proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         clip = None
         if clip_behind:
             n = m.normal[owners]
             clip = np.hstack([n, CLIP_MARGIN - np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
             clip[m.bump[owners, 0] > 0] = (0, 0, 0, 1)  # a bumped mirror looks a little behind
-        return make_views(
+        cone, keep = None, None
+        if win is not None:
+            limited = clipped[owners]
+            cone = np.tile(NO_PLANE, (len(owners), 4, 1))
+            cone[limited] = window_planes(
+                m.center[owners[limited]], f_idx[limited], win[r_idx[limited], f_idx[limited]]
+            )
+            if limited.any():
+                keep = np.ones((len(owners), len(scene.objects)), bool)
+                keep[limited] = spheres_in_cones(cone[limited], scene.objects.sphere)
+        views = make_views(
             cube[r_idx, f_idx],
             proj,
             m.center[owners],
             6 * m.slot[owners] + f_idx,
             owners,
             clip=clip,
+            cone=cone,
         )
+        return views, keep
 
     @staticmethod
     def _planar_views(scene: FrameScene, camera: Camera, rows: np.ndarray) -> Views:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
+from engine.render.cones import spheres_in_cones
 from engine.render.frame import KIND_CODES, DrawList, MirrorTable, ObjectTable, Views
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
@@ -128,14 +129,16 @@ def draw_list(
     sources: np.ndarray,
     behind_plane: np.ndarray | None = None,
     cube_faces: np.ndarray | None = None,
+    keep: np.ndarray | None = None,
 ) -> DrawList:
     """Culled (object, view) instances grouped by mesh, and mirror instances.
 
     ``sources`` (M,) says what each mirror samples in this pass. ``behind_plane``
     (V,4) optionally drops objects wholly behind a plane (a capture never
     samples behind its flat mirror). ``cube_faces`` (V,) marks cube-face views
-    (faster culling). Object rows are sorted by mesh (see tables.py), so
-    object-major order groups instances by mesh with no sort here.
+    (faster culling). ``keep`` (V,N) further limits the objects of each view
+    (its sampled cone, see cones.py). Object rows are sorted by mesh (see
+    tables.py), so object-major order groups instances by mesh with no sort here.
     """
     n = len(objects)
     if n == 0:
@@ -148,6 +151,8 @@ def draw_list(
         behind_plane = None  # done per capture point above
     else:
         vis = spheres_visible(frustum_planes(views.view_proj), objects.sphere)
+    if keep is not None and n:
+        vis &= keep
     hide = views.hide_for[:, None]
     if (hide >= 0).any():
         vis &= ~((hide >= 0) & (objects.hidden_for[None, :] == hide))
@@ -166,6 +171,9 @@ def draw_list(
         spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]]).astype(np.float32)
         mvis = spheres_visible(frustum_planes(views.view_proj), spheres)
         mvis &= np.arange(len(mirrors))[None, :] != views.exclude_mirror[:, None]
+        coned = np.flatnonzero((views.cone[:, :, :3] != 0).any(axis=(1, 2)))
+        if len(coned):
+            mvis[coned] &= spheres_in_cones(views.cone[coned], spheres)
         mv, mm = np.nonzero(mvis)
         mirror_instances = np.stack([mm, mv, sources[mm]], axis=1).astype(np.int32)
     else:

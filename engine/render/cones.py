@@ -1,0 +1,168 @@
+"""Capture only the part of a cube that someone samples this frame.
+
+A flat mirror without parallax correction shows, to a viewer at ``E``, the cube
+along ``R = reflect(P - E, n)`` for the points ``P`` of the mirror: the
+directions of the rays from the mirrored eye ``E'`` through the mirror's
+rectangle. A cube texel in direction ``d`` shows what the ray from the capture
+point ``C`` along ``d`` hits, and that whole ray lies in the cone with apex
+``C`` spanned by those directions. So a capture clipped to that cone (four clip
+planes through ``C``) gives the same image wherever the viewer looks, and only
+its pixels are shaded; cube faces the cone misses are not rendered at all.
+
+Who samples a cube: the main camera (when the mirror is in view and facing
+it), every cube mirror that can see it (their captures draw it), and each
+visible planar mirror's mirrored camera. Per cube face, the viewers' cones
+projected on the face's image plane are bounded by one window (four planes
+through ``C``), so a mirror still renders each face it needs once.
+
+Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
+kept for later frames must hold every direction, because the camera moves.
+Bumped mirrors and parallax-corrected ones sample other directions and keep
+whole faces.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from engine.render.frame import KIND_CODES, MirrorTable
+
+CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
+MARGIN_TEXELS = 3.0  # bilinear filtering reads a texel beyond the sampled direction
+MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
+
+
+def cone_eligible(m: MirrorTable) -> np.ndarray:
+    """(M,) mirrors whose captures may be clipped to their sampled cones."""
+    always = np.array([u == "always" for u in m.update], bool)
+    flat = m.bump[:, 0] <= 0
+    return always & flat & ~m.box_enabled & np.isin(m.kind, CUBE_KINDS)
+
+
+def viewer_pairs(
+    m: MirrorTable,
+    rows: np.ndarray,
+    in_view: np.ndarray,
+    eye: np.ndarray,
+    sees: np.ndarray,
+    planar_eyes: dict[int, np.ndarray],
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Who samples each captured mirror's cube.
+
+    Returns ``(pair_mirror, pair_eye, clipped)``: one row per (mirror, viewer)
+    for the mirrors of ``rows`` that can be clipped, and ``clipped`` (M,) which
+    mirrors are. ``sees[j, i]``: mirror i can appear in mirror j.
+    """
+    ok = np.zeros(len(m), bool)
+    ok[rows] = cone_eligible(m)[rows]
+    cube = np.isin(m.kind, CUBE_KINDS)
+    pm: list[np.ndarray] = []
+    pe: list[np.ndarray] = []
+    # The main camera.
+    main = np.flatnonzero(ok & in_view)
+    pm.append(main)
+    pe.append(np.broadcast_to(eye, (len(main), 3)))
+    # Other cube mirrors' capture points.
+    j_idx, i_idx = np.nonzero(sees & cube[:, None] & ok[None, :])
+    pm.append(i_idx)
+    pe.append(m.center[j_idx])
+    # Planar mirrors' mirrored cameras.
+    for p, p_eye in planar_eyes.items():
+        seen = np.flatnonzero(sees[p] & ok)
+        pm.append(seen)
+        pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
+    pair_mirror = np.concatenate(pm).astype(np.int64)
+    pair_eye = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
+    # A viewer on (or behind) the plane has no pyramid: that mirror keeps whole faces.
+    dist = np.einsum("pj,pj->p", pair_eye - m.center[pair_mirror], m.normal[pair_mirror])
+    bad = np.unique(pair_mirror[dist < MIN_DISTANCE])
+    ok[bad] = False
+    has_viewer = np.zeros(len(m), bool)
+    has_viewer[pair_mirror] = True
+    clipped = ok & has_viewer
+    keep = clipped[pair_mirror]
+    return pair_mirror[keep], pair_eye[keep], clipped
+
+
+def cone_edges(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray) -> np.ndarray:
+    """(P,4,3) unit edge directions of each viewer's sampled cone.
+
+    The directions from the mirrored eye through the mirror's corners, the
+    rectangle grown by a few texels' worth of angle (filtering reads neighbours).
+    """
+    c, n = m.center[pair_mirror], m.normal[pair_mirror]
+    right, up = m.right[pair_mirror], m.up[pair_mirror]
+    d = np.einsum("pj,pj->p", pair_eye - c, n)
+    apex = pair_eye - 2.0 * d[:, None] * n  # the viewer mirrored in the plane
+    half = m.half_size[pair_mirror]
+    res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
+    far = np.linalg.norm(apex - c, axis=1) + np.linalg.norm(half, axis=1)
+    grow = MARGIN_TEXELS * (np.pi / 2) / res * far + 0.02
+    hw, hh = half[:, 0] + grow, half[:, 1] + grow
+    signs = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    corners = (
+        c[:, None, :]
+        + signs[None, :, 0, None] * hw[:, None, None] * right[:, None, :]
+        + signs[None, :, 1, None] * hh[:, None, None] * up[:, None, :]
+    )  # (P,4,3)
+    a = corners - apex[:, None, :]
+    return (a / np.linalg.norm(a, axis=-1, keepdims=True)).astype(np.float32)
+
+
+# Cube face f looks along axis A[f][0] with sign S[f]; its image spans the other two.
+FACE_AXES = ((0, 1, 2), (0, 1, 2), (1, 0, 2), (1, 0, 2), (2, 0, 1), (2, 0, 1))
+FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
+FULL = np.float32([-1, 1, -1, 1])
+
+
+def face_windows(n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """(M,6,4) per mirror and face, the window ``[u0, u1, v0, v1]`` (in the
+    face's image plane, -1..1) that holds every viewer's cone; empty windows
+    (u0 > u1) mark faces no viewer samples.
+
+    A cone whose edges all lie in front of a face projects onto its image plane
+    as the convex polygon of the projected edges, so their bounding box holds
+    it; a cone reaching behind the face's plane takes the whole face.
+    """
+    win = np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n_mirrors, 6, 1))
+    for f, ((a, b, c), s) in enumerate(zip(FACE_AXES, FACE_SIGN)):
+        major = s * edges[..., a]  # (P,4)
+        # Wholly outside one side of the face: the cone misses it.
+        miss = np.zeros(len(edges), bool)
+        for other in (edges[..., b], -edges[..., b], edges[..., c], -edges[..., c]):
+            miss |= (major - other < 0).all(axis=1)
+        front = (major > 1e-3).all(axis=1)
+        safe = np.where(front[:, None], major, 1.0)
+        u, v = edges[..., b] / safe, edges[..., c] / safe
+        r = np.stack([u.min(1), u.max(1), v.min(1), v.max(1)], axis=1)
+        r[~front] = FULL
+        r = np.clip(r, -1.0, 1.0)
+        hit = ~miss
+        rows = pair_mirror[hit]
+        for k, ufunc in enumerate((np.minimum, np.maximum, np.minimum, np.maximum)):
+            ufunc.at(win[:, f, k], rows, r[hit, k])
+    return win
+
+
+def window_planes(center: np.ndarray, face: np.ndarray, win: np.ndarray) -> np.ndarray:
+    """(V,4,4) planes through each capture point bounding a face's window (the
+    whole face: planes that clip nothing)."""
+    v = len(face)
+    out = np.zeros((v, 4, 4), np.float32)
+    axes = np.asarray(FACE_AXES)[face]  # (V,3)
+    sign = np.asarray(FACE_SIGN, np.float32)[face]
+    rows = np.arange(v)
+    for k, (axis, lo) in enumerate(((1, True), (1, False), (2, True), (2, False))):
+        bound = win[:, k]
+        out[rows, k, axes[:, axis]] = 1.0 if lo else -1.0
+        out[rows, k, axes[:, 0]] = -bound * sign if lo else bound * sign
+    out[..., 3] = -np.einsum("vkj,vj->vk", out[..., :3], center)
+    out[(np.abs(win - FULL) < 1e-6).all(axis=1)] = (0, 0, 0, 1)
+    return out
+
+
+def spheres_in_cones(planes: np.ndarray, spheres: np.ndarray) -> np.ndarray:
+    """(V,N) spheres not wholly outside any of the four planes of each view."""
+    norm = np.linalg.norm(planes[..., :3], axis=-1, keepdims=True)  # (V,4,1)
+    dist = np.einsum("pkj,nj->pkn", planes[..., :3], spheres[:, :3]) + planes[..., 3:4]
+    return (dist > -spheres[None, None, :, 3] * norm).all(axis=1)
