@@ -11,7 +11,8 @@ its pixels are shaded; cube faces the cone misses are not rendered at all.
 
 Who samples a cube: the main camera (when the mirror is in view and facing
 it), every cube mirror that can see it (their captures draw it), and each
-visible planar mirror's mirrored camera. Per cube face, the viewers' cones
+visible planar mirror's mirrored camera (for clipped mirrors, only those other
+mirrors inside their windows count). Per cube face, the viewers' cones
 projected on the face's image plane are bounded by one window (four planes
 through ``C``), so a mirror still renders each face it needs once.
 
@@ -39,49 +40,62 @@ def cone_eligible(m: MirrorTable) -> np.ndarray:
     return always & flat & ~m.box_enabled & np.isin(m.kind, CUBE_KINDS)
 
 
-def viewer_pairs(
+def sampled_windows(
     m: MirrorTable,
     rows: np.ndarray,
     in_view: np.ndarray,
     eye: np.ndarray,
     sees: np.ndarray,
     planar_eyes: dict[int, np.ndarray],
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Who samples each captured mirror's cube.
+) -> tuple[np.ndarray, np.ndarray]:
+    """Which captured mirrors are clipped, and the window of each of their faces.
 
-    Returns ``(pair_mirror, pair_eye, clipped)``: one row per (mirror, viewer)
-    for the mirrors of ``rows`` that can be clipped, and ``clipped`` (M,) which
-    mirrors are. ``sees[j, i]``: mirror i can appear in mirror j.
+    Returns ``(clipped (M,), windows (M,6,4))`` (see :func:`face_windows`).
+    Viewers: the camera for mirrors in view, each visible planar mirror's
+    mirrored camera, every cube mirror that keeps whole faces (it may sample
+    whatever it faces), and a clipped mirror's capture point for the mirrors
+    inside its own windows, found by iterating to a fixed point. A clipped
+    mirror nobody samples renders nothing. ``sees[j, i]``: i can appear in j.
     """
-    ok = np.zeros(len(m), bool)
+    n = len(m)
+    ok = np.zeros(n, bool)
     ok[rows] = cone_eligible(m)[rows]
     cube = np.isin(m.kind, CUBE_KINDS)
-    pm: list[np.ndarray] = []
-    pe: list[np.ndarray] = []
-    # The main camera.
-    main = np.flatnonzero(ok & in_view)
-    pm.append(main)
-    pe.append(np.broadcast_to(eye, (len(main), 3)))
-    # Other cube mirrors' capture points.
-    j_idx, i_idx = np.nonzero(sees & cube[:, None] & ok[None, :])
-    pm.append(i_idx)
-    pe.append(m.center[j_idx])
-    # Planar mirrors' mirrored cameras.
-    for p, p_eye in planar_eyes.items():
-        seen = np.flatnonzero(sees[p] & ok)
-        pm.append(seen)
-        pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
-    pair_mirror = np.concatenate(pm).astype(np.int64)
-    pair_eye = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
-    # A viewer on (or behind) the plane has no pyramid: that mirror keeps whole faces.
-    dist = np.einsum("pj,pj->p", pair_eye - m.center[pair_mirror], m.normal[pair_mirror])
-    bad = np.unique(pair_mirror[dist < MIN_DISTANCE])
-    ok[bad] = False
-    has_viewer = np.zeros(len(m), bool)
-    has_viewer[pair_mirror] = True
-    clipped = ok & has_viewer
-    keep = clipped[pair_mirror]
-    return pair_mirror[keep], pair_eye[keep], clipped
+    spheres = np.hstack([m.center, m.sphere_radius[:, None]]).astype(np.float32)
+    through = np.zeros((n, n), bool)  # through[j, i]: i lies in a window of clipped j
+    win = np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n, 6, 1))
+    for _ in range(n + 2):
+        full = cube & ~ok  # whole faces: they may sample anything they face
+        pm = [np.flatnonzero(ok & in_view)]
+        pe = [np.broadcast_to(eye, (len(pm[0]), 3))]
+        for p, p_eye in planar_eyes.items():
+            seen = np.flatnonzero(sees[p] & ok)
+            pm.append(seen)
+            pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
+        j_idx, i_idx = np.nonzero((sees & full[:, None] | through) & ok[None, :])
+        pm.append(i_idx)
+        pe.append(m.center[j_idx])
+        pair_mirror = np.concatenate(pm).astype(np.int64)
+        pair_eye = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
+        # A viewer on (or behind) the plane has no cone: that mirror keeps whole faces.
+        dist = np.einsum("pj,pj->p", pair_eye - m.center[pair_mirror], m.normal[pair_mirror])
+        bad = pair_mirror[dist < MIN_DISTANCE]
+        if len(bad):
+            ok[bad] = False
+            continue
+        win = face_windows(n, pair_mirror, cone_edges(m, pair_mirror, pair_eye))
+        j_f = np.argwhere(ok[:, None] & (win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3]))
+        now = np.zeros((n, n), bool)
+        if len(j_f):
+            planes = window_planes(m.center[j_f[:, 0]], j_f[:, 1], win[j_f[:, 0], j_f[:, 1]])
+            inside = spheres_in_cones(planes, spheres)  # (F,M)
+            np.logical_or.at(now, j_f[:, 0], inside)
+        now &= sees & ok[:, None]
+        np.fill_diagonal(now, False)
+        if not (now & ~through).any():
+            break
+        through |= now
+    return ok, win
 
 
 def cone_edges(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray) -> np.ndarray:

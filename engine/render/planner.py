@@ -22,13 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.math3d import cube_face_views_batch, perspective, reflect_matrix
-from engine.render.cones import (
-    cone_edges,
-    face_windows,
-    spheres_in_cones,
-    viewer_pairs,
-    window_planes,
-)
+from engine.render.cones import sampled_windows, spheres_in_cones, window_planes
 from engine.render.frame import (
     KIND_CODES,
     NO_PLANE,
@@ -250,10 +244,9 @@ class Planner:
         for p in planar_rows.tolist():
             refl = reflect_matrix(m.center[p], m.normal[p])
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
-        pair_mirror, pair_eye, clipped = viewer_pairs(
+        return sampled_windows(
             m, np.flatnonzero(capture), in_view, camera.eye, mirror_sees(m), planar_eyes
         )
-        return clipped, face_windows(len(m), pair_mirror, cone_edges(m, pair_mirror, pair_eye))
 
     @staticmethod
     def _capture_views(
