@@ -129,6 +129,10 @@ FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
 FULL = np.float32([-1, 1, -1, 1])
 
 
+_A = np.asarray(FACE_AXES)  # (6,3)
+_S = np.asarray(FACE_SIGN, np.float32)  # (6,)
+
+
 def face_windows(n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray) -> np.ndarray:
     """(M,6,4) per mirror and face, the window ``[u0, u1, v0, v1]`` (in the
     face's image plane, -1..1) that holds every viewer's cone; empty windows
@@ -136,25 +140,32 @@ def face_windows(n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray) -> 
 
     A cone whose edges all lie in front of a face projects onto its image plane
     as the convex polygon of the projected edges, so their bounding box holds
-    it; a cone reaching behind the face's plane takes the whole face.
+    it; a cone reaching behind the face's plane takes the whole face. All
+    pairs and faces at once: (P,6,4 edges) arrays.
     """
     win = np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n_mirrors, 6, 1))
-    for f, ((a, b, c), s) in enumerate(zip(FACE_AXES, FACE_SIGN)):
-        major = s * edges[..., a]  # (P,4)
-        # Wholly outside one side of the face: the cone misses it.
-        miss = np.zeros(len(edges), bool)
-        for other in (edges[..., b], -edges[..., b], edges[..., c], -edges[..., c]):
-            miss |= (major - other < 0).all(axis=1)
-        front = (major > 1e-3).all(axis=1)
-        safe = np.where(front[:, None], major, 1.0)
-        u, v = edges[..., b] / safe, edges[..., c] / safe
-        r = np.stack([u.min(1), u.max(1), v.min(1), v.max(1)], axis=1)
-        r[~front] = FULL
-        r = np.clip(r, -1.0, 1.0)
-        hit = ~miss
-        rows = pair_mirror[hit]
-        for k, ufunc in enumerate((np.minimum, np.maximum, np.minimum, np.maximum)):
-            ufunc.at(win[:, f, k], rows, r[hit, k])
+    if len(pair_mirror) == 0:
+        return win
+    major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,4)
+    eb = np.take(edges, _A[:, 1], axis=2).transpose(0, 2, 1)  # (P,6,4)
+    ec = np.take(edges, _A[:, 2], axis=2).transpose(0, 2, 1)
+    # Wholly outside one side of the face: the cone misses it.
+    miss = np.zeros(major.shape[:2], bool)
+    for other in (eb, -eb, ec, -ec):
+        miss |= (major < other).all(axis=2)
+    front = (major > 1e-3).all(axis=2)  # (P,6)
+    safe = np.where(front[..., None], major, 1.0)
+    u, v = eb / safe, ec / safe
+    r = np.stack([u.min(2), u.max(2), v.min(2), v.max(2)], axis=2)  # (P,6,4)
+    r[~front] = FULL
+    r = np.clip(r, -1.0, 1.0)
+    r[miss] = (np.inf, -np.inf, np.inf, -np.inf)
+    faces = np.broadcast_to(np.arange(6), major.shape[:2])
+    rows = np.broadcast_to(pair_mirror[:, None], major.shape[:2])
+    np.minimum.at(win[..., 0], (rows, faces), r[..., 0])
+    np.maximum.at(win[..., 1], (rows, faces), r[..., 1])
+    np.minimum.at(win[..., 2], (rows, faces), r[..., 2])
+    np.maximum.at(win[..., 3], (rows, faces), r[..., 3])
     return win
 
 
