@@ -62,9 +62,8 @@ def sampled_windows(
     ok[rows] = cone_eligible(m)[rows]
     cube = np.isin(m.kind, CUBE_KINDS)
     spheres = np.hstack([m.center, m.sphere_radius[:, None]]).astype(np.float32)
-    through = np.zeros((n, n), bool)  # through[j, i]: i lies in a window of clipped j
-    win = np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n, 6, 1))
-    for _ in range(n + 2):
+    win = _empty_windows(n)
+    for _ in range(n + 1):  # restarts when a mirror turns out to need whole faces
         full = cube & ~ok  # whole faces: they may sample anything they face
         pm = [np.flatnonzero(ok & in_view)]
         pe = [np.broadcast_to(eye, (len(pm[0]), 3))]
@@ -72,30 +71,40 @@ def sampled_windows(
             seen = np.flatnonzero(sees[p] & ok)
             pm.append(seen)
             pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
-        j_idx, i_idx = np.nonzero((sees & full[:, None] | through) & ok[None, :])
+        j_idx, i_idx = np.nonzero(sees & full[:, None] & ok[None, :])
         pm.append(i_idx)
         pe.append(m.center[j_idx])
-        pair_mirror = np.concatenate(pm).astype(np.int64)
-        pair_eye = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
-        # A viewer on (or behind) the plane has no cone: that mirror keeps whole faces.
-        dist = np.einsum("pj,pj->p", pair_eye - m.center[pair_mirror], m.normal[pair_mirror])
-        bad = pair_mirror[dist < MIN_DISTANCE]
-        if len(bad):
-            ok[bad] = False
-            continue
-        win = face_windows(n, pair_mirror, cone_edges(m, pair_mirror, pair_eye))
-        j_f = np.argwhere(ok[:, None] & (win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3]))
-        now = np.zeros((n, n), bool)
-        if len(j_f):
+        new_m = np.concatenate(pm).astype(np.int64)
+        new_e = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
+        win = _empty_windows(n)
+        through = np.zeros((n, n), bool)  # through[j, i]: i lies in a window of clipped j
+        while len(new_m):  # windows only grow: add the new viewers' cones
+            # A viewer on (or behind) the plane has no cone: that mirror keeps whole faces.
+            dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
+            bad = new_m[dist < MIN_DISTANCE]
+            if len(bad):
+                ok[bad] = False
+                break
+            win = face_windows(n, new_m, cone_edges(m, new_m, new_e), into=win)
+            grown = np.zeros(n, bool)
+            grown[new_m] = True
+            open_ = (win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3])
+            j_f = np.argwhere(grown[:, None] & open_)
+            now = np.zeros((n, n), bool)
             planes = window_planes(m.center[j_f[:, 0]], j_f[:, 1], win[j_f[:, 0], j_f[:, 1]])
-            inside = spheres_in_cones(planes, spheres)  # (F,M)
-            np.logical_or.at(now, j_f[:, 0], inside)
-        now &= sees & ok[:, None]
-        np.fill_diagonal(now, False)
-        if not (now & ~through).any():
-            break
-        through |= now
+            np.logical_or.at(now, j_f[:, 0], spheres_in_cones(planes, spheres))
+            now &= sees & ok[:, None] & ok[None, :] & ~through
+            np.fill_diagonal(now, False)
+            through |= now
+            j_idx, new_m = np.nonzero(now)
+            new_e = m.center[j_idx].astype(np.float32)
+        else:
+            return ok, win
     return ok, win
+
+
+def _empty_windows(n: int) -> np.ndarray:
+    return np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n, 6, 1))
 
 
 def cone_edges(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray) -> np.ndarray:
@@ -133,7 +142,9 @@ _A = np.asarray(FACE_AXES)  # (6,3)
 _S = np.asarray(FACE_SIGN, np.float32)  # (6,)
 
 
-def face_windows(n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray) -> np.ndarray:
+def face_windows(
+    n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray, into: np.ndarray | None = None
+) -> np.ndarray:
     """(M,6,4) per mirror and face, the window ``[u0, u1, v0, v1]`` (in the
     face's image plane, -1..1) that holds every viewer's cone; empty windows
     (u0 > u1) mark faces no viewer samples.
@@ -141,9 +152,9 @@ def face_windows(n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray) -> 
     A cone whose edges all lie in front of a face projects onto its image plane
     as the convex polygon of the projected edges, so their bounding box holds
     it; a cone reaching behind the face's plane takes the whole face. All
-    pairs and faces at once: (P,6,4 edges) arrays.
+    pairs and faces at once: (P,6,4 edges) arrays. ``into``: windows to grow.
     """
-    win = np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n_mirrors, 6, 1))
+    win = _empty_windows(n_mirrors) if into is None else into
     if len(pair_mirror) == 0:
         return win
     major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,4)
