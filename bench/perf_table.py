@@ -17,7 +17,9 @@ from pathlib import Path
 
 
 def load(path: str) -> list[dict]:
-    return [json.loads(line) for line in Path(path).read_text().splitlines() if line.startswith("{")]
+    return [
+        json.loads(line) for line in Path(path).read_text().splitlines() if line.startswith("{")
+    ]
 
 
 def table(rows: list[dict]) -> str:
@@ -44,7 +46,11 @@ def table(rows: list[dict]) -> str:
 
 def ms(rows: list[dict], method: str, mirrors: int) -> float | None:
     for r in rows:
-        if r.get("method") == method and r.get("mirrors") == mirrors and r.get("renderer") != "null":
+        if (
+            r.get("method") == method
+            and r.get("mirrors") == mirrors
+            and r.get("renderer") != "null"
+        ):
             return r["ms_median"]
     return None
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
-from engine.render.cones import spheres_in_cones
+from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
 from engine.render.frame import KIND_CODES, DrawList, MirrorTable, ObjectTable, Views
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
@@ -85,10 +85,6 @@ def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
     return needed
 
 
-_FACE_AXES = ((0, 1, 2), (0, 1, 2), (1, 0, 2), (1, 0, 2), (2, 0, 1), (2, 0, 1))
-_FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
-
-
 def cube_faces_visible(
     owners: np.ndarray,
     eyes: np.ndarray,
@@ -110,7 +106,7 @@ def cube_faces_visible(
     reach = -np.float32(np.sqrt(2.0)) * spheres[:, 3]
     per_face = np.empty((len(uniq), 6, len(spheres)), bool)
     for f, ((a, b, c), sign) in enumerate(
-        zip(_FACE_AXES, _FACE_SIGN)
+        zip(FACE_AXES, FACE_SIGN)
     ):  # 6 fixed faces, not per object
         major = d[..., a] * sign
         per_face[:, f] = (major - absd[..., b] >= reach) & (major - absd[..., c] >= reach)
