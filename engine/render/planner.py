@@ -71,7 +71,7 @@ def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None, cone=None) -
         exclude_mirror=np.broadcast_to(np.asarray(exclude, np.int32), (v,)).copy(),
         hide_for=np.full(v, hide, np.int64),
         clip=np.tile(NO_PLANE, (v, 1)) if clip is None else np.float32(clip),
-        cone=np.tile(NO_PLANE, (v, 4, 1)) if cone is None else np.float32(cone),
+        cone=np.zeros((0, 4, 4), np.float32) if cone is None else np.float32(cone),  # see Views
     )
 
 
