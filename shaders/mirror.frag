@@ -1,5 +1,4 @@
 #version 450
-#include "common.glsl"
 #include "parallax.glsl"
 
 layout(binding = 1) uniform samplerCubeArray u_dynamic;
@@ -12,49 +11,58 @@ uniform bool u_has_sky;
 uniform vec3 u_back_color;
 uniform vec3 u_clear_color;
 
+// Per-mirror data arrives flat from mirror.vert (no storage-buffer reads here).
 in vec3 v_world;
 in vec2 v_local;
-flat in int v_mirror;
-flat in int v_view;
 flat in int v_source;
+flat in vec4 v_normal;
+flat in vec3 v_eye;
+flat in vec3 v_tint;
+flat in vec4 v_bump;
+flat in vec3 v_right;
+flat in vec3 v_up;
+flat in vec4 v_capture;
+flat in vec3 v_box_center;
+flat in vec3 v_box_half;
+flat in mat3 v_box_axes;
+flat in vec3 v_view_x;
+flat in vec3 v_view_y;
 out vec4 f_color;
 
 
 // The funhouse normal: tilted by sines of the position on the mirror
 // (frequency in radians per metre along its width and height).
-vec3 bumped_normal(MirrorData m) {
-    vec3 n = m.normal.xyz;
-    if (m.bump.x <= 0.0) return n;
-    float du = m.bump.x * sin(m.bump.y * v_local.x + m.bump.w);
-    float dv = m.bump.x * sin(m.bump.z * v_local.y + m.bump.w * 0.7);
-    return normalize(n + du * m.right.xyz + dv * m.up.xyz);
+vec3 bumped_normal() {
+    vec3 n = v_normal.xyz;
+    if (v_bump.x <= 0.0) return n;
+    float du = v_bump.x * sin(v_bump.y * v_local.x + v_bump.w);
+    float dv = v_bump.x * sin(v_bump.z * v_local.y + v_bump.w * 0.7);
+    return normalize(n + du * v_right + dv * v_up);
 }
 
 void main() {
-    MirrorData m = mirrors[v_mirror];
-    ViewData v = views[v_view];
     if (!gl_FrontFacing) {  // the back of a mirror is not reflective
         f_color = vec4(u_back_color, 1.0);
         return;
     }
-    vec3 n = bumped_normal(m);
-    vec3 i = normalize(v_world - v.eye.xyz);
+    vec3 n = bumped_normal();
+    vec3 i = normalize(v_world - v_eye);
     vec3 r = reflect(i, n);
     vec3 dir = r;
-    if (m.box_center.w > 0.5) {
-        dir = parallax_direction(v_world, r, m.center.xyz, m.box_center.xyz, m.box_half.xyz,
-                                 m.box_x.xyz, m.box_y.xyz, m.box_z.xyz);
+    if (v_capture.w > 0.5) {
+        dir = parallax_direction(v_world, r, v_capture.xyz, v_box_center, v_box_half,
+                                 v_box_axes[0], v_box_axes[1], v_box_axes[2]);
     }
-    float layer = m.normal.w;
+    float layer = v_normal.w;
     vec3 c;
     if (v_source == 1) c = texture(u_dynamic, vec4(dir, layer)).rgb;
     else if (v_source == 2) c = texture(u_rec0, vec4(dir, layer)).rgb;
     else if (v_source == 3) c = texture(u_rec1, vec4(dir, layer)).rgb;
     else if (v_source == 4) {
         vec2 uv = gl_FragCoord.xy / u_viewport;
-        vec3 dn = mat3(v.view) * (n - m.normal.xyz);  // bump shifts the image
-        c = texture(u_planar, vec3(uv + dn.xy * 0.5, layer)).rgb;
+        vec3 dn = n - v_normal.xyz;  // the bump shifts the image
+        c = texture(u_planar, vec3(uv + vec2(dot(v_view_x, dn), dot(v_view_y, dn)) * 0.5, layer)).rgb;
     }
     else c = u_has_sky ? texture(u_sky, r).rgb : u_clear_color;
-    f_color = vec4(c * m.tint.rgb * m.tint.w, 1.0);
+    f_color = vec4(c * v_tint, 1.0);
 }

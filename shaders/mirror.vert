@@ -7,11 +7,24 @@ out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
 in vec2 in_corner;   // (-1..1, -1..1) on the unit quad
 in ivec3 in_inst;    // (mirror row, view, what it samples)
 
+// Everything the fragment shader needs is handed over here, flat: a storage
+// buffer read per fragment costs a CPU rasteriser (llvmpipe) a gather per
+// pixel, several times the price of the cube lookup itself.
 out vec3 v_world;
-out vec2 v_local;    // metres from the centre along right / up
-flat out int v_mirror;
-flat out int v_view;
+out vec2 v_local;            // metres from the centre along right / up
 flat out int v_source;
+flat out vec4 v_normal;      // xyz, layer
+flat out vec3 v_eye;
+flat out vec3 v_tint;        // tint * reflectance
+flat out vec4 v_bump;        // amplitude, frequency u, frequency v, phase
+flat out vec3 v_right;
+flat out vec3 v_up;
+flat out vec4 v_capture;     // xyz: capture point, w: parallax box enabled
+flat out vec3 v_box_center;
+flat out vec3 v_box_half;
+flat out mat3 v_box_axes;
+flat out vec3 v_view_x;      // the first two rows of the view's rotation (planar bump)
+flat out vec3 v_view_y;
 
 void main() {
     MirrorData m = mirrors[in_inst.x];
@@ -19,9 +32,20 @@ void main() {
     v_local = in_corner * vec2(m.right.w, m.up.w);
     vec3 world = m.center.xyz + m.right.xyz * v_local.x + m.up.xyz * v_local.y;
     v_world = world;
-    v_mirror = in_inst.x;
-    v_view = in_inst.y;
     v_source = in_inst.z;
+    v_normal = m.normal;
+    v_eye = v.eye.xyz;
+    v_tint = m.tint.rgb * m.tint.w;
+    v_bump = m.bump;
+    v_right = m.right.xyz;
+    v_up = m.up.xyz;
+    v_capture = vec4(m.center.xyz, m.box_center.w);
+    v_box_center = m.box_center.xyz;
+    v_box_half = m.box_half.xyz;
+    v_box_axes = mat3(m.box_x.xyz, m.box_y.xyz, m.box_z.xyz);
+    mat3 rot = transpose(mat3(v.view));
+    v_view_x = rot[0];
+    v_view_y = rot[1];
     gl_Position = v.view_proj * vec4(world, 1.0);
     gl_ClipDistance[0] = dot(world, v.clip.xyz) + v.clip.w;
     for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(vec4(world, 1.0), v.cone[k]);

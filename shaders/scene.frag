@@ -8,19 +8,18 @@ in vec3 v_world;
 in vec3 v_normal;
 in vec2 v_uv;
 in vec3 v_color;
-flat in int v_object;
-flat in int v_view;
+flat in vec4 v_material;
+flat in vec3 v_eye;
 
 out vec4 f_color;
 
 void main() {
-    ObjectData o = objects[v_object];
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
     vec3 albedo = v_color;
-    if (o.material.z >= 0.0) {
-        albedo *= texture(u_textures, vec3(v_uv, o.material.z)).rgb;
+    if (v_material.z >= 0.0) {
+        albedo *= texture(u_textures, vec3(v_uv, v_material.z)).rgb;
     }
-    vec3 c = shade(albedo, n, v_world, views[v_view].eye.xyz, o.material.x, o.material.y);
+    vec3 c = shade(albedo, n, v_world, v_eye, v_material.x, v_material.y);
     f_color = vec4(c, 1.0);
 }

@@ -14,8 +14,8 @@ out vec3 v_world;
 out vec3 v_normal;
 out vec2 v_uv;
 out vec3 v_color;
-flat out int v_object;
-flat out int v_view;
+flat out vec4 v_material;  // per object, handed over flat: an SSBO read per
+flat out vec3 v_eye;       // fragment costs a CPU rasteriser a gather per pixel
 
 void main() {
     ObjectData o = objects[in_inst.x];
@@ -25,8 +25,8 @@ void main() {
     v_normal = mat3(o.normal) * in_normal;
     v_uv = in_uv * o.material.w;
     v_color = in_color * o.color.rgb;
-    v_object = in_inst.x;
-    v_view = in_inst.y;
+    v_material = o.material;
+    v_eye = v.eye.xyz;
     gl_Position = v.view_proj * world;
     gl_ClipDistance[0] = dot(world.xyz, v.clip.xyz) + v.clip.w;
     for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);

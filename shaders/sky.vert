@@ -6,20 +6,22 @@ out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
 
 // One full-screen triangle per view (instance = view), drawn at the far plane.
 uniform int u_view_offset;
-out vec2 v_ndc;
-flat out int v_view;
+// The direction to the far plane is affine in NDC (w is the same all over the
+// far plane of a perspective view), so it is interpolated, not computed per pixel.
+out vec3 v_dir;
 
 void main() {
     vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
-    v_ndc = p;
-    v_view = gl_InstanceID + u_view_offset;
+    int view = gl_InstanceID + u_view_offset;
+    ViewData v = views[view];
     gl_Position = vec4(p, 1.0, 1.0);
     // The cone planes on homogeneous world points: linear across the triangle,
     // so the interpolated distance is exact (w > 0 in front of the camera).
-    vec4 world = views[v_view].inv_view_proj * gl_Position;
+    vec4 world = v.inv_view_proj * gl_Position;
+    v_dir = world.xyz / world.w - v.eye.xyz;
     gl_ClipDistance[0] = 1.0;  // the sky lies at infinity, never behind a mirror's margin
-    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, views[v_view].cone[k]);
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);
 #ifdef GL_ARB_shader_viewport_layer_array
-    gl_Layer = views[v_view].info.x;
+    gl_Layer = v.info.x;
 #endif
 }

@@ -197,7 +197,9 @@ def test_default_layers_the_captures_and_skips_faces_behind_the_mirrors():
     assert sorted(capture.layers) == expected
     assert backend.stats.faces == 10 and backend.stats.views == 10 + 1
     # one instanced draw per mesh (room, box, sphere) + one for the mirrors
-    assert [d.mesh for d in capture.draws] == ["bench:room", "builtin:box", "builtin:sphere"]
+    # (the room, which encloses every capture point, last: front to back, see draw_list)
+    assert [d.mesh for d in capture.draws][-1] == "bench:room"
+    assert sorted(d.mesh for d in capture.draws) == ["bench:room", "builtin:box", "builtin:sphere"]
     assert backend.stats.draw_calls == 2 * 3 + 2
     engine.close()
 

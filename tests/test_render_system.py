@@ -192,3 +192,20 @@ def test_planar_mirror_renders_a_mirrored_pass_before_main(make):
     e.step()
     assert [p.name for p in backend.last] == ["planar", "main"]
     assert "planar:glass" in by_name(backend)["main"].reads
+
+
+def test_main_pass_draws_near_objects_first_and_the_enclosing_room_last(make):
+    """Front to back, so the depth test rejects hidden pixels before shading."""
+    far_box = {"mesh": "builtin:box", "position": [0, 0.5, -4]}
+    near_box = {"mesh": "builtin:box", "position": [0, 0.5, 1]}
+    mid_sphere = {"mesh": "builtin:sphere", "position": [0.5, 0.5, -1]}
+    e, backend = make([], entities=[far_box, mid_sphere, near_box])
+    e.step()
+    main = by_name(backend)["main"]
+    meshes = [d.mesh for d in main.draws]
+    assert meshes.index("builtin:box") < meshes.index("builtin:sphere")  # nearest instance
+    boxes = next(d for d in main.draws if d.mesh == "builtin:box").entities
+    ids = e.spawned.entities
+    assert boxes.tolist() == [ids[2], ids[0]]  # the near box, then the far one
+    room_draws = [i for i, d in enumerate(main.draws) if d.mesh.startswith("room")]
+    assert room_draws and room_draws[-1] == len(main.draws) - 1

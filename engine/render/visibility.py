@@ -158,10 +158,9 @@ def draw_list(
         dist = bp[:, 0] * s[:, 0] + bp[:, 1] * s[:, 1] + bp[:, 2] * s[:, 2] + bp[:, 3]
         vis &= dist > -s[:, 3]
     n_idx, v_idx = np.nonzero(vis.T)
+    n_idx, v_idx, mesh, mesh_ids, counts = _front_to_back(objects, views, n_idx, v_idx)
     instances = np.stack([n_idx, v_idx], axis=1).astype(np.int32)
-    counts = np.bincount(objects.mesh[n_idx], minlength=1)
-    mesh_ids = np.flatnonzero(counts)
-    commands = np.stack([mesh_ids, counts[mesh_ids]], axis=1).astype(np.int32)
+    commands = np.stack([mesh_ids, counts], axis=1).astype(np.int32)
 
     if len(mirrors):
         spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]]).astype(np.float32)
@@ -177,3 +176,25 @@ def draw_list(
     return DrawList(
         instances.reshape(-1, 2), commands.reshape(-1, 2), mirror_instances.reshape(-1, 3)
     )
+
+
+def _front_to_back(objects: ObjectTable, views: Views, n_idx: np.ndarray, v_idx: np.ndarray):
+    """Instances in a near-first order, still grouped by mesh (one command each).
+
+    The depth test then rejects hidden fragments before they are shaded (early
+    z), which on a CPU rasteriser saves most of the overdraw. The key is the
+    distance to the far side of the bounding sphere, so enclosing geometry (a
+    room around the eye) goes last; meshes are ordered by their nearest instance.
+    """
+    mesh = objects.mesh[n_idx]
+    if len(n_idx) == 0:
+        return n_idx, v_idx, mesh, np.zeros(0, np.int64), np.zeros(0, np.int64)
+    s = objects.sphere[n_idx]
+    key = np.linalg.norm(s[:, :3] - views.eye[v_idx], axis=1) + s[:, 3]
+    nearest = np.full(int(mesh.max()) + 1, np.inf, np.float32)
+    np.minimum.at(nearest, mesh, key)
+    order = np.lexsort((key, mesh, nearest[mesh]))
+    n_idx, v_idx, mesh = n_idx[order], v_idx[order], mesh[order]
+    starts = np.flatnonzero(np.r_[True, mesh[1:] != mesh[:-1]])
+    counts = np.diff(np.r_[starts, len(mesh)])
+    return n_idx, v_idx, mesh, mesh[starts], counts
