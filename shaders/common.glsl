@@ -15,7 +15,7 @@ struct ViewData {
     mat4 view;
     vec4 eye;        // xyz
     vec4 clip;       // plane; dot(p, xyz) + w < 0 is clipped (planar reflections)
-    vec4 cone[4];    // more planes: the part of a cube face anyone samples
+    vec4 cone[4];    // planes: the window of a cube face a layered capture renders
     ivec4 info;      // layer, excluded mirror, -, -
 };
 

@@ -2,7 +2,7 @@
 #extension GL_ARB_shader_viewport_layer_array : enable
 #include "common.glsl"
 
-out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
+out float gl_ClipDistance[5];  // 0: a planar mirror's plane, 1-4: a capture's window
 
 in vec3 in_pos;
 in vec3 in_normal;

@@ -2,7 +2,7 @@
 #extension GL_ARB_shader_viewport_layer_array : enable
 #include "common.glsl"
 
-out float gl_ClipDistance[5];  // 0: the mirror plane, 1-4: the sampled cone
+out float gl_ClipDistance[5];  // 0: a planar mirror's plane, 1-4: a capture's window
 
 // One full-screen triangle per view (instance = view), drawn at the far plane.
 uniform int u_view_offset;
@@ -15,11 +15,11 @@ void main() {
     int view = gl_InstanceID + u_view_offset;
     ViewData v = views[view];
     gl_Position = vec4(p, 1.0, 1.0);
-    // The cone planes on homogeneous world points: linear across the triangle,
-    // so the interpolated distance is exact (w > 0 in front of the camera).
+    // The window planes on homogeneous world points: linear across the triangle,
+    // so the interpolated distances are exact (w > 0 in front of the camera).
     vec4 world = v.inv_view_proj * gl_Position;
     v_dir = world.xyz / world.w - v.eye.xyz;
-    gl_ClipDistance[0] = 1.0;  // the sky lies at infinity, never behind a mirror's margin
+    gl_ClipDistance[0] = 1.0;  // the sky lies at infinity, never behind a planar mirror
     for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from engine.gl import rawgl
 from tests.conftest import save_failure
 from tests.helpers import engine_for
 
@@ -112,6 +113,11 @@ def test_a_mirror_captured_every_frame_looks_the_same_with_a_fraction_of_the_cub
         e.render.planner.method = method
         e.set_view((0.8, 1.9, 2.5), (0, 1.6, 0), 50)
         e.step()
+        if method == "default":  # mark the cube: what the capture leaves keeps the mark
+            pool = gl_backend.pools["dynamic"]
+            rawgl.bind_framebuffer(pool.fbo, *pool.size)
+            rawgl.clear(0.2, 0.4, 0.6, 1.0)
+            e.step()
         shots[method] = gl_backend.read_frame()[..., :3].astype(np.int16)
         cubes[method] = gl_backend.read_cube("dynamic", 0)[..., :3]
         e.close()
@@ -119,8 +125,9 @@ def test_a_mirror_captured_every_frame_looks_the_same_with_a_fraction_of_the_cub
     if (diff > 12).mean() > 0.001:
         save_failure("window-capture", naive=shots["naive"], default=shots["default"])
     assert (diff > 12).mean() <= 0.001 and diff.mean() < 0.3
-    differs = np.any(cubes["naive"] != cubes["default"], axis=-1)
-    assert differs.mean() > 0.5, "most of the cube is left unrendered"
+    marked = np.all(cubes["default"] == (51, 102, 153), axis=-1)
+    assert marked.mean() > 0.5, "most of the cube is left unrendered"
+    assert not np.all(cubes["naive"] == (51, 102, 153), axis=-1).any()
 
 
 @pytest.mark.parametrize("reflection", ["dynamic", "planar", "recursive"])

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import ctypes
-
 import moderngl
 import numpy as np
 from PIL import Image
@@ -81,6 +79,7 @@ class GLBackend:
                 [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
             ),
             "sky": self.ctx.vertex_array(p["sky"], []),
+            "clear": self.ctx.vertex_array(p["clear"], []),
         }
         self._vao_key = key
 
@@ -213,37 +212,53 @@ class GLBackend:
             gl.bind_framebuffer(pool.layer_fbo(t.face), *pool.size)
             gl.clear(*self._scene_clear)
             self._draw(data, scene)
-        elif self.layered:
+        elif self.layered:  # every face of every mirror in one layered framebuffer
             gl.bind_framebuffer(pool.fbo, *pool.size)
-            self._clear_layers(pool, data)
-            self._draw(data, scene)
+            self._clear_windows(data)
+            self._draw(data, scene, windows=True)
         else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
             for v in range(len(data.views)):
                 gl.bind_framebuffer(pool.layer_fbo(int(data.views.layer[v])), *pool.size)
-                gl.clear(*self._scene_clear)
-                self._draw(data, scene, only_view=v)
+                self._draw(data, scene, view=v, scissor=pool.size)
         self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
-    def _clear_layers(self, pool: LayeredPool, data: ScenePassData) -> None:
-        """Clear the layers of the mirrors this pass captures (others keep their images)."""
-        per = 6 if pool.cube else 1
-        owners = np.unique(data.views.layer // per)
-        if len(owners) == pool.count:
-            gl.clear(*self._scene_clear)
-            return
-        color = (ctypes.c_ubyte * 4)(*[int(round(c * 255)) for c in self._scene_clear])
-        one = ctypes.c_float(1.0)
-        w, h = pool.size
-        for o in owners.tolist():
-            gl.clear_layers(pool.color, o * per, per, w, h, 0x1908, 0x1401, color)  # RGBA8
-            gl.clear_layers(pool.depth, o * per, per, w, h, 0x1902, 0x1406, one)  # depth float
+    def _clear_windows(self, data: ScenePassData) -> None:
+        """Clear just the window of each face the pass renders: the rest of the
+        layers keeps what it holds (nobody samples it this frame)."""
+        self.ssbo["views"].write(views_bytes(data.views))
+        self.ssbo["views"].buffer.bind_to_storage_buffer(1)
+        self._ensure_vaos()
+        ctx = self.ctx
+        ctx.disable(moderngl.CULL_FACE)
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.depth_func = "1"  # always: write the far depth, as a clear does
+        for k in range(1, 5):
+            gl.enable(gl.GL_CLIP_DISTANCE0 + k)
+        clear = self.programs["clear"]
+        clear["u_view_offset"].value = 0
+        clear["u_color"].value = self._scene_clear
+        self._vaos["clear"].render(moderngl.TRIANGLES, vertices=3, instances=len(data.views))
+        for k in range(1, 5):
+            gl.disable(gl.GL_CLIP_DISTANCE0 + k)
+        self.stats.draw_calls += 1
 
-    def _draw(self, data: ScenePassData, scene: FrameScene, only_view: int | None = None) -> None:
+    def _draw(
+        self,
+        data: ScenePassData,
+        scene: FrameScene,
+        windows: bool = False,
+        view: int | None = None,
+        scissor: tuple[int, int] = (0, 0),
+    ) -> None:
+        """Draw the pass's instances. ``windows``: each view only inside its
+        window (``Views.cone``, as clip distances 1-4: a layered capture);
+        ``view``: only that view, inside its ``Views.rect`` scissored on a
+        target of size ``scissor`` (one face at a time)."""
         ctx = self.ctx
         draws = data.draws
         inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
-        if only_view is not None:
-            inst, cmds, mirrors = _filter_view(inst, cmds, mirrors, scene, only_view)
+        if view is not None:
+            inst, cmds, mirrors = _filter_view(inst, cmds, mirrors, view)
         self.ssbo["views"].write(views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
@@ -251,10 +266,18 @@ class GLBackend:
         self._bind_samplers(data.target.pool)
         for i, key in enumerate(("objects", "views", "mirrors")):
             self.ssbo[key].buffer.bind_to_storage_buffer(i)
+        if view is not None:
+            self._scissor(data.views.rect[view], scissor)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
         ctx.front_face = "cw" if data.mirrored else "ccw"
-        for k in range(5):  # 0: the mirror's plane; 1-4: the sampled window (views.cone)
+        # Clip distances only where they cut something: each enabled one sends
+        # every triangle through llvmpipe's clipping stage. 0: a planar mirror's
+        # camera (behind its plane); 1-4: the windows of a layered capture.
+        clips = [0] if (data.views.clip[:, :3] != 0).any() else []
+        if windows and (data.views.cone[:, :, :3] != 0).any():
+            clips += [1, 2, 3, 4]
+        for k in clips:
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         if len(mirrors):  # first: the walls they hide are then not shaded (early z)
             ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
@@ -276,16 +299,25 @@ class GLBackend:
         if data.draw_sky:
             ctx.depth_func = "<="
             sky = self.programs["sky"]
-            sky["u_view_offset"].value = 0 if only_view is None else only_view
+            sky["u_view_offset"].value = 0 if view is None else view
             self._vaos["sky"].render(
-                moderngl.TRIANGLES,
-                vertices=3,
-                instances=1 if only_view is not None else len(data.views),
+                moderngl.TRIANGLES, vertices=3, instances=1 if view is not None else len(data.views)
             )
             self.stats.draw_calls += 1
-        for k in range(5):
+        for k in clips:
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
+        if view is not None:
+            gl.disable(gl.GL_SCISSOR_TEST)
         ctx.front_face = "ccw"
+
+    def _scissor(self, rect: np.ndarray, size: tuple[int, int]) -> None:
+        """Limit drawing to ``rect`` (0..1 of the target) and clear just that."""
+        w, h = size
+        x0, y0 = int(np.floor(rect[0] * w)), int(np.floor(rect[1] * h))
+        x1, y1 = int(np.ceil(rect[2] * w)), int(np.ceil(rect[3] * h))
+        gl.enable(gl.GL_SCISSOR_TEST)
+        gl.scissor(x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
+        gl.clear(*self._scene_clear)
 
     def _swap(self, data: SwapData) -> None:
         old_front = "rec1" if data.new_front == "rec0" else "rec0"
@@ -424,13 +456,12 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
         prog[name].value = value
 
 
-def _filter_view(inst, cmds, mirrors, scene, v):
+def _filter_view(inst, cmds, mirrors, v: int):
+    """The instances, per-mesh commands (in the same order) and mirror instances of view v."""
     keep = inst[:, 1] == v
-    mesh_of = np.repeat(cmds[:, 0], cmds[:, 1])[keep]
-    sub = inst[keep]
-    ids, counts = np.unique(mesh_of, return_counts=True)
-    return (
-        sub,
-        np.stack([ids, counts], 1).astype(np.int32).reshape(-1, 2),
-        mirrors[mirrors[:, 1] == v],
-    )
+    sub_cmds = np.zeros((0, 2), np.int32)
+    if len(cmds):
+        starts = np.concatenate([[0], np.cumsum(cmds[:, 1])[:-1]])
+        counts = np.add.reduceat(keep.astype(np.int32), starts)
+        sub_cmds = np.stack([cmds[:, 0], counts], 1).astype(np.int32)[counts > 0]
+    return inst[keep], sub_cmds, mirrors[mirrors[:, 1] == v]

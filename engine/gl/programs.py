@@ -20,6 +20,7 @@ PROGRAMS = {
     "scene": ("scene.vert", "scene.frag"),
     "sky": ("sky.vert", "sky.frag"),
     "mirror": ("mirror.vert", "mirror.frag"),
+    "clear": ("clear.vert", "clear.frag"),  # the windows of cube faces a capture renders
     "overlay": ("overlay.vert", "overlay.frag"),  # the window's HUD
 }
 

@@ -36,6 +36,7 @@ GL_TEXTURE_CUBE_MAP_SEAMLESS = 0x884F
 GL_CLIP_DISTANCE0 = 0x3000
 GL_FRAMEBUFFER_BINDING = 0x8CA6
 GL_TEXTURE_BINDING_CUBE_MAP_ARRAY = 0x900A
+GL_SCISSOR_TEST = 0x0C11
 
 
 @cache
@@ -162,6 +163,10 @@ def bind_framebuffer(fbo: int, width: int, height: int) -> None:
     """
     _fn("glBindFramebuffer", _U, _U)(GL_FRAMEBUFFER, fbo)
     _fn("glViewport", _I, _I, _I, _I)(0, 0, width, height)
+
+
+def scissor(x: int, y: int, w: int, h: int) -> None:
+    _fn("glScissor", _I, _I, _I, _I)(x, y, w, h)
 
 
 def clear(r: float, g: float, b: float, a: float, depth: float = 1.0) -> None:

@@ -31,6 +31,10 @@ from engine.render.frame import KIND_CODES, MirrorTable
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 MARGIN_TEXELS = 3.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
+MAX_ROUNDS = 16  # looking through clipped mirrors; still growing after: whole faces
+SLACK, SLACK_TEXELS = 0.1, 2.0  # a window looked through is grown by this (see sampled_windows)
+NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
+_SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
 
 
 def cone_eligible(m: MirrorTable) -> np.ndarray:
@@ -47,89 +51,163 @@ def sampled_windows(
     eye: np.ndarray,
     sees: np.ndarray,
     planar_eyes: dict[int, np.ndarray],
+    camera_planes: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Which captured mirrors are clipped, and the window of each of their faces.
 
     Returns ``(clipped (M,), windows (M,6,4))`` (see :func:`face_windows`).
-    Viewers: the camera for mirrors in view, each visible planar mirror's
-    mirrored camera, every cube mirror that keeps whole faces (it may sample
-    whatever it faces), and a clipped mirror's capture point for the mirrors
-    inside its own windows, found by iterating to a fixed point. A clipped
-    mirror nobody samples renders nothing. ``sees[j, i]``: i can appear in j.
+    Viewers: the camera for mirrors in view (only the part of the mirror inside
+    ``camera_planes``, its four side planes, counts), each visible planar
+    mirror's mirrored camera, every cube mirror that keeps whole faces, and a clipped mirror's capture point for the
+    part of each mirror inside its own windows, found by iterating to a fixed
+    point. A clipped mirror nobody samples renders nothing. ``sees[j, i]``: i
+    can appear in j.
     """
     n = len(m)
     ok = np.zeros(n, bool)
     ok[rows] = cone_eligible(m)[rows]
     cube = np.isin(m.kind, CUBE_KINDS)
     spheres = np.hstack([m.center, m.sphere_radius[:, None]]).astype(np.float32)
+    open_planes = np.tile(NO_PLANES, (1, 1, 1))
     win = _empty_windows(n)
     for _ in range(n + 1):  # restarts when a mirror turns out to need whole faces
         full = cube & ~ok  # whole faces: they may sample anything they face
-        pm = [np.flatnonzero(ok & in_view)]
-        pe = [np.broadcast_to(eye, (len(pm[0]), 3))]
+        cam = np.flatnonzero(ok & in_view)
+        pm = [cam]
+        pe = [np.broadcast_to(eye, (len(cam), 3))]
+        cam_planes = NO_PLANES if camera_planes is None else camera_planes[:4]
+        pp = [np.broadcast_to(cam_planes, (len(cam), 4, 4))]
         for p, p_eye in planar_eyes.items():
             seen = np.flatnonzero(sees[p] & ok)
             pm.append(seen)
             pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
+            pp.append(np.broadcast_to(open_planes, (len(seen), 4, 4)))
         j_idx, i_idx = np.nonzero(sees & full[:, None] & ok[None, :])
         pm.append(i_idx)
         pe.append(m.center[j_idx])
+        pp.append(np.broadcast_to(open_planes, (len(j_idx), 4, 4)))
         new_m = np.concatenate(pm).astype(np.int64)
         new_e = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
+        new_p = np.concatenate(pp).astype(np.float32).reshape(-1, 4, 4)
         win = _empty_windows(n)
-        through = np.zeros((n, n), bool)  # through[j, i]: i lies in a window of clipped j
-        while len(new_m):  # windows only grow: add the new viewers' cones
-            # A viewer on (or behind) the plane has no cone: that mirror keeps whole faces.
+        done = _empty_windows(n)  # each clipped mirror's windows when last looked through
+        for _round in range(MAX_ROUNDS):
+            if not len(new_m):
+                return ok, win
+            # A viewer behind a mirror sees its grey back; one on its plane has no
+            # useful cone: that mirror keeps whole faces.
             dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
-            bad = new_m[dist < MIN_DISTANCE]
+            bad = new_m[(dist > 0) & (dist < MIN_DISTANCE)]
             if len(bad):
                 ok[bad] = False
                 break
-            win = face_windows(n, new_m, cone_edges(m, new_m, new_e), into=win)
-            grown = np.zeros(n, bool)
-            grown[new_m] = True
-            open_ = (win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3])
+            ahead = dist > 0
+            dirs, valid = clipped_cone(m, new_m[ahead], new_e[ahead], new_p[ahead])
+            win = face_windows(n, new_m[ahead], dirs, valid, into=win)
+            # A clipped mirror is looked through with its windows grown by some
+            # slack, and again only once they outgrow that: mirrors facing each
+            # other would otherwise add ever smaller slivers for many rounds.
+            outgrown = (win[..., 0] < done[..., 0]) | (win[..., 1] > done[..., 1])
+            outgrown |= (win[..., 2] < done[..., 2]) | (win[..., 3] > done[..., 3])
+            grown = outgrown.any(axis=1) & ok
+            if not grown.any():
+                return ok, win
+            done[grown] = _dilate(win[grown], m.resolution[grown])
+            open_ = (done[..., 0] <= done[..., 1]) & (done[..., 2] <= done[..., 3])
             j_f = np.argwhere(grown[:, None] & open_)
-            now = np.zeros((n, n), bool)
-            planes = window_planes(m.center[j_f[:, 0]], j_f[:, 1], win[j_f[:, 0], j_f[:, 1]])
-            np.logical_or.at(now, j_f[:, 0], spheres_in_cones(planes, spheres))
-            now &= sees & ok[:, None] & ok[None, :] & ~through
-            np.fill_diagonal(now, False)
-            through |= now
-            j_idx, new_m = np.nonzero(now)
-            new_e = m.center[j_idx].astype(np.float32)
-        else:
-            return ok, win
+            planes = window_planes(m.center[j_f[:, 0]], j_f[:, 1], done[j_f[:, 0], j_f[:, 1]])
+            inside = spheres_in_cones(planes, spheres)  # (J,M)
+            inside &= sees[j_f[:, 0]] & ok[None, :]
+            inside[np.arange(len(j_f)), j_f[:, 0]] = False
+            k_idx, new_m = np.nonzero(inside)
+            new_e = m.center[j_f[k_idx, 0]].astype(np.float32)
+            new_p = planes[k_idx]
+        else:  # still growing: give the growing mirrors whole faces and start again
+            ok[grown] = False
     return ok, win
+
+
+def _dilate(win: np.ndarray, resolution: np.ndarray) -> np.ndarray:
+    """(K,6,4) open windows grown by SLACK of their size plus SLACK_TEXELS, within the face."""
+    texel = 2.0 / np.maximum(resolution, 1).astype(np.float32)
+    size = np.maximum(win[..., 1] - win[..., 0], win[..., 3] - win[..., 2])
+    pad = SLACK * np.where(np.isfinite(size), size, 0) + SLACK_TEXELS * texel[:, None]
+    out = win + pad[..., None] * np.float32([-1, 1, -1, 1])
+    out = np.clip(out, -1.0, 1.0)
+    shut = ~((win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3]))
+    out[shut] = win[shut]
+    return out
 
 
 def _empty_windows(n: int) -> np.ndarray:
     return np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n, 6, 1))
 
 
-def cone_edges(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray) -> np.ndarray:
-    """(P,4,3) unit edge directions of each viewer's sampled cone.
+def clipped_cone(
+    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """(P,K,3) unit directions spanning each viewer's sampled cone, (P,K) which are real.
 
-    The directions from the mirrored eye through the mirror's corners, the
-    rectangle grown by a few texels' worth of angle (filtering reads neighbours).
+    The cone of a pair runs from the viewer mirrored in the mirror's plane
+    through the part of the mirror's rectangle that the viewer can see: the
+    rectangle (grown by a few texels' worth of angle, for filtering) clipped by
+    the viewer's four planes (its frustum or window; ``NO_PLANE`` rows clip
+    nothing), themselves moved out by the same margin. The clipped polygon's
+    vertices are among the rectangle's corners inside every plane, its edges'
+    crossings of the planes, and the planes' pairwise edges through the
+    mirror's plane; all are computed, those outside a plane are dropped.
     """
-    c, n = m.center[pair_mirror], m.normal[pair_mirror]
+    c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
     right, up = m.right[pair_mirror], m.up[pair_mirror]
-    d = np.einsum("pj,pj->p", pair_eye - c, n)
-    apex = pair_eye - 2.0 * d[:, None] * n  # the viewer mirrored in the plane
+    d = np.einsum("pj,pj->p", pair_eye - c, nrm)
+    apex = pair_eye - 2.0 * d[:, None] * nrm  # the viewer mirrored in the plane
     half = m.half_size[pair_mirror]
     res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
     far = np.linalg.norm(apex - c, axis=1) + np.linalg.norm(half, axis=1)
     grow = MARGIN_TEXELS * (np.pi / 2) / res * far + 0.02
     hw, hh = half[:, 0] + grow, half[:, 1] + grow
-    signs = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])
     corners = (
         c[:, None, :]
-        + signs[None, :, 0, None] * hw[:, None, None] * right[:, None, :]
-        + signs[None, :, 1, None] * hh[:, None, None] * up[:, None, :]
+        + _SIGNS[None, :, 0, None] * hw[:, None, None] * right[:, None, :]
+        + _SIGNS[None, :, 1, None] * hh[:, None, None] * up[:, None, :]
     )  # (P,4,3)
-    a = corners - apex[:, None, :]
-    return (a / np.linalg.norm(a, axis=-1, keepdims=True)).astype(np.float32)
+    pl = np.array(planes, np.float32)
+    norm = np.linalg.norm(pl[..., :3], axis=-1, keepdims=True)
+    real = norm[..., 0] > 0
+    pl = np.where(norm > 0, pl / np.maximum(norm, 1e-12), pl)
+    pl[..., 3] += np.where(real, grow[:, None], 0.0)
+
+    def inside(points):  # (P,K,3) -> (P,K)
+        dist = np.einsum("pkj,plj->pkl", points, pl[..., :3]) + pl[:, None, :, 3]
+        return (dist >= -1e-5).all(axis=2)
+
+    dist = np.einsum("pcj,plj->plc", corners, pl[..., :3]) + pl[:, :, None, 3]  # (P,4pl,4c)
+    a, b = corners, np.roll(corners, -1, axis=1)  # the rectangle's edges a -> b
+    da, db = dist, np.roll(dist, -1, axis=2)
+    cross = (da * db) < 0
+    t = np.where(cross, da / np.where(cross, da - db, 1.0), 0.0)  # (P,4pl,4e)
+    edge_pts = a[:, None] + t[..., None] * (b - a)[:, None]  # (P,4pl,4e,3)
+    edge_pts = edge_pts.reshape(len(c), 16, 3)
+    # Two planes and the mirror's plane meet in one point (Cramer's rule).
+    li, lj = np.triu_indices(4, 1)
+    n1, n2 = pl[:, li, :3], pl[:, lj, :3]  # (P,6,3)
+    n3 = np.broadcast_to(nrm[:, None, :], n1.shape)
+    w1, w2 = pl[:, li, 3:], pl[:, lj, 3:]
+    w3 = -np.einsum("pj,pj->p", nrm, c)[:, None, None]
+    det = np.einsum("pkj,pkj->pk", n1, np.cross(n2, n3))
+    pts = -(w1 * np.cross(n2, n3) + w2 * np.cross(n3, n1) + w3 * np.cross(n1, n2))
+    meet = pts / np.where(np.abs(det) > 1e-6, det, 1.0)[..., None]
+    rel = meet - c[:, None, :]
+    on_rect = (np.abs(np.einsum("pkj,pj->pk", rel, right)) <= hw[:, None]) & (
+        np.abs(np.einsum("pkj,pj->pk", rel, up)) <= hh[:, None]
+    )
+    points = np.concatenate([corners, edge_pts, meet], axis=1)  # (P,4+16+6,3)
+    valid = inside(points)
+    valid[:, 4:20] &= cross.reshape(len(c), 16)
+    valid[:, 20:] &= (np.abs(det) > 1e-6) & on_rect
+    v = points - apex[:, None, :]
+    v /= np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
+    return v.astype(np.float32), valid
 
 
 # Cube face f looks along axis A[f][0] with sign S[f]; its image spans the other two.
@@ -140,10 +218,18 @@ FULL = np.float32([-1, 1, -1, 1])
 
 _A = np.asarray(FACE_AXES)  # (6,3)
 _S = np.asarray(FACE_SIGN, np.float32)  # (6,)
+# Per face: its axis (with sign), then the two axes its image spans (u, v).
+_BASIS = (
+    np.eye(3, dtype=np.float32)[_A] * np.stack([_S, np.ones(6), np.ones(6)], 1)[..., None]
+).astype(np.float32)
 
 
 def face_windows(
-    n_mirrors: int, pair_mirror: np.ndarray, edges: np.ndarray, into: np.ndarray | None = None
+    n_mirrors: int,
+    pair_mirror: np.ndarray,
+    edges: np.ndarray,
+    valid: np.ndarray | None = None,
+    into: np.ndarray | None = None,
 ) -> np.ndarray:
     """(M,6,4) per mirror and face, the window ``[u0, u1, v0, v1]`` (in the
     face's image plane, -1..1) that holds every viewer's cone; empty windows
@@ -152,9 +238,15 @@ def face_windows(
     A cone whose edges all lie in front of a face projects onto its image plane
     as the convex polygon of the projected edges, so their bounding box holds
     it; a cone reaching behind the face's plane takes the whole face. All
-    pairs and faces at once: (P,6,4 edges) arrays. ``into``: windows to grow.
+    pairs and faces at once: (P,6,K edges) arrays. ``valid`` (P,K): which edges
+    are real; ``into``: windows to grow.
     """
     win = _empty_windows(n_mirrors) if into is None else into
+    if valid is not None:  # a pair's missing edges repeat one it has; pairs with none go
+        keep = valid.any(axis=1)
+        pair_mirror, edges, valid = pair_mirror[keep], edges[keep], valid[keep]
+        first = edges[np.arange(len(edges)), valid.argmax(axis=1)]
+        edges = np.where(valid[..., None], edges, first[:, None, :])
     if len(pair_mirror) == 0:
         return win
     major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,4)
@@ -202,3 +294,47 @@ def spheres_in_cones(planes: np.ndarray, spheres: np.ndarray) -> np.ndarray:
     norm = np.linalg.norm(planes[..., :3], axis=-1, keepdims=True)  # (V,4,1)
     dist = np.einsum("pkj,nj->pkn", planes[..., :3], spheres[:, :3]) + planes[..., 3:4]
     return (dist > -spheres[None, None, :, 3] * norm).all(axis=1)
+
+
+def hemisphere_windows(normal: np.ndarray, face: np.ndarray, reach: np.ndarray) -> np.ndarray:
+    """(V,4) the window of each face holding the directions ``d`` with
+    ``d . n > -reach`` (what a flat mirror, or a bumped one within its tilt,
+    can sample): the bounding box of a 9x9 grid of the face's directions that
+    qualify, grown by one grid step. An empty window where none does."""
+    grid = np.linspace(-1.0, 1.0, 9, dtype=np.float32)
+    u, v = (g.ravel() for g in np.meshgrid(grid, grid))
+    basis = _BASIS[face]  # (V,3,3)
+    d = (
+        basis[:, None, 0]
+        + u[None, :, None] * basis[:, None, 1]
+        + v[None, :, None] * basis[:, None, 2]
+    )
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    ok = np.einsum("vkj,vj->vk", d, normal) > -reach[:, None]
+    step = np.float32(grid[1] - grid[0])
+    big = np.float32(np.inf)
+    out = np.stack(
+        [
+            np.where(ok, u, big).min(1) - step, np.where(ok, u, -big).max(1) + step,
+            np.where(ok, v, big).min(1) - step, np.where(ok, v, -big).max(1) + step,
+        ],
+        axis=1,
+    )  # fmt: skip
+    return np.where(np.isfinite(out), np.clip(out, -1.0, 1.0), out)
+
+
+def window_rects(view_proj: np.ndarray, center: np.ndarray, face: np.ndarray, win: np.ndarray):
+    """(V,4) ``x0, y0, x1, y1`` in 0..1 of each face's image: the rectangle its
+    window covers there, found by projecting the window's corner directions
+    through the face camera (so it follows whatever orientation the faces use).
+    """
+    basis = _BASIS[face]  # (V,3,3)
+    u, v = win[:, [0, 1, 1, 0]], win[:, [2, 2, 3, 3]]  # (V,4)
+    corners = (
+        basis[:, None, 0] + u[..., None] * basis[:, None, 1] + v[..., None] * basis[:, None, 2]
+    )
+    p = np.concatenate([corners + center[:, None, :], np.ones((len(face), 4, 1), np.float32)], 2)
+    clip = np.einsum("vij,vkj->vki", view_proj, p)
+    ndc = clip[..., :2] / clip[..., 3:4]
+    lo, hi = (ndc.min(1) + 1) / 2, (ndc.max(1) + 1) / 2
+    return np.clip(np.hstack([lo, hi]), 0.0, 1.0).astype(np.float32)

@@ -13,6 +13,7 @@ import numpy as np
 
 KIND_CODES = {"static": 0, "dynamic": 1, "recursive": 2, "planar": 3}
 NO_PLANE = np.float32([0, 0, 0, 1])  # a clip plane every point passes
+FULL_RECT = np.float32([0, 0, 1, 1])  # a view's whole target
 
 
 @dataclass(eq=False)
@@ -114,13 +115,19 @@ class Views:
     exclude_mirror: np.ndarray  # (V,) int32 mirror row not drawn (its own capture), -1
     hide_for: np.ndarray  # (V,) int64 player whose body is omitted, -1
     clip: np.ndarray  # (V,4) plane; points with dot(p, xyz) + w < 0 are clipped
-    # (V,4,4) four more clip planes: the part of a cube face someone can sample
-    # (see planner.sample_cones); (0, 0, 0, 1) planes clip nothing.
+    # (V,4,4) four planes through the eye bounding what the view may draw (the
+    # part of a cube face someone samples, cones.py), for culling on the CPU;
+    # (0, 0, 0, 1) planes cut nothing.
     cone: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4), np.float32))
+    # (V,4) x0, y0, x1, y1 in 0..1 of the target: the rectangle the view renders
+    # (a scissor on the GPU); the rest of its layer keeps what it held.
+    rect: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
 
     def __post_init__(self) -> None:
         if len(self.cone) != len(self.eye):
             self.cone = np.tile(NO_PLANE, (len(self.eye), 4, 1))
+        if len(self.rect) != len(self.eye):
+            self.rect = np.tile(FULL_RECT, (len(self.eye), 1))
 
     def __len__(self) -> int:
         return len(self.eye)

@@ -21,8 +21,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from engine.math3d import cube_face_views_batch, perspective, reflect_matrix
-from engine.render.cones import sampled_windows, spheres_in_cones, window_planes
+from engine.math3d import cube_face_views_batch, frustum_planes, perspective, reflect_matrix
+from engine.render.cones import (
+    hemisphere_windows,
+    sampled_windows,
+    spheres_in_cones,
+    window_planes,
+    window_rects,
+)
 from engine.render.frame import (
     KIND_CODES,
     NO_PLANE,
@@ -37,10 +43,15 @@ from engine.render.frame import (
     Views,
 )
 from engine.render.graph import RenderGraph, RenderPass
-from engine.render.visibility import draw_list, mirror_sees, mirrors_in_view, needed_faces
+from engine.render.visibility import (
+    draw_list,
+    mirror_sees,
+    mirrors_in_view,
+    needed_faces,
+    sample_reach,
+)
 
 CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
-CLIP_MARGIN = 0.05  # metres behind a mirror's plane still rendered in its capture
 DYN, REC, PLANAR = KIND_CODES["dynamic"], KIND_CODES["recursive"], KIND_CODES["planar"]
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
@@ -61,7 +72,7 @@ def cube_resources(name: str, kind: int, which: str, naive: bool) -> list[str]:
     return [f"{base}#{f}" for f in FACE_NAMES] if naive else [base]
 
 
-def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None, cone=None) -> Views:
+def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None, cone=None, rect=None) -> Views:
     v = len(eye)
     return Views(
         view=np.asarray(view, np.float32).reshape(v, 4, 4),
@@ -72,6 +83,7 @@ def make_views(view, proj, eye, layer, exclude, hide=-1, clip=None, cone=None) -
         hide_for=np.full(v, hide, np.int64),
         clip=np.tile(NO_PLANE, (v, 1)) if clip is None else np.float32(clip),
         cone=np.zeros((0, 4, 4), np.float32) if cone is None else np.float32(cone),  # see Views
+        rect=np.zeros((0, 4), np.float32) if rect is None else np.float32(rect),
     )
 
 
@@ -80,6 +92,7 @@ def subset(views: Views, idx) -> Views:
     return Views(
         views.view[idx], views.proj[idx], views.eye[idx], views.layer[idx],
         views.exclude_mirror[idx], views.hide_for[idx], views.clip[idx], views.cone[idx],
+        views.rect[idx],
     )  # fmt: skip
 
 
@@ -239,27 +252,32 @@ class Planner:
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py)."""
         m = scene.mirrors
-        in_view = mirrors_in_view(m, camera.proj @ camera.view, camera.eye)
+        view_proj = camera.proj @ camera.view
+        in_view = mirrors_in_view(m, view_proj, camera.eye)
         planar_eyes = {}
         for p in planar_rows.tolist():
             refl = reflect_matrix(m.center[p], m.normal[p])
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
         return sampled_windows(
-            m, np.flatnonzero(capture), in_view, camera.eye, mirror_sees(m), planar_eyes
-        )
+            m, np.flatnonzero(capture), in_view, camera.eye, mirror_sees(m), planar_eyes,
+            frustum_planes(view_proj)[0],
+        )  # fmt: skip
 
     @staticmethod
     def _capture_views(
-        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, clip_behind: bool, cones=None
+        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, limit: bool, cones=None
     ) -> tuple[Views, np.ndarray | None]:
         """Cube-face cameras of the mirrors ``rows``, for their needed faces, and
         which objects each may draw (None: no limit beyond culling).
 
-        With ``clip_behind``, geometry behind a flat mirror's plane is clipped:
-        the mirror can never sample it, so its fragments are not worth shading
-        (a small margin keeps filtering at the horizon unchanged). With
-        ``cones``, a mirror sampled only by this frame's viewers renders just
-        the faces they reach, each clipped to the window they sample.
+        With ``limit``, each view renders only the window of its face that its
+        mirror can sample: the front hemisphere of a flat mirror (within the
+        tilt of a bump), or, with ``cones``, for a mirror sampled only by this
+        frame's viewers, the window they reach; faces nobody reaches are not
+        rendered at all. The window is given twice: as four planes through the
+        capture point (``Views.cone``: clip distances in a layered pass, and
+        culling here) and as a rectangle of the face (``Views.rect``: the
+        scissor when faces are drawn one at a time).
         """
         m = scene.mirrors
         cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
@@ -273,29 +291,18 @@ class Planner:
         r_idx, f_idx = np.nonzero(need)
         owners = rows[r_idx]
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
-        clip = None
-        if clip_behind:
-            n = m.normal[owners]
-            clip = np.hstack([n, CLIP_MARGIN - np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
-            clip[m.bump[owners, 0] > 0] = (0, 0, 0, 1)  # a bumped mirror looks a little behind
-        cone, keep = None, None
-        if win is not None:
-            limited = clipped[owners]
-            cone = np.tile(NO_PLANE, (len(owners), 4, 1))
-            cone[limited] = window_planes(
-                m.center[owners[limited]], f_idx[limited], win[r_idx[limited], f_idx[limited]]
-            )
-            if limited.any():
-                keep = np.ones((len(owners), len(scene.objects)), bool)
-                keep[limited] = spheres_in_cones(cone[limited], scene.objects.sphere)
+        view = cube[r_idx, f_idx]
+        cone, keep, rect = None, None, None
+        if limit:
+            wins = hemisphere_windows(m.normal[owners], f_idx, sample_reach(m)[owners])
+            if win is not None:
+                limited = clipped[owners]
+                wins[limited] = win[r_idx[limited], f_idx[limited]]
+            cone = window_planes(m.center[owners], f_idx, wins)
+            keep = spheres_in_cones(cone, scene.objects.sphere)
+            rect = window_rects(proj @ view, m.center[owners], f_idx, wins)
         views = make_views(
-            cube[r_idx, f_idx],
-            proj,
-            m.center[owners],
-            6 * m.slot[owners] + f_idx,
-            owners,
-            clip=clip,
-            cone=cone,
+            view, proj, m.center[owners], 6 * m.slot[owners] + f_idx, owners, cone=cone, rect=rect
         )
         return views, keep
 

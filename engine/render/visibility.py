@@ -44,9 +44,15 @@ def needed_faces(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
     up to ``2a``; those faces lying wholly behind stay unrendered.
     """
     dots = np.einsum("fkj,mj->mfk", _FACE_DIRS, mirrors.normal)  # (M,6,K)
+    return dots.max(axis=-1) > -sample_reach(mirrors, margin)[:, None]
+
+
+def sample_reach(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
+    """(M,) how far behind its plane a mirror may sample: ``d . n > -reach``
+    for every direction ``d`` it reads (a margin for filtering, plus twice the
+    tilt of a bump)."""
     tilt = bump_tilt(mirrors)
-    reach = np.sin(np.minimum(2 * np.arcsin(tilt), np.pi / 2)) + margin
-    return dots.max(axis=-1) > -reach[:, None]
+    return np.sin(np.minimum(2 * np.arcsin(tilt), np.pi / 2)) + margin
 
 
 def mirrors_in_view(mirrors: MirrorTable, view_proj: np.ndarray, eye: np.ndarray) -> np.ndarray:
