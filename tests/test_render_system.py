@@ -3,6 +3,7 @@ each reads and writes and draws, without OpenGL."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from engine.render.null_backend import NullBackend
@@ -209,3 +210,35 @@ def test_main_pass_draws_near_objects_first_and_the_enclosing_room_last(make):
     assert boxes.tolist() == [ids[2], ids[0]]  # the near box, then the far one
     room_draws = [i for i, d in enumerate(main.draws) if d.mesh.startswith("room")]
     assert room_draws and room_draws[-1] == len(main.draws) - 1
+
+
+def test_capture_plan_is_reused_only_while_nothing_it_depends_on_changes(make):
+    """The planner reuses last frame's capture passes while the mirrors, their
+    windows and the objects stay the same; a moved object or camera replans them."""
+    import esper
+
+    from engine.components import Transform
+
+    # outside the reflected view; a (still) spinning entity may move (tables.py)
+    box = {"mesh": "builtin:box", "position": [3, 1.6, 4], "spin": {"axis": [0, 1, 0], "speed": 0}}
+    e, backend = make([{**WEST, "update": "always"}], entities=[box])
+    e.set_view((-2, 1.6, -2), (-5.9, 1.6, -2), 60)
+    ent = e.spawned.entities[0]
+
+    def capture():
+        e.step()
+        cap = by_name(backend)["capture:recursive"]
+        return cap, {int(x) for d in cap.draws for x in d.entities}
+
+    first, drawn = capture()
+    assert ent not in drawn
+    again, drawn = capture()
+    assert ent not in drawn and np.array_equal(again.cones, first.cones)
+    e.world.activate()
+    esper.component_for_entity(ent, Transform).position = np.float32([3, 1.6, -2])
+    _, drawn = capture()
+    assert ent in drawn  # now behind the camera, right where the mirror looks
+    still = [capture()[0] for _ in range(2)]  # (both recursive buffers planned again)
+    e.set_view((-2, 1.6, 0.5), (-5.9, 1.6, -2), 60)
+    moved = [capture()[0] for _ in range(2)]
+    assert all(not np.array_equal(a.cones, b.cones) for a, b in zip(moved, still))

@@ -35,6 +35,15 @@ MAX_ROUNDS = 16  # looking through clipped mirrors; still growing after: whole f
 SLACK, SLACK_TEXELS = 0.1, 2.0  # a window looked through is grown by this (see sampled_windows)
 NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
 _SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
+_NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
+_PAIR_I, _PAIR_J = np.triu_indices(4, 1)  # the six pairs of four planes
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.cross over the last axis, without its axis shuffling (hot path)."""
+    ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
+    bx, by, bz = b[..., 0], b[..., 1], b[..., 2]
+    return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
 def cone_eligible(m: MirrorTable) -> np.ndarray:
@@ -182,20 +191,20 @@ def clipped_cone(
         return (dist >= -1e-5).all(axis=2)
 
     dist = np.einsum("pcj,plj->plc", corners, pl[..., :3]) + pl[:, :, None, 3]  # (P,4pl,4c)
-    a, b = corners, np.roll(corners, -1, axis=1)  # the rectangle's edges a -> b
-    da, db = dist, np.roll(dist, -1, axis=2)
+    a, b = corners, corners[:, _NEXT]  # the rectangle's edges a -> b
+    da, db = dist, dist[:, :, _NEXT]
     cross = (da * db) < 0
     t = np.where(cross, da / np.where(cross, da - db, 1.0), 0.0)  # (P,4pl,4e)
     edge_pts = a[:, None] + t[..., None] * (b - a)[:, None]  # (P,4pl,4e,3)
     edge_pts = edge_pts.reshape(len(c), 16, 3)
     # Two planes and the mirror's plane meet in one point (Cramer's rule).
-    li, lj = np.triu_indices(4, 1)
-    n1, n2 = pl[:, li, :3], pl[:, lj, :3]  # (P,6,3)
+    n1, n2 = pl[:, _PAIR_I, :3], pl[:, _PAIR_J, :3]  # (P,6,3)
     n3 = np.broadcast_to(nrm[:, None, :], n1.shape)
-    w1, w2 = pl[:, li, 3:], pl[:, lj, 3:]
+    w1, w2 = pl[:, _PAIR_I, 3:], pl[:, _PAIR_J, 3:]
     w3 = -np.einsum("pj,pj->p", nrm, c)[:, None, None]
-    det = np.einsum("pkj,pkj->pk", n1, np.cross(n2, n3))
-    pts = -(w1 * np.cross(n2, n3) + w2 * np.cross(n3, n1) + w3 * np.cross(n1, n2))
+    c23 = _cross(n2, n3)
+    det = np.einsum("pkj,pkj->pk", n1, c23)
+    pts = -(w1 * c23 + w2 * _cross(n3, n1) + w3 * _cross(n1, n2))
     meet = pts / np.where(np.abs(det) > 1e-6, det, 1.0)[..., None]
     rel = meet - c[:, None, :]
     on_rect = (np.abs(np.einsum("pkj,pj->pk", rel, right)) <= hw[:, None]) & (

@@ -102,6 +102,11 @@ class Planner:
             raise ValueError(f"unknown render method {method!r}")
         self.method = method
         self.clip_cones = True  # see cones.py; off only to measure what it saves
+        self._cone_key: bytes = b""  # the inputs of the last windows computed (see _cones)
+        self._cone_value: tuple = ()
+        self._capture_memo: dict[str, tuple] = {}  # pool -> (inputs, passes), see plan
+        self._objects_epoch = 0  # bumps whenever the object table changes
+        self._objects_seen: object = None
 
     def plan(
         self,
@@ -133,24 +138,16 @@ class Planner:
         )  # fmt: skip
 
         def reads(rows, source) -> list[str]:
-            out = ["sky"] if scene.sky else []
-            for i in rows:
-                s = int(source[i])
-                if s == SOURCE_DYNAMIC:
-                    out += self._res(m, i, "", naive)
-                elif s == POOL_SOURCE[front]:
-                    out += self._res(m, i, "front", naive)
-                elif s == POOL_SOURCE[back]:
-                    out += self._res(m, i, "back", naive)
-                elif s == SOURCE_PLANAR:
-                    out.append(f"planar:{m.names[i]}")
-            return out
+            return self._reads(scene, rows, source, front, naive)
 
         everyone = range(len(m))
         planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
         cones = None
         if self.clip_cones and not naive and capture.any():
             cones = self._cones(scene, camera, capture, planar_rows)
+        if scene.objects_changed or scene.objects is not self._objects_seen:
+            self._objects_epoch += 1
+            self._objects_seen = scene.objects
         for pool, k in (("dynamic", DYN), (back, REC)):
             rows = np.flatnonzero(capture & (kind == k))
             if not len(rows):
@@ -160,35 +157,20 @@ class Planner:
                 [SOURCE_SKY if k == DYN else SOURCE_DYNAMIC, POOL_SOURCE[front]],
                 SOURCE_SKY,
             )
-            views, keep = self._capture_views(scene, rows, faces, not naive, cones)
-            res = int(scene.pool_resolution.get(pool, 256))
-            chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
-            for chunk in chunks:
-                sub = subset(views, chunk)
-                if naive:
-                    owner = int(sub.exclude_mirror[0])
-                    face = int(sub.layer[0]) % 6
-                    name = f"capture:{m.names[owner]}:{FACE_NAMES[face]}"
-                    writes = [self._res(m, owner, "back", True)[face]]
-                    behind = None
-                    sub_keep = None
-                else:
-                    name = f"capture:{'dynamic' if k == DYN else 'recursive'}"
-                    writes = [w for i in rows for w in self._res(m, i, "back", False)]
-                    behind = self._behind_planes(m, sub.exclude_mirror)
-                sub_keep = None if keep is None else keep[chunk]
-                data = ScenePassData(
-                    target=Target(
-                        "cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1
-                    ),
-                    views=sub,
-                    draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6, sub_keep),
-                    draw_sky=scene.sky is not None,
-                    per_object_draws=naive,
-                )
-                owners = set(sub.exclude_mirror.tolist())
-                seen = [i for i in everyone if owners - {i}]  # a mirror never sees itself
-                graph.add(RenderPass(name, "scene", tuple(reads(seen, src)), tuple(writes), data))
+            # The capture passes depend on the mirrors, their windows and the
+            # objects, not on the camera otherwise: while none of those changed,
+            # last frame's passes are drawn again (not planned again).
+            key = (
+                naive, pool, front, rows.tobytes(), faces[rows].tobytes(), src.tobytes(),
+                _mirror_key(m), self._cone_key if cones is not None else b"",
+                self._objects_epoch, scene.sky is not None, scene.pool_resolution.get(pool),
+            )  # fmt: skip
+            memo = self._capture_memo.get(pool)
+            if memo is None or memo[0] != key:
+                memo = key, self._capture_passes(scene, pool, k, rows, faces, src, cones, front)
+                self._capture_memo[pool] = memo
+            for render_pass in memo[1]:
+                graph.add(render_pass)
 
         if len(planar_rows):
             src = np.where(kind == PLANAR, SOURCE_SKY, final)
@@ -235,6 +217,57 @@ class Planner:
             )
         return graph
 
+    def _capture_passes(self, scene, pool, k, rows, faces, src, cones, front) -> list[RenderPass]:
+        """The capture pass of one cube pool (or, naive, one pass per face)."""
+        m = scene.mirrors
+        naive = self.method == "naive"
+        views, keep = self._capture_views(scene, rows, faces, not naive, cones)
+        res = int(scene.pool_resolution.get(pool, 256))
+        chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
+        passes = []
+        for chunk in chunks:
+            sub = subset(views, chunk)
+            if naive:
+                owner = int(sub.exclude_mirror[0])
+                face = int(sub.layer[0]) % 6
+                name = f"capture:{m.names[owner]}:{FACE_NAMES[face]}"
+                writes = [self._res(m, owner, "back", True)[face]]
+                behind = None
+            else:
+                name = f"capture:{'dynamic' if k == DYN else 'recursive'}"
+                writes = [w for i in rows for w in self._res(m, i, "back", False)]
+                behind = self._behind_planes(m, sub.exclude_mirror)
+            sub_keep = None if keep is None else keep[chunk]
+            data = ScenePassData(
+                target=Target("cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1),
+                views=sub,
+                draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6, sub_keep),
+                draw_sky=scene.sky is not None,
+                per_object_draws=naive,
+            )
+            owners = set(sub.exclude_mirror.tolist())
+            seen = [i for i in range(len(m)) if owners - {i}]  # a mirror never sees itself
+            reads = self._reads(scene, seen, src, front, naive)
+            passes.append(RenderPass(name, "scene", tuple(reads), tuple(writes), data))
+        return passes
+
+    def _reads(self, scene: FrameScene, rows, source, front: str, naive: bool) -> list[str]:
+        """Graph resources a pass reads: the sky, and what mirrors ``rows`` sample."""
+        m = scene.mirrors
+        back = "rec1" if front == "rec0" else "rec0"
+        out = ["sky"] if scene.sky else []
+        for i in rows:
+            s = int(source[i])
+            if s == SOURCE_DYNAMIC:
+                out += self._res(m, i, "", naive)
+            elif s == POOL_SOURCE[front]:
+                out += self._res(m, i, "front", naive)
+            elif s == POOL_SOURCE[back]:
+                out += self._res(m, i, "back", naive)
+            elif s == SOURCE_PLANAR:
+                out.append(f"planar:{m.names[i]}")
+        return out
+
     @staticmethod
     def _res(m, i: int, which: str, naive: bool) -> list[str]:
         return cube_resources(m.names[i], int(m.kind[i]), which, naive)
@@ -247,21 +280,36 @@ class Planner:
         planes[m.bump[owners, 0] > 0] = 0  # no plane: a bump may look slightly behind
         return planes
 
-    @staticmethod
-    def _cones(scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows) -> tuple:
+    def _cones(self, scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows) -> tuple:
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
-        frame's viewers sample, and the window of each face they need (cones.py)."""
+        frame's viewers sample, and the window of each face they need (cones.py).
+
+        They depend only on the camera and the mirrors, not on what else moves:
+        while neither changes, last frame's answer is reused (the captures are
+        still rendered every frame; only this arithmetic is not repeated).
+        """
         m = scene.mirrors
         view_proj = camera.proj @ camera.view
+        rows = np.flatnonzero(capture)
+        key = b"".join(
+            np.ascontiguousarray(a).tobytes()
+            for a in (
+                view_proj, camera.eye, rows, planar_rows, m.center, m.normal, m.half_size,
+                m.kind, m.slot, m.resolution, m.bump, m.box_enabled,
+            )
+        ) + "|".join(m.update).encode()  # fmt: skip
+        if key == self._cone_key:
+            return self._cone_value
         in_view = mirrors_in_view(m, view_proj, camera.eye)
         planar_eyes = {}
         for p in planar_rows.tolist():
             refl = reflect_matrix(m.center[p], m.normal[p])
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
-        return sampled_windows(
-            m, np.flatnonzero(capture), in_view, camera.eye, mirror_sees(m), planar_eyes,
-            frustum_planes(view_proj)[0],
-        )  # fmt: skip
+        value = sampled_windows(
+            m, rows, in_view, camera.eye, mirror_sees(m), planar_eyes, frustum_planes(view_proj)[0]
+        )
+        self._cone_key, self._cone_value = key, value
+        return value
 
     @staticmethod
     def _capture_views(
@@ -314,3 +362,11 @@ class Planner:
         n = m.normal[rows]
         clip = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[rows])[:, None]])
         return make_views(camera.view[None] @ refl, camera.proj, eye, m.slot[rows], rows, -1, clip)
+
+
+def _mirror_key(m) -> bytes:
+    """Everything about the mirrors a capture's plan depends on, as bytes."""
+    arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.kind, m.slot, m.resolution,
+              m.bump, m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity)  # fmt: skip
+    text = "|".join(m.update) + "|" + "|".join(m.names)
+    return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()
