@@ -31,8 +31,8 @@ from engine.render.frame import KIND_CODES, MirrorTable
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 MARGIN_TEXELS = 3.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
-MAX_ROUNDS = 16  # looking through clipped mirrors; still growing after: whole faces
-SLACK, SLACK_TEXELS = 0.1, 2.0  # a window looked through is grown by this (see sampled_windows)
+MAX_ROUNDS = 24  # looking through clipped mirrors; still growing after: whole faces
+SLACK, SLACK_TEXELS = 0.02, 1.0  # a window looked through is grown by this (sampled_windows)
 NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
 _SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
 _NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
