@@ -107,7 +107,8 @@ def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> 
     """View matrix of a camera at ``eye`` looking at ``target``."""
     eye, target, up = (np.asarray(v, dtype=F32) for v in (eye, target, up))
     forward = target - eye
-    if np.linalg.norm(np.cross(forward, up)) < 1e-6:  # looking straight up/down
+    fu, ff, uu = float(forward @ up), float(forward @ forward), float(up @ up)
+    if ff * uu - fu * fu < 1e-12:  # |forward x up|^2: looking straight up/down
         up = np.array([0, 0, -1], dtype=F32) if forward[1] > 0 else np.array([0, 0, 1], F32)
     return pyrr.matrix44.create_look_at(eye, target, up, dtype=F32).T
 

@@ -158,37 +158,33 @@ class RenderSystem(esper.Processor):
         )
         sees = mirror_sees(m)
         f = self.frame
-        for i, e in enumerate(m.entity.tolist()):
+        ents = m.entity.tolist()
+        moved = np.zeros(len(m), bool)
+        for i, e in enumerate(ents):  # (few mirrors: one bytes compare each)
             key = state[i].tobytes() + m.kind[i].tobytes()
-            moved = self._last_mirror_state.get(e) != key
+            moved[i] = self._last_mirror_state.get(e) != key or e in self.pools.fresh
             self._last_mirror_state[e] = key
-            if moved or e in self.pools.fresh:
-                self._dirty_until[e] = f + self.settle_frames
-                for j in np.flatnonzero(sees[:, i]):  # mirrors showing this one
-                    ej = int(m.entity[j])
-                    self._dirty_until[ej] = max(
-                        self._dirty_until.get(ej, 0), f + self.settle_frames
-                    )
-        if len(changed_spheres):
+        until = np.array([self._dirty_until.get(e, -1) for e in ents], np.int64)
+        # A moved mirror, and the mirrors showing it, must settle again.
+        touched = moved | (sees[:, moved].any(axis=1) if moved.any() else False)
+        if len(changed_spheres):  # something moved in front of a mirror
             d = (changed_spheres[None, :, :3] - m.center[:, None, :]) @ m.normal[:, :, None]
-            in_front = (d[..., 0] > -changed_spheres[None, :, 3]).any(axis=1)
-            for i in np.flatnonzero(in_front):
-                e = int(m.entity[i])
-                self._dirty_until[e] = f + self.settle_frames
-        for i, e in enumerate(m.entity.tolist()):  # propagate through mirrors that see each other
-            for j in np.flatnonzero(sees[i]):
-                ej = int(m.entity[j])
-                self._dirty_until[e] = max(
-                    self._dirty_until.get(e, 0), self._dirty_until.get(ej, 0)
-                )
-        for i, e in enumerate(m.entity.tolist()):
+            touched |= (d[..., 0] > -changed_spheres[None, :, 3]).any(axis=1)
+        until[touched] = f + self.settle_frames
+        for _ in range(len(m)):  # a mirror showing an unsettled one is unsettled too
+            grown = np.maximum(until, np.where(sees, until[None, :], -1).max(axis=1))
+            if np.array_equal(grown, until):
+                break
+            until = grown
+        self._dirty_until.update(zip(ents, until.tolist()))
+        for i, e in enumerate(ents):
             if not is_cube[i]:
                 continue
             mode = m.update[i]
             if mode == "once":
                 cap[i] = e not in self._captured_once
             elif mode == "auto":
-                cap[i] = needed[i] and self._dirty_until.get(e, -1) >= f
+                cap[i] = needed[i] and until[i] >= f
             else:
                 cap[i] = needed[i]
         self._forget_dead(set(m.entity.tolist()))
