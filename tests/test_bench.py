@@ -294,20 +294,14 @@ def test_naive_and_default_render_the_same_image(gl_context, mirrors):
     assert gl_context.error == "GL_NO_ERROR"
     mirror = np.any(default != empty, axis=-1)  # where the two mirrors (or their images) are
     diff = np.abs(naive - default)
-    ok = (
-        mirror.sum() > 0.04 * mirror.size
-        and diff.mean() < 0.5
-        and diff[mirror].mean() < 1.5
-        and np.mean(diff[mirror].max(axis=-1) > 24) < 0.005
-    )
-    if not ok:
+    # The same pixels: windows too small by a texel or two show up as seams here
+    # (llvmpipe renders both methods identically; 2 levels allow a rounding).
+    if not (mirror.sum() > 0.04 * mirror.size and diff.max() <= 2):
         save_failure(
             f"bench-methods-{mirrors}", naive=naive, default=default, diff=np.minimum(diff * 8, 255)
         )
     assert mirror.sum() > 0.04 * mirror.size, "the two mirrors must be visible"
-    assert diff.mean() < 0.5, f"mean |naive - default| = {diff.mean():.3f}"
-    assert diff[mirror].mean() < 1.5, f"on the mirrors: {diff[mirror].mean():.3f}"
-    assert np.mean(diff[mirror].max(axis=-1) > 24) < 0.005
+    assert diff.max() <= 2, f"max |naive - default| = {diff.max()}, mean {diff.mean():.3f}"
 
 
 # -- the command ------------------------------------------------------------------------

@@ -29,7 +29,7 @@ import numpy as np
 from engine.render.frame import KIND_CODES, MirrorTable
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
-MARGIN_TEXELS = 3.0  # bilinear filtering reads a texel beyond the sampled direction
+MARGIN_TEXELS = 1.5  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
 MAX_ROUNDS = 24  # looking through clipped mirrors; still growing after: whole faces
 SLACK, SLACK_TEXELS = 0.02, 1.0  # a window looked through is grown by this (sampled_windows)
