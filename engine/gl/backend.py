@@ -214,20 +214,18 @@ class GLBackend:
             self._draw(data, scene)
         elif self.layered:  # every face of every mirror in one layered framebuffer
             gl.bind_framebuffer(pool.fbo, *pool.size)
-            self._clear_windows(data)
+            # (Submitting it in flushed parts, so llvmpipe rasterises one while
+            # this thread bins the next, measured no faster on two cores.)
             self._draw(data, scene, windows=True)
         else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
             for v in range(len(data.views)):
                 gl.bind_framebuffer(pool.layer_fbo(int(data.views.layer[v])), *pool.size)
-                self._draw(data, scene, view=v, scissor=pool.size)
+                self._draw(data, scene, (v, v + 1), scissor=pool.size)
         self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
-    def _clear_windows(self, data: ScenePassData) -> None:
-        """Clear just the window of each face the pass renders: the rest of the
-        layers keeps what it holds (nobody samples it this frame)."""
-        self.ssbo["views"].write(views_bytes(data.views))
-        self.ssbo["views"].buffer.bind_to_storage_buffer(1)
-        self._ensure_vaos()
+    def _clear_windows(self, lo: int, hi: int) -> None:
+        """Clear just the window of each face of views ``lo..hi``: the rest of
+        the layers keeps what it holds (nobody samples it this frame)."""
         ctx = self.ctx
         ctx.disable(moderngl.CULL_FACE)
         ctx.enable(moderngl.DEPTH_TEST)
@@ -235,9 +233,9 @@ class GLBackend:
         for k in range(1, 5):
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         clear = self.programs["clear"]
-        clear["u_view_offset"].value = 0
+        clear["u_view_offset"].value = lo
         clear["u_color"].value = self._scene_clear
-        self._vaos["clear"].render(moderngl.TRIANGLES, vertices=3, instances=len(data.views))
+        self._vaos["clear"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
         for k in range(1, 5):
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
         self.stats.draw_calls += 1
@@ -246,33 +244,36 @@ class GLBackend:
         self,
         data: ScenePassData,
         scene: FrameScene,
+        span: tuple[int, int] | None = None,
         windows: bool = False,
-        view: int | None = None,
-        scissor: tuple[int, int] = (0, 0),
+        scissor: tuple[int, int] | None = None,
     ) -> None:
-        """Draw the pass's instances. ``windows``: each view only inside its
-        window (``Views.cone``, as clip distances 1-4: a layered capture);
-        ``view``: only that view, inside its ``Views.rect`` scissored on a
-        target of size ``scissor`` (one face at a time)."""
+        """Draw the pass's instances, or those of views ``span`` (lo, hi).
+        ``windows``: each view only inside its window (``Views.cone``, as clip
+        distances 1-4, cleared first: a layered capture); ``scissor``: the size
+        of a one-face target, drawn inside the view's ``Views.rect``."""
         ctx = self.ctx
         draws = data.draws
         inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
-        if view is not None:
-            inst, cmds, mirrors = _filter_view(inst, cmds, mirrors, view)
-        self.ssbo["views"].write(views_bytes(data.views))
+        lo, hi = (0, len(data.views)) if span is None else span
+        if (lo, hi) != (0, len(data.views)):
+            inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
+        if lo == 0:  # every view of the pass (the parts of a capture share them)
+            self.ssbo["views"].write(views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
         for i, key in enumerate(("objects", "views", "mirrors")):
             self.ssbo[key].buffer.bind_to_storage_buffer(i)
-        if view is not None:
-            self._scissor(data.views.rect[view], scissor)
+        if scissor is not None:
+            self._scissor(data.views.rect[lo], scissor)
+        if windows:
+            self._clear_windows(lo, hi)
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
         ctx.front_face = "cw" if data.mirrored else "ccw"
-        # Clip distances only where they cut something: each enabled one sends
-        # every triangle through llvmpipe's clipping stage. 0: a planar mirror's
+        # Clip distances only where they cut something. 0: a planar mirror's
         # camera (behind its plane); 1-4: the windows of a layered capture.
         clips = [0] if (data.views.clip[:, :3] != 0).any() else []
         if windows and (data.views.cone[:, :, :3] != 0).any():
@@ -298,15 +299,12 @@ class GLBackend:
             self.stats.instances += len(inst)
         if data.draw_sky:
             ctx.depth_func = "<="
-            sky = self.programs["sky"]
-            sky["u_view_offset"].value = 0 if view is None else view
-            self._vaos["sky"].render(
-                moderngl.TRIANGLES, vertices=3, instances=1 if view is not None else len(data.views)
-            )
+            self.programs["sky"]["u_view_offset"].value = lo
+            self._vaos["sky"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
             self.stats.draw_calls += 1
         for k in clips:
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
-        if view is not None:
+        if scissor is not None:
             gl.disable(gl.GL_SCISSOR_TEST)
         ctx.front_face = "ccw"
 
@@ -456,12 +454,15 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
         prog[name].value = value
 
 
-def _filter_view(inst, cmds, mirrors, v: int):
-    """The instances, per-mesh commands (in the same order) and mirror instances of view v."""
-    keep = inst[:, 1] == v
+def _filter_views(inst, cmds, mirrors, lo: int, hi: int):
+    """The instances, per-mesh commands (in the same order) and mirror instances
+    of views ``lo..hi``."""
+    v = inst[:, 1]
+    keep = (v >= lo) & (v < hi)
     sub_cmds = np.zeros((0, 2), np.int32)
     if len(cmds):
         starts = np.concatenate([[0], np.cumsum(cmds[:, 1])[:-1]])
         counts = np.add.reduceat(keep.astype(np.int32), starts)
         sub_cmds = np.stack([cmds[:, 0], counts], 1).astype(np.int32)[counts > 0]
-    return inst[keep], sub_cmds, mirrors[mirrors[:, 1] == v]
+    mv = mirrors[:, 1]
+    return inst[keep], sub_cmds, mirrors[(mv >= lo) & (mv < hi)]
