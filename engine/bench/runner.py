@@ -56,6 +56,7 @@ class BenchOptions:
     cube: int = 256
     update: str = "always"
     moving: bool = False
+    sway: bool = False  # the camera turns every frame (see sway_camera)
     passes: bool = False
     pass_frames: int = 10
     finish: bool = False
@@ -132,6 +133,9 @@ class _Run:
     pass_submit: list[dict[str, float]] = field(default_factory=list)
     pass_sync: list[dict[str, float]] = field(default_factory=list)
     profiler: cProfile.Profile | None = None
+    room: object = None  # the BenchRoom (its camera entity)
+    sway: bool = False
+    frame: int = 0
 
     def add(self, **values: float) -> None:
         for k, v in values.items():
@@ -165,7 +169,7 @@ def _grouped_median(frames: list[dict[str, float]]) -> dict[str, float]:
 def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes: int = 0) -> _Run:
     probe = FrameProbe(backend)
     engine = Engine(probe, size=opts.size, method=method)
-    build_bench_room(
+    room = build_bench_room(
         mirrors,
         moving=opts.moving,
         resources=engine.resources,
@@ -173,7 +177,24 @@ def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes
         update=opts.update,
         extra_boxes=extra_boxes,
     )
-    return _Run(method, engine, probe, backend)
+    return _Run(method, engine, probe, backend, room=room, sway=opts.sway)
+
+
+SWAY_DEGREES = 3.0  # --sway: the camera's yaw swings this far either side of -Z
+
+
+def sway_camera(run: _Run) -> None:
+    """Turn the bench camera a little (a different view every frame, the same
+    sequence for every method): camera-dependent work cannot be reused."""
+    import esper
+
+    from engine.components import Camera
+
+    run.engine.world.activate()
+    run.frame += 1
+    yaw = np.radians(SWAY_DEGREES) * np.sin(run.frame * 0.37)
+    cam = esper.component_for_entity(run.room.camera, Camera)
+    cam.target = cam.position + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)])
 
 
 def _interleaved(runs: list[_Run], count: int, frame: Callable[[_Run], None]) -> None:
@@ -184,6 +205,8 @@ def _interleaved(runs: list[_Run], count: int, frame: Callable[[_Run], None]) ->
 
 def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
     backend = run.backend
+    if run.sway:
+        sway_camera(run)
     if run.profiler is not None and record:
         run.profiler.enable()
     c0, p0 = time.thread_time(), time.process_time()
@@ -248,6 +271,7 @@ def _summary(run: _Run, mirrors: int, opts: BenchOptions, renderer: str) -> dict
         "mirrors": mirrors,
         "update": opts.update,
         "moving": opts.moving,
+        "sway": opts.sway,
         "ms_median": round(p50, 3),
         "ms_p10": round(p10, 3),
         "ms_p90": round(p90, 3),
@@ -323,6 +347,8 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
 
 
 def _cpu_frame(run: _Run, record: bool) -> None:
+    if run.sway:
+        sway_camera(run)
     if run.profiler is not None and record:
         run.profiler.enable()
     c0 = time.thread_time()
@@ -364,6 +390,7 @@ def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
                     "mirrors": mirrors,
                     "update": opts.update,
                     "moving": opts.moving,
+                    "sway": opts.sway,
                     "target": "cpu",
                     "objects": objects,
                     "ms_median": round(p50, 4),

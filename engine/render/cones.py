@@ -272,12 +272,12 @@ def face_windows(
     r[~front] = FULL
     r = np.clip(r, -1.0, 1.0)
     r[miss] = (np.inf, -np.inf, np.inf, -np.inf)
-    faces = np.broadcast_to(np.arange(6), major.shape[:2])
-    rows = np.broadcast_to(pair_mirror[:, None], major.shape[:2])
-    np.minimum.at(win[..., 0], (rows, faces), r[..., 0])
-    np.maximum.at(win[..., 1], (rows, faces), r[..., 1])
-    np.minimum.at(win[..., 2], (rows, faces), r[..., 2])
-    np.maximum.at(win[..., 3], (rows, faces), r[..., 3])
+    # Grow each mirror's windows by its pairs': with the lower bounds negated all
+    # four are maxima, taken at once over a (mirror, pair) mask (few of either).
+    flip = np.float32([-1, 1, -1, 1])
+    mine = np.arange(n_mirrors)[:, None] == pair_mirror[None, :]  # (M,P)
+    grown = np.where(mine[:, :, None, None], (r * flip)[None], -np.inf).max(axis=1)
+    win[...] = np.maximum(win * flip, grown) * flip
     return win
 
 

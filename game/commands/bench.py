@@ -42,6 +42,8 @@ def register(subs) -> None:
     p.add_argument("--update", choices=("always", "auto"), default="always",
                    help="the mirrors' update policy (always)")  # fmt: skip
     p.add_argument("--moving", action="store_true", help="spin the 64 boxes about +Y")
+    p.add_argument("--sway", action="store_true",
+                   help="turn the camera a little every frame (nothing it sees can be reused)")  # fmt: skip
     p.add_argument("--plot", metavar="FILE.png", help="plot ms/frame against M (matplotlib)")
     p.add_argument("--passes", action="store_true",
                    help="also report per-pass times (GL timer queries, finish per pass)")  # fmt: skip
@@ -72,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
         cube=args.cube,
         update=args.update,
         moving=args.moving,
+        sway=args.sway,
         passes=args.passes,
         finish=args.finish,
         cpu=args.cpu,
