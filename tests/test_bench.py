@@ -360,3 +360,27 @@ def test_bench_bad_input_is_one_line(args, capsys):
     assert code != 0
     err = capsys.readouterr().err.strip().splitlines()
     assert err and "Traceback" not in "\n".join(err)
+
+
+def test_sway_turns_the_camera_every_frame_the_same_way_for_every_method():
+    from engine.bench.runner import BenchOptions, _new_run, sway_camera
+    from engine.render.null_backend import NullBackend
+
+    opts = BenchOptions(mirrors=(2,), sway=True)
+    runs = [_new_run(m, 2, opts, NullBackend()) for m in ("naive", "default")]
+    seen = []
+    try:
+        for run in runs:
+            views = []
+            for _ in range(3):
+                sway_camera(run)
+                run.engine.step()
+                main = next(p for p in run.backend.last if p.name == "main")
+                views.append(main.view_proj[0].copy())
+            seen.append(views)
+    finally:
+        for run in runs:
+            run.engine.close()
+    for views in seen:  # a different view each frame ...
+        assert not np.allclose(views[0], views[1]) and not np.allclose(views[1], views[2])
+    assert all(np.allclose(a, b) for a, b in zip(*seen))  # ... the same for both methods
