@@ -2,8 +2,9 @@
 
     funhouse bench --plot docs/img/bench_always.png > always.jsonl
     funhouse bench --update auto --plot docs/img/bench_auto.png > auto.jsonl
-    funhouse bench --cpu > cpu.jsonl
-    python bench/perf_table.py always.jsonl auto.jsonl cpu.jsonl
+    funhouse bench --cpu > cpu.jsonl; funhouse bench --cpu --sway >> cpu.jsonl
+    funhouse bench --sway --mirrors 0,2,8 > sway.jsonl         (optional)
+    python bench/perf_table.py always.jsonl auto.jsonl cpu.jsonl [sway.jsonl]
 
 Prints markdown: one table per file, then each target of issue 4 with the
 measured figure and whether it is met. Every number comes from the files.
@@ -76,13 +77,23 @@ def targets(always: list[dict], auto: list[dict], cpu: list[dict]) -> str:
     )
     a0, a8 = ms(auto, "default", 0), ms(auto, "default", 8)
     add("auto, nothing moving: t(8) / t(0) <= 1.2", a8 / a0 if a0 and a8 else None, 1.2)
-    c = [r for r in cpu if r.get("renderer") == "null" and r.get("method") == "default"]
-    add(
-        "Python CPU a frame (null backend, 1000 objects, 8 mirrors) <= 1 ms",
-        c[0]["cpu_ms_median"] if c else None,
-        1.0,
-        "{:.2f} ms",
-    )
+
+    def cpu_ms(sway: bool) -> float | None:
+        c = [
+            r for r in cpu
+            if r.get("renderer") == "null" and r.get("method") == "default"
+            and bool(r.get("sway")) == sway
+        ]  # fmt: skip
+        return c[0]["cpu_ms_median"] if c else None
+
+    add("Python CPU a frame (null backend, 1000 objects, 8 mirrors) <= 1 ms", cpu_ms(False), 1.0,
+        "{:.2f} ms")  # fmt: skip
+    swayed = cpu_ms(True)
+    if swayed is not None:
+        lines.append(
+            f"| the same with the camera turning every frame (`--sway`) | {swayed:.2f} ms | "
+            "reported |"
+        )
     mem = [r for r in always if r.get("method") == "default" and r.get("gpu_memory_per_mirror")]
     if mem:
         r = mem[-1]
@@ -94,14 +105,17 @@ def targets(always: list[dict], auto: list[dict], cpu: list[dict]) -> str:
 
 
 def main(argv: list[str]) -> int:
-    if len(argv) != 3:
+    if len(argv) not in (3, 4):
         print(__doc__, file=sys.stderr)
         return 2
-    always, auto, cpu = (load(p) for p in argv)
+    always, auto, cpu = (load(p) for p in argv[:3])
     print("### --update always\n")
     print(table(always))
     print("\n### --update auto\n")
     print(table(auto))
+    if len(argv) == 4:
+        print("\n### --update always --sway (the camera turns every frame)\n")
+        print(table(load(argv[3])))
     print("\n### Targets\n")
     print(targets(always, auto, cpu))
     return 0
