@@ -60,6 +60,7 @@ class RenderSystem(esper.Processor):
         self._last_mirror_state: dict[int, bytes] = {}
         self.report = FrameReport()
         self.camera_override: ViewCamera | None = None
+        self._look_at: tuple[bytes, np.ndarray | None] = (b"", None)  # see main_camera
         self.enabled = True
 
     # -- camera -----------------------------------------------------------
@@ -77,7 +78,10 @@ class RenderSystem(esper.Processor):
                 view = view_from_rotation(eye, rotation_ypr([p.yaw, p.pitch, 0]))
                 return ViewCamera(view, proj, eye.astype(np.float32), cam.follow)
             target = cam.target if cam.target is not None else cam.position + [0, 0, -1]
-            return ViewCamera(look_at(cam.position, target), proj, cam.position.astype(np.float32))
+            key = np.float32([*cam.position, *target]).tobytes()
+            if self._look_at[0] != key:  # a fixed camera: the same matrix every frame
+                self._look_at = key, look_at(cam.position, target)
+            return ViewCamera(self._look_at[1], proj, cam.position.astype(np.float32))
         eye = np.float32([0, 1.7, 5])
         return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
 
