@@ -54,11 +54,16 @@ void main() {
                                  v_box_axes[0], v_box_axes[1], v_box_axes[2]);
     }
     float layer = v_normal.w;
+#ifdef MIRROR_SOURCE
+    const int source = MIRROR_SOURCE;  // this program's (the dead branches fold away)
+#else
+    int source = v_source;
+#endif
     vec3 c;
-    if (v_source == 1) c = texture(u_dynamic, vec4(dir, layer)).rgb;
-    else if (v_source == 2) c = texture(u_rec0, vec4(dir, layer)).rgb;
-    else if (v_source == 3) c = texture(u_rec1, vec4(dir, layer)).rgb;
-    else if (v_source == 4) {
+    if (source == 1) c = texture(u_dynamic, vec4(dir, layer)).rgb;
+    else if (source == 2) c = texture(u_rec0, vec4(dir, layer)).rgb;
+    else if (source == 3) c = texture(u_rec1, vec4(dir, layer)).rgb;
+    else if (source == 4) {
         vec2 uv = gl_FragCoord.xy / u_viewport;
         vec3 dn = n - v_normal.xyz;  // the bump shifts the image
         c = texture(u_planar, vec3(uv + vec2(dot(v_view_x, dn), dot(v_view_y, dn)) * 0.5, layer)).rgb;

@@ -89,6 +89,18 @@ def test_shader_error_names_file_and_line(gl_context, shader_copy):
     gl_context.error  # noqa: B018 - compile failures leave no GL error behind
 
 
+def test_error_in_a_program_variant_names_the_file_line(gl_context, shader_copy):
+    # mirror.frag is built once per source with a #define put after #version;
+    # the error still points at the line of the file.
+    frag = shader_copy / "mirror.frag"
+    lines = frag.read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if "f_color = vec4(c * v_tint, 1.0);" in line)
+    lines[at] = "    f_color = vec3(c);"
+    frag.write_text("\n".join(lines) + "\n")
+    with pytest.raises(ShaderError, match=rf"mirror.frag:{at + 1}:"):
+        ProgramSet(gl_context, folder=shader_copy).load_all()
+
+
 def test_error_in_an_included_file_names_that_file(gl_context, shader_copy):
     inc = shader_copy / "parallax.glsl"
     text = inc.read_text()

@@ -10,7 +10,7 @@ from engine.gl import rawgl as gl
 from engine.gl.context import has_layer_export, headless_context
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
-from engine.gl.programs import ProgramSet
+from engine.gl.programs import MIRROR_SOURCES, ProgramSet
 from engine.gl.targets import FrameTarget, LayeredPool
 from engine.render.backend import FrameStats
 from engine.render.frame import FrameScene, ScenePassData, SwapData
@@ -34,6 +34,7 @@ class GLBackend:
         self.instances = GrowingBuffer(self.ctx)
         self.indirect = GrowingBuffer(self.ctx)
         self.mirror_instances = GrowingBuffer(self.ctx)
+        self.mirror_indirect = GrowingBuffer(self.ctx)
         self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
         corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
         self.quad = self.ctx.buffer(corners.tobytes())
@@ -74,10 +75,16 @@ class GLBackend:
                 index_buffer=self.meshes.ibo,
                 index_element_size=4,
             ),
-            "mirror": self.ctx.vertex_array(
-                p["mirror"],
-                [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
-            ),
+            **{
+                f"mirror:{src}": self.ctx.vertex_array(
+                    p[f"mirror:{src}"],
+                    [
+                        (self.quad, "2f", "in_corner"),
+                        (self.mirror_instances.buffer, "3i/i", "in_inst"),
+                    ],
+                )
+                for src in MIRROR_SOURCES
+            },
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
@@ -164,11 +171,12 @@ class GLBackend:
             padded[:n] = rows[:n]
             if name in prog:
                 prog[name].write(padded.tobytes())
-        mp = self.programs["mirror"]
-        _set(mp, "u_has_sky", scene.sky is not None)
-        _set(mp, "u_back_color", BACK_COLOR)
-        _set(mp, "u_clear_color", tuple(float(c) for c in scene.clear_color[:3]))
-        _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
+        for src in MIRROR_SOURCES:
+            mp = self.programs[f"mirror:{src}"]
+            _set(mp, "u_has_sky", scene.sky is not None)
+            _set(mp, "u_back_color", BACK_COLOR)
+            _set(mp, "u_clear_color", tuple(float(c) for c in scene.clear_color[:3]))
+            _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
         self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
 
     def _bind_samplers(self, writing: str = "") -> None:
@@ -261,6 +269,7 @@ class GLBackend:
         if lo == 0:  # every view of the pass (the parts of a capture share them)
             self.ssbo["views"].write(views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
+        mirrors = mirrors[np.argsort(mirrors[:, 2], kind="stable")]  # grouped by source
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
@@ -282,8 +291,18 @@ class GLBackend:
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         if len(mirrors):  # first: the walls they hide are then not shaded (early z)
             ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
-            self._vaos["mirror"].render(moderngl.TRIANGLES, instances=len(mirrors))
-            self.stats.draw_calls += 1
+            sources, starts, counts = np.unique(
+                mirrors[:, 2], return_index=True, return_counts=True
+            )
+            # glDrawArraysIndirect records: 6 corners, instances, first vertex, base instance
+            records = np.zeros((len(sources), 4), np.uint32)
+            records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
+            self.mirror_indirect.write(records.tobytes())
+            for k, src in enumerate(sources.tolist()):  # one program per source
+                self._vaos[f"mirror:{src}"].render_indirect(
+                    self.mirror_indirect.buffer, moderngl.TRIANGLES, 1, k
+                )
+            self.stats.draw_calls += len(sources)
             ctx.enable(moderngl.CULL_FACE)
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
@@ -439,7 +458,10 @@ class GLBackend:
         if self._overlay is not None:
             self._overlay[0].release()
         self._overlay = self._overlay_vao = None
-        for b in (*self.ssbo.values(), self.instances, self.indirect, self.mirror_instances):
+        for b in (
+            *self.ssbo.values(), self.instances, self.indirect, self.mirror_instances,
+            self.mirror_indirect,
+        ):  # fmt: skip
             b.release()
         self.meshes.release()
         for t in (self.frame, self.sky_tex, self.textures, self.quad):

@@ -16,21 +16,26 @@ from engine.errors import ShaderError
 from engine.gl.shaders import ShaderSource, explain, load_source
 from engine.paths import shaders_dir
 
-PROGRAMS = {
-    "scene": ("scene.vert", "scene.frag"),
-    "sky": ("sky.vert", "sky.frag"),
-    "mirror": ("mirror.vert", "mirror.frag"),
-    "clear": ("clear.vert", "clear.frag"),  # the windows of cube faces a capture renders
-    "overlay": ("overlay.vert", "overlay.frag"),  # the window's HUD
+MIRROR_SOURCES = range(5)  # frame.SOURCE_*: what a mirror samples (one program each)
+
+# name -> (vertex file, fragment file, defines)
+PROGRAMS: dict[str, tuple[str, str, dict[str, int]]] = {
+    "scene": ("scene.vert", "scene.frag", {}),
+    "sky": ("sky.vert", "sky.frag", {}),
+    # One mirror program per source: a CPU rasteriser runs every branch of a
+    # per-pixel `if` on the source, texture fetches included.
+    **{f"mirror:{s}": ("mirror.vert", "mirror.frag", {"MIRROR_SOURCE": s}) for s in MIRROR_SOURCES},
+    "clear": ("clear.vert", "clear.frag", {}),  # the windows of cube faces a capture renders
+    "overlay": ("overlay.vert", "overlay.frag", {}),  # the window's HUD
 }
 
 
 def build(
-    ctx: moderngl.Context, vert: str, frag: str, folder: Path
+    ctx: moderngl.Context, vert: str, frag: str, folder: Path, defines: dict | None = None
 ) -> tuple[moderngl.Program, list[ShaderSource]]:
     stages = {
-        "vertex_shader": load_source(vert, folder),
-        "fragment_shader": load_source(frag, folder),
+        "vertex_shader": load_source(vert, folder, defines),
+        "fragment_shader": load_source(frag, folder, defines),
     }
     try:
         prog = ctx.program(**{k: v.text for k, v in stages.items()})
@@ -50,8 +55,10 @@ class ProgramSet:
 
     def load_all(self) -> None:
         """Build every program; raises ShaderError on the first broken one."""
-        for name, (vert, frag) in PROGRAMS.items():
-            self.programs[name], self.sources[name] = build(self.ctx, vert, frag, self.folder)
+        for name, (vert, frag, defines) in PROGRAMS.items():
+            self.programs[name], self.sources[name] = build(
+                self.ctx, vert, frag, self.folder, defines
+            )
         self.generation += 1
 
     def __getitem__(self, name: str) -> moderngl.Program:
@@ -75,8 +82,8 @@ class ProgramSet:
         fresh: dict[str, moderngl.Program] = {}
         fresh_src: dict[str, list[ShaderSource]] = {}
         try:
-            for name, (vert, frag) in PROGRAMS.items():
-                fresh[name], fresh_src[name] = build(self.ctx, vert, frag, self.folder)
+            for name, (vert, frag, defines) in PROGRAMS.items():
+                fresh[name], fresh_src[name] = build(self.ctx, vert, frag, self.folder, defines)
         except ShaderError as exc:
             for p in fresh.values():
                 p.release()

@@ -41,12 +41,23 @@ class ShaderSource:
         return (self.files[0] if self.files else Path("?"), line)
 
 
-def load_source(name: str, folder: Path | None = None) -> ShaderSource:
-    """Read ``folder/name`` and expand ``#include "file"`` (once per file)."""
+def load_source(
+    name: str, folder: Path | None = None, defines: dict[str, int] | None = None
+) -> ShaderSource:
+    """Read ``folder/name`` and expand ``#include "file"`` (once per file).
+
+    ``defines`` become ``#define NAME VALUE`` lines right after ``#version``
+    (a program variant); the line map keeps errors pointing at the file.
+    """
     folder = folder or shaders_dir()
     src = ShaderSource("")
     lines: list[str] = []
     _expand(folder / name, folder, src, set(), lines)
+    if defines:
+        at = next((i + 1 for i, t in enumerate(lines) if t.lstrip().startswith("#version")), 0)
+        extra = [f"#define {k} {v}" for k, v in defines.items()]
+        lines[at:at] = extra
+        src.origin[at:at] = [src.origin[at - 1] if at else (folder / name, 0)] * len(extra)
     src.text = "\n".join(lines) + "\n"
     return src
 
