@@ -223,3 +223,40 @@ def test_two_facing_recursive_mirrors_gain_bounces_then_settle(tmp_path, gl_back
     assert all(b <= a + 1e-9 for a, b in zip(changes[:5], changes[1:6])), changes
     assert max(changes[-5:]) == 0.0, changes
     e.close()
+
+
+def test_mirrors_of_different_kinds_in_one_pass_each_look_as_they_do_alone(tmp_path, gl_backend):
+    # Each source (dynamic cube, recursive cubes, planar image, sky) has its own
+    # mirror program, drawn as its own group of one indirect buffer: every group
+    # must draw its own mirrors, whatever the others are.
+    kinds = ["dynamic", "planar", "recursive", "static"]
+    mirrors = [
+        {"name": k, "position": [-3 + 2 * i, 1.6, -4], "size": [1.6, 1.6], "reflection": k,
+         "resolution": 64, "update": "always"}
+        for i, k in enumerate(kinds)
+    ]  # fmt: skip
+    entities = [
+        box([-3 + 2 * i, 1.6, 7], col) for i, col in enumerate(MARKER_COLOURS[:4])
+    ]  # behind
+    level = {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY}, "entities": entities,
+             "sky": {"cubemap": "builtin:default"}}  # fmt: skip
+
+    def shot(ms):
+        e = engine_for(tmp_path, {**level, "mirrors": ms}, gl_backend)
+        e.set_view((0, 1.6, 4), (0, 1.6, -4), 60)
+        for _ in range(3):
+            e.step()
+        img = gl_backend.read_frame()[..., :3].astype(np.int16)
+        e.close()
+        return img
+
+    together = shot(mirrors)
+    for m in mirrors:
+        alone = shot([m])
+        empty = shot([])
+        where = np.any(alone != empty, axis=-1)  # the pixels this mirror changes
+        assert where.mean() > 0.01, m["name"]
+        diff = np.abs(together - alone).max(axis=-1)[where]
+        if np.mean(diff > 24) > 0.02:
+            save_failure(f"kinds-{m['name']}", together=together, alone=alone)
+        assert np.mean(diff > 24) <= 0.02, f"{m['name']}: {np.mean(diff > 24):.3f}"

@@ -294,8 +294,10 @@ class GLBackend:
             sources, starts, counts = np.unique(
                 mirrors[:, 2], return_index=True, return_counts=True
             )
-            # glDrawArraysIndirect records: 6 corners, instances, first vertex, base instance
-            records = np.zeros((len(sources), 4), np.uint32)
+            # glDrawArraysIndirect records (6 corners, instances, first vertex, base
+            # instance), padded to the 20-byte stride moderngl's render_indirect uses
+            # for every vertex array, indexed or not.
+            records = np.zeros((len(sources), 5), np.uint32)
             records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
             self.mirror_indirect.write(records.tobytes())
             for k, src in enumerate(sources.tolist()):  # one program per source
