@@ -384,3 +384,42 @@ def test_sway_turns_the_camera_every_frame_the_same_way_for_every_method():
     for views in seen:  # a different view each frame ...
         assert not np.allclose(views[0], views[1]) and not np.allclose(views[1], views[2])
     assert all(np.allclose(a, b) for a, b in zip(*seen))  # ... the same for both methods
+
+
+def _render_moving(method: str, mirrors: int, gl_context, frames: int = 10) -> list[np.ndarray]:
+    """Frames of the bench room while the camera walks and turns fast."""
+    import esper
+
+    from engine.components import Camera
+    from engine.gl.backend import GLBackend
+
+    backend = GLBackend(gl_context)
+    engine = Engine(backend, size=SMALL, method=method)
+    shots = []
+    try:
+        room = build_bench_room(mirrors, resources=engine.resources, cube=64)
+        for f in range(frames):
+            engine.world.activate()
+            cam = esper.component_for_entity(room.camera, Camera)
+            yaw = np.radians(25) * np.sin(f * 0.9)
+            cam.position = np.float32([1.5 * np.sin(f * 0.7), 1.7, 4.0 - 0.25 * f])
+            cam.target = cam.position + np.float32([np.sin(yaw), -0.1, -np.cos(yaw)])
+            engine.step()
+            shots.append(backend.read_frame()[..., :3].astype(np.int16))
+        return shots
+    finally:
+        engine.close()
+        backend.release()
+
+
+@pytest.mark.parametrize("mirrors", [4, 8])
+def test_default_matches_naive_while_the_camera_moves_fast(gl_context, mirrors):
+    # A recursive mirror's capture reads the other mirrors' cubes of the frame
+    # before: those must hold what it reads now, wherever the camera went since.
+    naive = _render_moving("naive", mirrors, gl_context)
+    default = _render_moving("default", mirrors, gl_context)
+    for f, (a, b) in enumerate(zip(naive, default)):
+        diff = np.abs(a - b).max(axis=-1)
+        if diff.max() > 2:
+            save_failure(f"bench-moving-{mirrors}-{f}", naive=a, default=b)
+        assert diff.max() <= 2, f"frame {f}: {np.mean(diff > 2):.4f} of the pixels differ"

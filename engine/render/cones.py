@@ -10,11 +10,13 @@ planes through ``C``) gives the same image wherever the viewer looks, and only
 its pixels are shaded; cube faces the cone misses are not rendered at all.
 
 Who samples a cube: the main camera (when the mirror is in view and facing
-it), every cube mirror that can see it (their captures draw it), and each
-visible planar mirror's mirrored camera (for clipped mirrors, only those other
-mirrors inside their windows count). Per cube face, the viewers' cones
-projected on the face's image plane are bounded by one window (four planes
-through ``C``), so a mirror still renders each face it needs once.
+it: only the part of the rectangle inside its frustum counts), each visible
+planar mirror's mirrored camera, and every cube mirror that can see it. The
+last sample the cube of the frame before (recursive mirrors), so their cones
+are taken whole and independent of the camera: a cube always holds what the
+other mirrors will read from it, however the camera moves. Per cube face, the
+viewers' cones projected on the face's image plane are bounded by one window
+(four planes through ``C``), so a mirror still renders each face it needs once.
 
 Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
 kept for later frames must hold every direction, because the camera moves.
@@ -29,10 +31,8 @@ import numpy as np
 from engine.render.frame import KIND_CODES, MirrorTable
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
-MARGIN_TEXELS = 1.5  # bilinear filtering reads a texel beyond the sampled direction
+MARGIN_TEXELS = 2.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
-MAX_ROUNDS = 24  # looking through clipped mirrors; still growing after: whole faces
-SLACK, SLACK_TEXELS = 0.02, 1.0  # a window looked through is grown by this (sampled_windows)
 NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
 _SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
 _NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
@@ -61,91 +61,59 @@ def sampled_windows(
     sees: np.ndarray,
     planar_eyes: dict[int, np.ndarray],
     camera_planes: np.ndarray | None = None,
+    reach: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Which captured mirrors are clipped, and the window of each of their faces.
 
     Returns ``(clipped (M,), windows (M,6,4))`` (see :func:`face_windows`).
-    Viewers: the camera for mirrors in view (only the part of the mirror inside
-    ``camera_planes``, its four side planes, counts), each visible planar
-    mirror's mirrored camera, every cube mirror that keeps whole faces, and a clipped mirror's capture point for the
-    part of each mirror inside its own windows, found by iterating to a fixed
-    point. A clipped mirror nobody samples renders nothing. ``sees[j, i]``: i
-    can appear in j.
+    Viewers of a clipped mirror: the camera when the mirror is in view (only
+    the part of it inside ``camera_planes``, the frustum's four sides, counts),
+    each visible planar mirror's mirrored camera, and every cube mirror that
+    can see it, captured this frame or not, through the part of it in front
+    of that mirror (``reach`` (M,): how far behind its plane each samples).
+
+    The camera's and the planar cameras' cones change with the camera, but
+    they sample this frame's capture. Another mirror samples the capture of
+    the frame before (recursive mirrors) or may start to this frame: its cone
+    is taken whole, independent of the camera, so the cube it reads always
+    holds what it needs, however fast the camera moves. ``sees[j, i]``: i can
+    appear in j.
     """
     n = len(m)
     ok = np.zeros(n, bool)
     ok[rows] = cone_eligible(m)[rows]
     cube = np.isin(m.kind, CUBE_KINDS)
-    spheres = np.hstack([m.center, m.sphere_radius[:, None]]).astype(np.float32)
-    open_planes = np.tile(NO_PLANES, (1, 1, 1))
-    win = _empty_windows(n)
-    for _ in range(n + 1):  # restarts when a mirror turns out to need whole faces
-        full = cube & ~ok  # whole faces: they may sample anything they face
-        cam = np.flatnonzero(ok & in_view)
-        pm = [cam]
-        pe = [np.broadcast_to(eye, (len(cam), 3))]
-        cam_planes = NO_PLANES if camera_planes is None else camera_planes[:4]
-        pp = [np.broadcast_to(cam_planes, (len(cam), 4, 4))]
-        for p, p_eye in planar_eyes.items():
-            seen = np.flatnonzero(sees[p] & ok)
-            pm.append(seen)
-            pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
-            pp.append(np.broadcast_to(open_planes, (len(seen), 4, 4)))
-        j_idx, i_idx = np.nonzero(sees & full[:, None] & ok[None, :])
-        pm.append(i_idx)
-        pe.append(m.center[j_idx])
-        pp.append(np.broadcast_to(open_planes, (len(j_idx), 4, 4)))
-        new_m = np.concatenate(pm).astype(np.int64)
-        new_e = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
-        new_p = np.concatenate(pp).astype(np.float32).reshape(-1, 4, 4)
-        win = _empty_windows(n)
-        done = _empty_windows(n)  # each clipped mirror's windows when last looked through
-        for _round in range(MAX_ROUNDS):
-            if not len(new_m):
-                return ok, win
-            # A viewer behind a mirror sees its grey back; one on its plane has no
-            # useful cone: that mirror keeps whole faces.
-            dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
-            bad = new_m[(dist > 0) & (dist < MIN_DISTANCE)]
-            if len(bad):
-                ok[bad] = False
-                break
-            ahead = dist > 0
-            dirs, valid = clipped_cone(m, new_m[ahead], new_e[ahead], new_p[ahead])
-            win = face_windows(n, new_m[ahead], dirs, valid, into=win)
-            # A clipped mirror is looked through with its windows grown by some
-            # slack, and again only once they outgrow that: mirrors facing each
-            # other would otherwise add ever smaller slivers for many rounds.
-            outgrown = (win[..., 0] < done[..., 0]) | (win[..., 1] > done[..., 1])
-            outgrown |= (win[..., 2] < done[..., 2]) | (win[..., 3] > done[..., 3])
-            grown = outgrown.any(axis=1) & ok
-            if not grown.any():
-                return ok, win
-            done[grown] = _dilate(win[grown], m.resolution[grown])
-            open_ = (done[..., 0] <= done[..., 1]) & (done[..., 2] <= done[..., 3])
-            j_f = np.argwhere(grown[:, None] & open_)
-            planes = window_planes(m.center[j_f[:, 0]], j_f[:, 1], done[j_f[:, 0], j_f[:, 1]])
-            inside = spheres_in_cones(planes, spheres)  # (J,M)
-            inside &= sees[j_f[:, 0]] & ok[None, :]
-            inside[np.arange(len(j_f)), j_f[:, 0]] = False
-            k_idx, new_m = np.nonzero(inside)
-            new_e = m.center[j_f[k_idx, 0]].astype(np.float32)
-            new_p = planes[k_idx]
-        else:  # still growing: give the growing mirrors whole faces and start again
-            ok[grown] = False
-    return ok, win
-
-
-def _dilate(win: np.ndarray, resolution: np.ndarray) -> np.ndarray:
-    """(K,6,4) open windows grown by SLACK of their size plus SLACK_TEXELS, within the face."""
-    texel = 2.0 / np.maximum(resolution, 1).astype(np.float32)
-    size = np.maximum(win[..., 1] - win[..., 0], win[..., 3] - win[..., 2])
-    pad = SLACK * np.where(np.isfinite(size), size, 0) + SLACK_TEXELS * texel[:, None]
-    out = win + pad[..., None] * np.float32([-1, 1, -1, 1])
-    out = np.clip(out, -1.0, 1.0)
-    shut = ~((win[..., 0] <= win[..., 1]) & (win[..., 2] <= win[..., 3]))
-    out[shut] = win[shut]
-    return out
+    reach = np.zeros(n, np.float32) if reach is None else reach
+    cam = np.flatnonzero(ok & in_view)
+    pm = [cam]
+    pe = [np.broadcast_to(eye, (len(cam), 3))]
+    cam_planes = NO_PLANES if camera_planes is None else camera_planes[:4]
+    pp = [np.broadcast_to(cam_planes, (len(cam), 4, 4))]
+    for p, p_eye in planar_eyes.items():
+        seen = np.flatnonzero(sees[p] & ok)
+        pm.append(seen)
+        pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
+        pp.append(np.broadcast_to(NO_PLANES, (len(seen), 4, 4)))
+    j_idx, i_idx = np.nonzero(sees & cube[:, None] & ok[None, :])
+    front = np.tile(NO_PLANES, (len(j_idx), 1, 1))
+    if len(j_idx):  # what a capture at C_j can reach: its front, within its reach
+        far = np.linalg.norm(m.center[i_idx] - m.center[j_idx], axis=1) + m.sphere_radius[i_idx]
+        nj = m.normal[j_idx]
+        front[:, 0, :3] = nj
+        front[:, 0, 3] = reach[j_idx] * far - np.einsum("pj,pj->p", nj, m.center[j_idx])
+    pm.append(i_idx)
+    pe.append(m.center[j_idx])
+    pp.append(front)
+    new_m = np.concatenate(pm).astype(np.int64)
+    new_e = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
+    new_p = np.concatenate(pp).astype(np.float32).reshape(-1, 4, 4)
+    # A viewer behind a mirror sees its grey back; one on its plane has no
+    # useful cone: that mirror keeps whole faces.
+    dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
+    ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
+    ahead = (dist > 0) & ok[new_m]
+    dirs, valid = clipped_cone(m, new_m[ahead], new_e[ahead], new_p[ahead])
+    return ok, face_windows(n, new_m[ahead], dirs, valid)
 
 
 def _empty_windows(n: int) -> np.ndarray:

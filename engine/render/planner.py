@@ -306,8 +306,9 @@ class Planner:
             refl = reflect_matrix(m.center[p], m.normal[p])
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
         value = sampled_windows(
-            m, rows, in_view, camera.eye, mirror_sees(m), planar_eyes, frustum_planes(view_proj)[0]
-        )
+            m, rows, in_view, camera.eye, mirror_sees(m), planar_eyes,
+            frustum_planes(view_proj)[0], sample_reach(m),
+        )  # fmt: skip
         self._cone_key, self._cone_value = key, value
         return value
 
