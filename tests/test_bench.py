@@ -269,10 +269,13 @@ def test_cpu_scene_has_1000_objects(world):
 # -- (b) both methods draw the same images (GL) ---------------------------------------
 
 
-def _render(method: str, mirrors: int, gl_context, frames: int = 3) -> np.ndarray:
+def _render(
+    method: str, mirrors: int, gl_context, frames: int = 3, layered: bool = True
+) -> np.ndarray:
     from engine.gl.backend import GLBackend
 
     backend = GLBackend(gl_context)
+    backend.layered = backend.layered and layered  # False: as without gl_Layer in vertex shaders
     engine = Engine(backend, size=SMALL, method=method)
     try:
         build_bench_room(mirrors, resources=engine.resources, cube=64)
@@ -423,3 +426,13 @@ def test_default_matches_naive_while_the_camera_moves_fast(gl_context, mirrors):
         if diff.max() > 2:
             save_failure(f"bench-moving-{mirrors}-{f}", naive=a, default=b)
         assert diff.max() <= 2, f"frame {f}: {np.mean(diff > 2):.4f} of the pixels differ"
+
+
+def test_without_layered_capture_faces_are_drawn_one_by_one_with_the_same_image(gl_context):
+    # The fallback for drivers without gl_Layer in vertex shaders: one face at a
+    # time, each scissored to its window's rectangle.
+    layered = _render("default", 8, gl_context)
+    one_by_one = _render("default", 8, gl_context, layered=False)
+    naive = _render("naive", 8, gl_context)
+    assert np.abs(one_by_one - naive).max() <= 2
+    assert np.abs(one_by_one - layered).max() <= 2
