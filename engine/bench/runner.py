@@ -203,8 +203,8 @@ def _interleaved(runs: list[_Run], count: int, frame: Callable[[_Run], None]) ->
             frame(run)
 
 
-def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
-    backend = run.backend
+def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) -> None:
+    """One frame, timed; ``sync`` (the read-back or a finish) ends it on the GPU."""
     if run.sway:
         sway_camera(run)
     if run.profiler is not None and record:
@@ -213,10 +213,8 @@ def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
     t0 = time.perf_counter()
     run.engine.step()
     t1 = time.perf_counter()
-    if finish:
-        backend.ctx.finish()
-    else:
-        backend.read_frame()
+    if sync is not None:
+        sync()
     t2 = time.perf_counter()
     c1, p1 = time.thread_time(), time.process_time()
     if run.profiler is not None and record:
@@ -230,6 +228,10 @@ def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
             thread_cpu_ms=(c1 - c0) * 1e3,
             process_cpu_ms=(p1 - p0) * 1e3,
         )
+
+
+def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
+    _frame(run, record, run.backend.ctx.finish if finish else run.backend.read_frame)
 
 
 def _measure_passes(runs: list[_Run], frames: int) -> None:
@@ -347,24 +349,7 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
 
 
 def _cpu_frame(run: _Run, record: bool) -> None:
-    if run.sway:
-        sway_camera(run)
-    if run.profiler is not None and record:
-        run.profiler.enable()
-    c0 = time.thread_time()
-    t0 = time.perf_counter()
-    run.engine.step()
-    t1 = time.perf_counter()
-    c1 = time.thread_time()
-    if run.profiler is not None and record:
-        run.profiler.disable()
-    if record:
-        run.add(
-            ms=(t1 - t0) * 1e3,
-            cpu_ms=(run.probe.begin - t0) * 1e3,
-            submit_ms=(run.probe.end - run.probe.begin) * 1e3,
-            thread_cpu_ms=(c1 - c0) * 1e3,
-        )
+    _frame(run, record)
 
 
 def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:

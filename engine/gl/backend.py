@@ -266,7 +266,7 @@ class GLBackend:
         lo, hi = (0, len(data.views)) if span is None else span
         if (lo, hi) != (0, len(data.views)):
             inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
-        if lo == 0:  # every view of the pass (the parts of a capture share them)
+        if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
         mirrors = mirrors[np.argsort(mirrors[:, 2], kind="stable")]  # grouped by source

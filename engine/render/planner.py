@@ -142,9 +142,10 @@ class Planner:
 
         everyone = range(len(m))
         planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
+        mirror_key = _mirror_key(m)
         cones = None
         if self.clip_cones and not naive and capture.any():
-            cones = self._cones(scene, camera, capture, planar_rows)
+            cones = self._cones(scene, camera, capture, planar_rows, mirror_key)
         if scene.objects_changed or scene.objects is not self._objects_seen:
             self._objects_epoch += 1
             self._objects_seen = scene.objects
@@ -162,7 +163,7 @@ class Planner:
             # last frame's passes are drawn again (not planned again).
             key = (
                 naive, pool, front, rows.tobytes(), faces[rows].tobytes(), src.tobytes(),
-                _mirror_key(m), self._cone_key if cones is not None else b"",
+                mirror_key, self._cone_key if cones is not None else b"",
                 self._objects_epoch, scene.sky is not None, scene.pool_resolution.get(pool),
             )  # fmt: skip
             memo = self._capture_memo.get(pool)
@@ -280,7 +281,9 @@ class Planner:
         planes[m.bump[owners, 0] > 0] = 0  # no plane: a bump may look slightly behind
         return planes
 
-    def _cones(self, scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows) -> tuple:
+    def _cones(
+        self, scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows, mirror_key: bytes
+    ) -> tuple:
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py).
 
@@ -291,13 +294,8 @@ class Planner:
         m = scene.mirrors
         view_proj = camera.proj @ camera.view
         rows = np.flatnonzero(capture)
-        key = b"".join(
-            np.ascontiguousarray(a).tobytes()
-            for a in (
-                view_proj, camera.eye, rows, planar_rows, m.center, m.normal, m.half_size,
-                m.kind, m.slot, m.resolution, m.bump, m.box_enabled,
-            )
-        ) + "|".join(m.update).encode()  # fmt: skip
+        camera_key = (np.ascontiguousarray(a).tobytes() for a in (view_proj, camera.eye))
+        key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key])
         if key == self._cone_key:
             return self._cone_value
         in_view = mirrors_in_view(m, view_proj, camera.eye)
