@@ -24,6 +24,7 @@ from engine.bench.room import (
 )
 from engine.components import Camera, Environment, Light, Material, Mesh, Mirror, Transform
 from engine.math3d import look_at, perspective
+from engine.render.cones import WINDOW_COST
 from engine.render.null_backend import NullBackend
 from engine.render.planner import FACE_NAMES
 from engine.render.planner import Camera as ViewCamera
@@ -211,9 +212,9 @@ def test_captured_every_frame_only_the_windows_viewers_sample_are_rendered():
     full, fb = null_engine("default", 2, update="auto")
     full.step()
     whole = scene_passes(fb)[0]
-    # Fewer faces, each only once, never one the mirror cannot sample ...
+    # Fewer faces, never one the mirror cannot sample ...
     assert set(capture.layers) < set(whole.layers)
-    assert len(capture.layers) == len(set(capture.layers)) == backend.stats.faces
+    assert len(set(capture.layers)) == backend.stats.faces
     # ... each clipped to a window (four planes through the mirror's centre) ...
     planes = capture.cones
     assert planes.shape == (len(capture.layers), 4, 4)
@@ -222,6 +223,34 @@ def test_captured_every_frame_only_the_windows_viewers_sample_are_rendered():
     assert backend.stats.instances < fb.stats.instances
     engine.close()
     full.close()
+
+
+def test_a_face_that_mirrors_far_apart_see_gets_a_window_for_each():
+    def bench(cost):
+        backend = NullBackend(SMALL)
+        engine = Engine(backend, size=SMALL)
+        build_bench_room(8, resources=engine.resources, cube=256)
+        engine.render.planner.window_cost = cost
+        return engine, backend
+
+    engine, backend = bench(WINDOW_COST)
+    engine.step()
+    split = scene_passes(backend)[0]
+    one, one_backend = bench(np.inf)  # one bounding window per face
+    one.step()
+    boxed = scene_passes(one_backend)[0]
+    assert set(split.layers) == set(boxed.layers)
+    assert len(boxed.layers) == len(set(boxed.layers))
+    assert len(split.layers) > len(set(split.layers))  # several windows on some faces
+
+    def area(rects):
+        return float(((rects[:, 2] - rects[:, 0]) * (rects[:, 3] - rects[:, 1])).sum())
+
+    # Eight mirrors see one another from all sides: one box per face would
+    # cover far more of the cubes than the viewers' windows do.
+    assert area(split.rects) < 0.6 * area(boxed.rects)
+    engine.close()
+    one.close()
 
 
 def test_default_at_eight_mirrors_renders_40_faces():

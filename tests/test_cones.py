@@ -7,7 +7,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr
-from engine.render.cones import FACE_AXES, FACE_SIGN, NO_PLANES, clipped_cone, face_windows
+from engine.render.cones import (
+    EMPTY,
+    FACE_AXES,
+    FACE_SIGN,
+    NO_PLANES,
+    clipped_cone,
+    merge_windows,
+    pair_face_rects,
+)
 from engine.render.frame import KIND_CODES, MirrorTable
 
 
@@ -41,7 +49,7 @@ def test_every_sampled_direction_lies_in_its_face_window(
     view_proj = perspective(50.0, 16 / 9, 0.1, 100.0) @ look_at(eye, target)
     planes = frustum_planes(view_proj)[0][:4] if framed else NO_PLANES
     dirs, valid = clipped_cone(m, np.array([0]), np.float32([eye]), planes[None])
-    win = face_windows(1, np.array([0]), dirs, valid)[0]
+    win = pair_face_rects(dirs, valid)[0]
     # Points of the mirror that the viewer sees (inside its frustum), and the
     # direction each samples: from the viewer mirrored in the plane, through it.
     rng = np.random.default_rng(seed)
@@ -72,11 +80,61 @@ def test_a_viewer_framing_part_of_the_mirror_gets_a_smaller_window():
     m = one_mirror([0.0, 1.6, 0.0], 0.0, 0.0, [1.0, 0.75])
     eye = np.float32([0.0, 1.6, 3.0])
     whole, valid = clipped_cone(m, np.array([0]), eye[None], NO_PLANES[None])
-    full = face_windows(1, np.array([0]), whole, valid)[0]
+    full = pair_face_rects(whole, valid)[0]
     # A narrow frustum looking at the mirror's right edge sees only part of it.
     view_proj = perspective(10.0, 1.0, 0.1, 100.0) @ look_at(eye, [0.9, 1.6, 0.0])
     part, pvalid = clipped_cone(m, np.array([0]), eye[None], frustum_planes(view_proj)[0][None, :4])
-    some = face_windows(1, np.array([0]), part, pvalid)[0]
+    some = pair_face_rects(part, pvalid)[0]
     face = 4  # +Z: the mirror faces +Z, so the camera behind it mirrored looks along +Z
     area = lambda w: (w[1] - w[0]) * (w[3] - w[2])  # noqa: E731
     assert 0 < area(some[face]) < 0.5 * area(full[face])
+
+
+def rects_on_face(face: int, *windows) -> np.ndarray:
+    """(P,6,4) viewers' windows, each on one face only."""
+    out = np.tile(EMPTY, (len(windows), 6, 1))
+    out[:, face] = windows
+    return out
+
+
+def test_viewers_far_apart_on_a_face_get_a_window_each_and_close_ones_share_one():
+    apart = rects_on_face(2, [-0.9, -0.6, -0.9, -0.6], [0.6, 0.9, 0.6, 0.9])
+    got = merge_windows(np.array([0, 0]), apart, per_window=0.02)
+    assert got.face.tolist() == [2, 2] and got.mirror.tolist() == [0, 0]
+    assert np.allclose(sorted(got.rect.tolist()), sorted(apart[:, 2].tolist()))
+    # One box for both would cost 0.81 of the face; two windows 2 x 0.0225 + 2 x 0.02.
+    # Overlapping most of each other: 2 x (0.16 + 0.02) for two, 0.25 + 0.02 for one.
+    close = rects_on_face(2, [-0.5, 0.3, -0.5, 0.3], [-0.3, 0.5, -0.3, 0.5])
+    got = merge_windows(np.array([0, 0]), close, per_window=0.02)
+    assert got.rect.tolist() == [[-0.5, 0.5, -0.5, 0.5]]
+    # inf: one window per face, whatever it costs; other mirrors' faces stay apart.
+    got = merge_windows(np.array([0, 0, 1]), np.concatenate([apart, apart[:1]]), np.inf)
+    assert got.mirror.tolist() == [0, 1] and got.face.tolist() == [2, 2]
+    assert np.allclose(got.rect[0], [-0.9, 0.9, -0.9, 0.9])
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    boxes=st.lists(
+        st.tuples(st.integers(0, 2), st.integers(0, 5), st.floats(-1, 1), st.floats(-1, 1),
+                  st.floats(0, 1), st.floats(0, 1)),
+        min_size=1, max_size=12,
+    ),
+    cost=st.sampled_from([0.0, 0.01, 0.05, 1.0, np.inf]),
+)  # fmt: skip
+def test_merged_windows_hold_every_viewers_window(boxes, cost):
+    mirror = np.array([b[0] for b in boxes])
+    rects = np.tile(EMPTY, (len(boxes), 6, 1))
+    for p, (_, face, u, v, w, h) in enumerate(boxes):
+        rects[p, face] = [u, min(u + w, 1.0), v, min(v + h, 1.0)]
+    got = merge_windows(mirror, rects, cost)
+    for p, (m, face, *_) in enumerate(boxes):
+        r = rects[p, face]
+        mine = got.rect[(got.mirror == m) & (got.face == face)]
+        held = (mine[:, 0] <= r[0]) & (mine[:, 1] >= r[1]) & (mine[:, 2] <= r[2]) & (mine[:, 3] >= r[3])
+        assert held.any(), (r, mine)
+    # Never more windows than viewers, and one per face when a window costs too much.
+    pairs = {(b[0], b[1]) for b in boxes}
+    assert len(got.rect) <= len(boxes)
+    if cost == np.inf:
+        assert len(got.rect) == len(pairs)

@@ -226,8 +226,12 @@ class GLBackend:
             # this thread bins the next, measured no faster on two cores.)
             self._draw(data, scene, windows=True)
         else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
+            layers = data.views.layer
             for v in range(len(data.views)):
-                gl.bind_framebuffer(pool.layer_fbo(int(data.views.layer[v])), *pool.size)
+                gl.bind_framebuffer(pool.layer_fbo(int(layers[v])), *pool.size)
+                if v == 0 or layers[v] != layers[v - 1]:  # a face's windows may overlap:
+                    for u in np.flatnonzero(layers == layers[v]):  # all cleared first
+                        self._scissor(data.views.rect[u], pool.size, clear=True)
                 self._draw(data, scene, (v, v + 1), scissor=pool.size)
         self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
@@ -329,14 +333,15 @@ class GLBackend:
             gl.disable(gl.GL_SCISSOR_TEST)
         ctx.front_face = "ccw"
 
-    def _scissor(self, rect: np.ndarray, size: tuple[int, int]) -> None:
-        """Limit drawing to ``rect`` (0..1 of the target) and clear just that."""
+    def _scissor(self, rect: np.ndarray, size: tuple[int, int], clear: bool = False) -> None:
+        """Limit drawing to ``rect`` (0..1 of the target); ``clear``: clear just that."""
         w, h = size
         x0, y0 = int(np.floor(rect[0] * w)), int(np.floor(rect[1] * h))
         x1, y1 = int(np.ceil(rect[2] * w)), int(np.ceil(rect[3] * h))
         gl.enable(gl.GL_SCISSOR_TEST)
         gl.scissor(x0, y0, max(x1 - x0, 0), max(y1 - y0, 0))
-        gl.clear(*self._scene_clear)
+        if clear:
+            gl.clear(*self._scene_clear)
 
     def _swap(self, data: SwapData) -> None:
         old_front = "rec1" if data.new_front == "rec0" else "rec0"

@@ -14,9 +14,13 @@ it: only the part of the rectangle inside its frustum counts), each visible
 planar mirror's mirrored camera, and every cube mirror that can see it. The
 last sample the cube of the frame before (recursive mirrors), so their cones
 are taken whole and independent of the camera: a cube always holds what the
-other mirrors will read from it, however the camera moves. Per cube face, the
-viewers' cones projected on the face's image plane are bounded by one window
-(four planes through ``C``), so a mirror still renders each face it needs once.
+other mirrors will read from it, however the camera moves. Per cube face,
+each viewer's cone projected on the face's image plane is bounded by a window
+(four planes through ``C``); windows are merged where one bounding box costs
+less than rendering two (a clear and the objects in both drawn twice), so a
+face seen by mirrors far apart gets a window for each instead of one box
+spanning the face. Windows may overlap: every window of a layer is cleared
+before any is drawn, and the overlap is just drawn twice, the same.
 
 Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
 kept for later frames must hold every direction, because the camera moves.
@@ -26,6 +30,8 @@ whole faces.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from engine.render.frame import KIND_CODES, MirrorTable
@@ -33,6 +39,10 @@ from engine.render.frame import KIND_CODES, MirrorTable
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 MARGIN_TEXELS = 2.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
+# One more window on a face costs about this many faces' worth of pixels: its
+# clear and the objects in it drawn again (measured on the bench room, see
+# docs/performance.md).
+WINDOW_COST = 0.02
 NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
 _SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
 _NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
@@ -62,10 +72,12 @@ def sampled_windows(
     planar_eyes: dict[int, np.ndarray],
     camera_planes: np.ndarray | None = None,
     reach: np.ndarray | None = None,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Which captured mirrors are clipped, and the window of each of their faces.
+    per_window: float = WINDOW_COST,
+) -> tuple[np.ndarray, FaceWindows]:
+    """Which captured mirrors are clipped, and the windows of their faces.
 
-    Returns ``(clipped (M,), windows (M,6,4))`` (see :func:`face_windows`).
+    Returns ``(clipped (M,), windows)``: each face's viewers' windows, merged
+    where one costs less than two (:func:`merge_windows`).
     Viewers of a clipped mirror: the camera when the mirror is in view (only
     the part of it inside ``camera_planes``, the frustum's four sides, counts),
     each visible planar mirror's mirrored camera, and every cube mirror that
@@ -113,11 +125,7 @@ def sampled_windows(
     ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
     ahead = (dist > 0) & ok[new_m]
     dirs, valid = clipped_cone(m, new_m[ahead], new_e[ahead], new_p[ahead])
-    return ok, face_windows(n, new_m[ahead], dirs, valid)
-
-
-def _empty_windows(n: int) -> np.ndarray:
-    return np.tile(np.float32([np.inf, -np.inf, np.inf, -np.inf]), (n, 6, 1))
+    return ok, merge_windows(new_m[ahead], pair_face_rects(dirs, valid), per_window)
 
 
 def clipped_cone(
@@ -191,6 +199,7 @@ def clipped_cone(
 FACE_AXES = ((0, 1, 2), (0, 1, 2), (1, 0, 2), (1, 0, 2), (2, 0, 1), (2, 0, 1))
 FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
 FULL = np.float32([-1, 1, -1, 1])
+EMPTY = np.float32([np.inf, -np.inf, np.inf, -np.inf])
 
 
 _A = np.asarray(FACE_AXES)  # (6,3)
@@ -201,33 +210,32 @@ _BASIS = (
 ).astype(np.float32)
 
 
-def face_windows(
-    n_mirrors: int,
-    pair_mirror: np.ndarray,
-    edges: np.ndarray,
-    valid: np.ndarray | None = None,
-    into: np.ndarray | None = None,
-) -> np.ndarray:
-    """(M,6,4) per mirror and face, the window ``[u0, u1, v0, v1]`` (in the
-    face's image plane, -1..1) that holds every viewer's cone; empty windows
-    (u0 > u1) mark faces no viewer samples.
+class FaceWindows(NamedTuple):
+    """Windows of cube faces: several per face where its viewers' cones lie apart."""
+
+    mirror: np.ndarray  # (W,) int64 mirror row
+    face: np.ndarray  # (W,) int64 cube face
+    rect: np.ndarray  # (W,4) u0, u1, v0, v1 in the face's image plane, -1..1
+
+
+def pair_face_rects(edges: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
+    """(P,6,4) per viewer and cube face, the window ``[u0, u1, v0, v1]`` (in
+    the face's image plane, -1..1) holding that viewer's cone; empty windows
+    (u0 > u1) mark faces it misses.
 
     A cone whose edges all lie in front of a face projects onto its image plane
     as the convex polygon of the projected edges, so their bounding box holds
     it; a cone reaching behind the face's plane takes the whole face. All
-    pairs and faces at once: (P,6,K edges) arrays. ``valid`` (P,K): which edges
-    are real; ``into``: windows to grow.
+    viewers and faces at once: (P,6,K edges) arrays. ``valid`` (P,K): which
+    edges are real (a viewer with none misses every face).
     """
-    win = _empty_windows(n_mirrors) if into is None else into
-    if valid is not None:  # a pair's missing edges repeat one it has; pairs with none go
-        keep = valid.any(axis=1)
-        pair_mirror, edges, valid = pair_mirror[keep], edges[keep], valid[keep]
+    none = np.zeros(len(edges), bool)
+    if valid is not None:  # missing edges repeat one the viewer has
+        none = ~valid.any(axis=1)
         first = edges[np.arange(len(edges)), valid.argmax(axis=1)]
         edges = np.where(valid[..., None], edges, first[:, None, :])
-    if len(pair_mirror) == 0:
-        return win
-    major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,4)
-    eb = np.take(edges, _A[:, 1], axis=2).transpose(0, 2, 1)  # (P,6,4)
+    major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,K)
+    eb = np.take(edges, _A[:, 1], axis=2).transpose(0, 2, 1)  # (P,6,K)
     ec = np.take(edges, _A[:, 2], axis=2).transpose(0, 2, 1)
     # Wholly outside one side of the face: the cone misses it.
     miss = np.zeros(major.shape[:2], bool)
@@ -238,15 +246,63 @@ def face_windows(
     u, v = eb / safe, ec / safe
     r = np.stack([u.min(2), u.max(2), v.min(2), v.max(2)], axis=2)  # (P,6,4)
     r[~front] = FULL
-    r = np.clip(r, -1.0, 1.0)
-    r[miss] = (np.inf, -np.inf, np.inf, -np.inf)
-    # Grow each mirror's windows by its pairs': with the lower bounds negated all
-    # four are maxima, taken at once over a (mirror, pair) mask (few of either).
-    flip = np.float32([-1, 1, -1, 1])
-    mine = np.arange(n_mirrors)[:, None] == pair_mirror[None, :]  # (M,P)
-    grown = np.where(mine[:, :, None, None], (r * flip)[None], -np.inf).max(axis=1)
-    win[...] = np.maximum(win * flip, grown) * flip
-    return win
+    r = np.clip(r, -1.0, 1.0).astype(np.float32)
+    r[miss | none[:, None]] = EMPTY
+    return r
+
+
+def _cost(rects: np.ndarray, per_window: float) -> np.ndarray:
+    """What rendering each window costs, in faces' worth of pixels (empty: 0)."""
+    w = np.maximum(rects[..., 1] - rects[..., 0], 0.0)
+    h = np.maximum(rects[..., 3] - rects[..., 2], 0.0)
+    return np.where(rects[..., 0] <= rects[..., 1], w * h / 4 + per_window, 0.0)
+
+
+def merge_windows(pair_mirror: np.ndarray, rects: np.ndarray, per_window: float) -> FaceWindows:
+    """The windows of each mirror's faces: its viewers' windows (``rects``
+    (P,6,4) from :func:`pair_face_rects`), merged where that is cheaper.
+
+    One bounding box for all of a face's viewers can cover most of the face
+    while their cones cover a third of it (eight mirrors seeing one another);
+    a window per viewer renders each pixel it needs, but every window costs a
+    clear and the objects inside it drawn again. So, per face, the pair of
+    windows whose bounding box costs least over the two is merged while that
+    saves something (``per_window``: a window's cost in faces' worth of
+    pixels; ``inf`` gives one window per face). All faces at once: (G,K,K)
+    arrays, at most K - 1 rounds for K viewers.
+    """
+    p_idx, f_idx = np.nonzero(rects[..., 0] <= rects[..., 1])
+    key = pair_mirror[p_idx].astype(np.int64) * 6 + f_idx
+    order = np.argsort(key, kind="stable")
+    key, r = key[order], rects[p_idx[order], f_idx[order]]
+    groups, start, counts = np.unique(key, return_index=True, return_counts=True)
+    if not len(groups):
+        return FaceWindows(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4), np.float32))
+    g_of = np.repeat(np.arange(len(groups)), counts)
+    k = int(counts.max())
+    win = np.tile(EMPTY, (len(groups), k, 1))
+    win[g_of, np.arange(len(key)) - start[g_of]] = r
+    pairs = np.triu(np.ones((k, k), bool), 1)
+    rows = np.arange(len(groups))
+    flip = np.float32([-1, 1, -1, 1])  # lower bounds negated: a merge is a maximum
+    if not np.isfinite(per_window):  # one bounding box per face
+        win = (win * flip).max(axis=1, keepdims=True) * flip
+        k = 1
+    for _ in range(k - 1):
+        merged = np.maximum((win * flip)[:, :, None], (win * flip)[:, None, :]) * flip
+        cost = _cost(win, per_window)
+        gain = cost[:, :, None] + cost[:, None, :] - _cost(merged, per_window)
+        real = cost > 0
+        gain = np.where(pairs & real[:, :, None] & real[:, None, :], gain, -np.inf)
+        best = gain.reshape(len(groups), -1).argmax(axis=1)
+        a, b = np.divmod(best, k)
+        do = gain[rows, a, b] > 0
+        if not do.any():
+            break
+        win[rows[do], a[do]] = merged[rows[do], a[do], b[do]]
+        win[rows[do], b[do]] = EMPTY
+    g, slot = np.nonzero(win[..., 0] <= win[..., 1])
+    return FaceWindows(groups[g] // 6, groups[g] % 6, win[g, slot])
 
 
 def window_planes(center: np.ndarray, face: np.ndarray, win: np.ndarray) -> np.ndarray:

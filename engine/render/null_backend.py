@@ -29,6 +29,7 @@ class PassRecord:
     view_proj: np.ndarray | None = None
     layers: list[int] = field(default_factory=list)
     cones: np.ndarray | None = None  # (V,4,4) each view's window planes (planner.py)
+    rects: np.ndarray | None = None  # (V,4) the same windows as rectangles of the target
     draws: list[DrawRecord] = field(default_factory=list)
     mirrors: list[tuple[str, int]] = field(default_factory=list)  # (mirror name, view)
 
@@ -63,6 +64,7 @@ class NullBackend:
             rec.view_proj = data.views.view_proj
             rec.layers = data.views.layer.tolist()
             rec.cones = data.views.cone
+            rec.rects = data.views.rect
             inst, start = data.draws.instances, 0
             for mesh_id, count in data.draws.commands:
                 part = inst[start : start + count]

@@ -23,6 +23,7 @@ import numpy as np
 
 from engine.math3d import cube_face_views_batch, frustum_planes, perspective, reflect_matrix
 from engine.render.cones import (
+    WINDOW_COST,
     hemisphere_windows,
     sampled_windows,
     spheres_in_cones,
@@ -102,6 +103,7 @@ class Planner:
             raise ValueError(f"unknown render method {method!r}")
         self.method = method
         self.clip_cones = True  # see cones.py; off only to measure what it saves
+        self.window_cost = WINDOW_COST  # see merge_windows; inf: one window per face
         self._cone_key: bytes = b""  # the inputs of the last windows computed (see _cones)
         self._cone_value: tuple = ()
         self._capture_memo: dict[str, tuple] = {}  # pool -> (inputs, passes), see plan
@@ -295,7 +297,8 @@ class Planner:
         view_proj = camera.proj @ camera.view
         rows = np.flatnonzero(capture)
         camera_key = (np.ascontiguousarray(a).tobytes() for a in (view_proj, camera.eye))
-        key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key])
+        cost = np.float64(self.window_cost).tobytes()
+        key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key, cost])
         if key == self._cone_key:
             return self._cone_value
         in_view = mirrors_in_view(m, view_proj, camera.eye)
@@ -305,7 +308,7 @@ class Planner:
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
         value = sampled_windows(
             m, rows, in_view, camera.eye, mirror_sees(m), planar_eyes,
-            frustum_planes(view_proj)[0], sample_reach(m),
+            frustum_planes(view_proj)[0], sample_reach(m), self.window_cost,
         )  # fmt: skip
         self._cone_key, self._cone_value = key, value
         return value
@@ -320,8 +323,8 @@ class Planner:
         With ``limit``, each view renders only the window of its face that its
         mirror can sample: the front hemisphere of a flat mirror (within the
         tilt of a bump), or, with ``cones``, for a mirror sampled only by this
-        frame's viewers, the window they reach; faces nobody reaches are not
-        rendered at all. The window is given twice: as four planes through the
+        frame's viewers, the windows they reach (a view per window, so a face
+        may have several); faces nobody reaches are not rendered at all. The window is given twice: as four planes through the
         capture point (``Views.cone``: clip distances in a layered pass, and
         culling here) and as a rectangle of the face (``Views.rect``: the
         scissor when faces are drawn one at a time).
@@ -329,22 +332,30 @@ class Planner:
         m = scene.mirrors
         cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
         need = faces[rows]
-        win = None
-        if cones is not None:
-            clipped, windows = cones
-            win = windows[rows]  # (R,6,4)
-            empty = (win[..., 0] > win[..., 1]) | (win[..., 2] > win[..., 3])
-            need = need & ~(clipped[rows, None] & empty)
         r_idx, f_idx = np.nonzero(need)
+        given = np.zeros(len(r_idx), bool)  # views whose window the cones give
+        given_rect = np.zeros((len(r_idx), 4), np.float32)
+        if cones is not None:  # clipped mirrors: a view per window of a needed face
+            clipped, windows = cones
+            whole = ~clipped[rows[r_idx]]
+            pos = np.full(len(m), -1)
+            pos[rows] = np.arange(len(rows))
+            w_row = pos[windows.mirror]
+            sel = np.flatnonzero((w_row >= 0) & clipped[windows.mirror])
+            sel = sel[need[w_row[sel], windows.face[sel]]]
+            r_idx = np.concatenate([r_idx[whole], w_row[sel]])
+            f_idx = np.concatenate([f_idx[whole], windows.face[sel]])
+            given = np.concatenate([given[whole], np.ones(len(sel), bool)])
+            given_rect = np.concatenate([given_rect[whole], windows.rect[sel]])
+            order = np.lexsort((f_idx, r_idx))
+            r_idx, f_idx, given, given_rect = r_idx[order], f_idx[order], given[order], given_rect[order]
         owners = rows[r_idx]
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         view = cube[r_idx, f_idx]
         cone, keep, rect = None, None, None
         if limit:
             wins = hemisphere_windows(m.normal[owners], f_idx, sample_reach(m)[owners])
-            if win is not None:
-                limited = clipped[owners]
-                wins[limited] = win[r_idx[limited], f_idx[limited]]
+            wins[given] = given_rect[given]
             cone = window_planes(m.center[owners], f_idx, wins)
             keep = spheres_in_cones(cone, scene.objects.sphere)
             rect = window_rects(proj @ view, m.center[owners], f_idx, wins)
