@@ -131,7 +131,7 @@ def test_merged_windows_hold_every_viewers_window(boxes, cost):
     for p, (m, face, *_) in enumerate(boxes):
         r = rects[p, face]
         mine = got.rect[(got.mirror == m) & (got.face == face)]
-        held = (mine[:, 0] <= r[0]) & (mine[:, 1] >= r[1]) & (mine[:, 2] <= r[2]) & (mine[:, 3] >= r[3])
+        held = ((mine[:, [0, 2]] <= r[[0, 2]]) & (mine[:, [1, 3]] >= r[[1, 3]])).all(axis=1)
         assert held.any(), (r, mine)
     # Never more windows than viewers, and one per face when a window costs too much.
     pairs = {(b[0], b[1]) for b in boxes}

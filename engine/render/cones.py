@@ -277,7 +277,8 @@ def merge_windows(pair_mirror: np.ndarray, rects: np.ndarray, per_window: float)
     key, r = key[order], rects[p_idx[order], f_idx[order]]
     groups, start, counts = np.unique(key, return_index=True, return_counts=True)
     if not len(groups):
-        return FaceWindows(np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros((0, 4), np.float32))
+        none = np.zeros(0, np.int64)
+        return FaceWindows(none, none, np.zeros((0, 4), np.float32))
     g_of = np.repeat(np.arange(len(groups)), counts)
     k = int(counts.max())
     win = np.tile(EMPTY, (len(groups), k, 1))

@@ -348,7 +348,7 @@ class Planner:
             given = np.concatenate([given[whole], np.ones(len(sel), bool)])
             given_rect = np.concatenate([given_rect[whole], windows.rect[sel]])
             order = np.lexsort((f_idx, r_idx))
-            r_idx, f_idx, given, given_rect = r_idx[order], f_idx[order], given[order], given_rect[order]
+            r_idx, f_idx, given, given_rect = (a[order] for a in (r_idx, f_idx, given, given_rect))
         owners = rows[r_idx]
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         view = cube[r_idx, f_idx]
