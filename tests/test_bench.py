@@ -44,6 +44,16 @@ def scene_passes(backend: NullBackend):
     return [p for p in backend.last if p.kind == "scene"]
 
 
+def triangles(engine: Engine, passes) -> int:
+    """Triangles the passes submit (each instance: its mesh, or its clusters' run)."""
+    total = 0
+    for p in passes:
+        for d in p.draws:
+            whole = engine.resources.mesh(d.mesh).triangle_count
+            total += len(d.entities) * (d.triangles if d.triangles >= 0 else whole)
+    return total
+
+
 # -- (c) the scene is the spec's ------------------------------------------------------
 
 
@@ -197,11 +207,11 @@ def test_default_layers_the_captures_and_skips_faces_behind_the_mirrors():
     expected = [6 * i + f for i in range(2) for f in range(6) if (i, FACE_NAMES[f]) not in skipped]
     assert sorted(capture.layers) == expected
     assert backend.stats.faces == 10 and backend.stats.views == 10 + 1
-    # one instanced draw per mesh (room, box, sphere) + one for the mirrors
-    # (the room, which encloses every capture point, last: front to back, see draw_list)
+    # one multi-draw of every mesh (room, box, sphere) + one for the mirrors, per
+    # pass (the room, which encloses every capture point, last: front to back)
     assert [d.mesh for d in capture.draws][-1] == "bench:room"
-    assert sorted(d.mesh for d in capture.draws) == ["bench:room", "builtin:box", "builtin:sphere"]
-    assert backend.stats.draw_calls == 2 * 3 + 2
+    assert {d.mesh for d in capture.draws} == {"bench:room", "builtin:box", "builtin:sphere"}
+    assert backend.stats.draw_calls == 2 * 2
     engine.close()
 
 
@@ -264,11 +274,14 @@ def test_default_at_eight_mirrors_renders_40_faces():
     naive, nb = null_engine("naive", 8)
     naive.step()
     assert nb.stats.scene_passes == 49 and nb.stats.views == 49
-    assert backend.stats.instances <= nb.stats.instances  # behind-mirror culling too
+    # behind-mirror and per-cluster culling too: less geometry than the naive passes
+    captures = triangles(engine, scene_passes(backend)[:1])
+    naive_captures = triangles(naive, scene_passes(nb)[:-1])
+    assert captures < 0.75 * naive_captures
     always, ab = null_engine("default", 8)
     always.step()
     assert set(scene_passes(ab)[0].layers) <= set(expected)
-    assert ab.stats.instances <= nb.stats.instances
+    assert triangles(always, scene_passes(ab)[:1]) < min(captures, 0.6 * naive_captures)
     engine.close()
     naive.close()
     always.close()

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine.assets.clusters import MeshClusters, cluster_mesh
+
 
 @dataclass(eq=False)
 class MeshData:
@@ -26,6 +28,7 @@ class MeshData:
     uvs: np.ndarray  # (N, 2) float32
     colors: np.ndarray  # (N, 3) float32, linear RGB
     indices: np.ndarray  # (M, 3) uint32
+    _clusters: MeshClusters | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self) -> None:
         self.positions = np.ascontiguousarray(self.positions, dtype=np.float32).reshape(-1, 3)
@@ -45,6 +48,13 @@ class MeshData:
         centre = (lo + hi) / 2
         radius = float(np.linalg.norm(self.positions - centre, axis=1).max())
         return centre.astype(np.float32), radius
+
+    def clusters(self) -> MeshClusters:
+        """The triangles in cullable clusters (computed once; see clusters.py).
+        Backends upload ``clusters().indices`` so the clusters' ranges hold."""
+        if self._clusters is None:
+            self._clusters = cluster_mesh(self.positions, self.indices)
+        return self._clusters
 
     def interleaved(self) -> np.ndarray:
         """Vertices as one (N, 11) float32 array: position, normal, uv, colour."""

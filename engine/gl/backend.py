@@ -488,10 +488,11 @@ def _filter_views(inst, cmds, mirrors, lo: int, hi: int):
     of views ``lo..hi``."""
     v = inst[:, 1]
     keep = (v >= lo) & (v < hi)
-    sub_cmds = np.zeros((0, 2), np.int32)
+    sub_cmds = np.zeros((0, 4), np.int32)
     if len(cmds):
         starts = np.concatenate([[0], np.cumsum(cmds[:, 1])[:-1]])
         counts = np.add.reduceat(keep.astype(np.int32), starts)
-        sub_cmds = np.stack([cmds[:, 0], counts], 1).astype(np.int32)[counts > 0]
+        sub_cmds = np.column_stack([cmds[:, 0], counts, cmds[:, 2:]]).astype(np.int32)
+        sub_cmds = sub_cmds[counts > 0]
     mv = mirrors[:, 1]
     return inst[keep], sub_cmds, mirrors[(mv >= lo) & (mv < hi)]

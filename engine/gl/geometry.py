@@ -28,7 +28,8 @@ class MeshBuffers:
             return False
         meshes = [resources.mesh(r) for r in refs]
         verts = [m.interleaved() for m in meshes] or [np.zeros((1, 11), np.float32)]
-        idx = [m.indices.ravel() for m in meshes] or [np.zeros(3, np.uint32)]
+        # In cluster order: a pass may draw a cluster's range alone (clusters.py).
+        idx = [m.clusters().indices.ravel() for m in meshes] or [np.zeros(3, np.uint32)]
         counts_v = np.array([len(v) for v in verts])
         counts_i = np.array([len(i) for i in idx])
         base_v = np.concatenate([[0], np.cumsum(counts_v)[:-1]])

@@ -63,15 +63,17 @@ def indirect_commands(ranges: np.ndarray, commands: np.ndarray, per_instance: bo
     """glDrawElementsIndirect records (count, instances, first, base vertex, base instance).
 
     ``per_instance`` gives one record per instance (one draw per object: the
-    naive method); otherwise one per mesh with all its instances.
+    naive method); otherwise one per command (a mesh, or a run of its clusters)
+    with all its instances.
     """
     if len(commands) == 0:
         return np.zeros((0, 5), np.uint32)
-    mesh, count = commands[:, 0], commands[:, 1]
+    mesh, count, offset, length = commands.T
     base_inst = np.concatenate([[0], np.cumsum(count)[:-1]])
     if per_instance:
-        mesh = np.repeat(mesh, count)
+        mesh, offset, length = (np.repeat(a, count) for a in (mesh, offset, length))
         base_inst = np.arange(int(count.sum()))
         count = np.ones_like(mesh)
     r = ranges[mesh]
-    return np.stack([r[:, 1], count, r[:, 0], r[:, 2], base_inst], axis=1).astype(np.uint32)
+    indices = np.where(length >= 0, length, r[:, 1])  # -1: the whole mesh
+    return np.stack([indices, count, r[:, 0] + offset, r[:, 2], base_inst], 1).astype(np.uint32)

@@ -102,6 +102,9 @@ class FrameScene:
     pool_resolution: dict[str, int] = field(default_factory=dict)
     pool_capacity: dict[str, int] = field(default_factory=dict)
     objects_changed: bool = True  # False: same table as last frame, no row moved
+    # Per mesh (indexed like ``meshes``): its triangle clusters (assets/clusters.py),
+    # culled per view by the default method; empty: whole meshes only.
+    clusters: list = field(default_factory=list)
 
 
 @dataclass(eq=False)
@@ -147,7 +150,9 @@ class DrawList:
     """Instances a pass draws: (object row, view) pairs grouped by mesh."""
 
     instances: np.ndarray  # (K,2) int32 sorted by mesh
-    commands: np.ndarray  # (C,2) int32: mesh index, instance count (in instance order)
+    # (C,4) int32 in instance order: mesh index, instance count, and the index
+    # range drawn: first index in the mesh, index count (-1: the whole mesh)
+    commands: np.ndarray
     mirrors: np.ndarray  # (L,3) int32 (mirror row, view, SOURCE_* it samples)
 
     @property

@@ -17,6 +17,7 @@ class DrawRecord:
     mesh: str
     entities: np.ndarray  # entity ids, one per instance
     views: np.ndarray  # the view of each instance
+    triangles: int = -1  # triangles per instance: a run of the mesh's clusters; -1: all
 
 
 @dataclass
@@ -66,22 +67,19 @@ class NullBackend:
             rec.cones = data.views.cone
             rec.rects = data.views.rect
             inst, start = data.draws.instances, 0
-            for mesh_id, count in data.draws.commands:
+            for mesh_id, count, _, indices in data.draws.commands:
                 part = inst[start : start + count]
                 start += count
-                rec.draws.append(
-                    DrawRecord(
-                        scene.meshes[mesh_id],
-                        scene.objects.entity[part[:, 0]],
-                        part[:, 1],
-                    )
-                )
+                entities = scene.objects.entity[part[:, 0]]
+                triangles = int(indices) // 3 if indices >= 0 else -1
+                rec.draws.append(DrawRecord(scene.meshes[mesh_id], entities, part[:, 1], triangles))
             rec.mirrors = [(scene.mirrors.names[m], v) for m, v, _ in data.draws.mirrors]
             self.stats.scene_passes += 1
             self.stats.views += len(data.views)
             if t.kind != "frame":
                 self.stats.faces += len(np.unique(data.views.layer))
-            n_draws = len(inst) if data.per_object_draws else len(data.draws.commands)
+            # As the GL backend: one draw per instance (naive) or one multi-draw.
+            n_draws = len(inst) if data.per_object_draws else int(len(data.draws.commands) > 0)
             self.stats.draw_calls += n_draws + (1 if len(data.draws.mirrors) else 0)
             self.stats.instances += len(inst)
         else:

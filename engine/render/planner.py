@@ -143,6 +143,7 @@ class Planner:
             return self._reads(scene, rows, source, front, naive)
 
         everyone = range(len(m))
+        clusters = None if naive else scene.clusters  # the report's method draws whole meshes
         planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
         mirror_key = _mirror_key(m)
         cones = None
@@ -181,7 +182,7 @@ class Planner:
             data = ScenePassData(
                 target=Target("planar", "planar", scene.size),
                 views=pv,
-                draws=draw_list(scene.objects, m, pv, src),
+                draws=draw_list(scene.objects, m, pv, src, clusters=clusters),
                 draw_sky=scene.sky is not None,
                 per_object_draws=naive,
                 mirrored=True,
@@ -244,7 +245,16 @@ class Planner:
             data = ScenePassData(
                 target=Target("cubes", pool, (res, res), face=int(sub.layer[0]) if naive else -1),
                 views=sub,
-                draws=draw_list(scene.objects, m, sub, src, behind, sub.layer % 6, sub_keep),
+                draws=draw_list(
+                    scene.objects,
+                    m,
+                    sub,
+                    src,
+                    behind,
+                    sub.layer % 6,
+                    sub_keep,
+                    None if naive else scene.clusters,
+                ),  # fmt: skip
                 draw_sky=scene.sky is not None,
                 per_object_draws=naive,
             )

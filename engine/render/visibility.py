@@ -11,6 +11,7 @@ import numpy as np
 from engine.math3d import frustum_planes, spheres_visible
 from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
 from engine.render.frame import KIND_CODES, DrawList, MirrorTable, ObjectTable, Views
+from engine.render.meshlets import WHOLE, cluster_commands, view_planes
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 
@@ -132,6 +133,7 @@ def draw_list(
     behind_plane: np.ndarray | None = None,
     cube_faces: np.ndarray | None = None,
     keep: np.ndarray | None = None,
+    clusters: list | None = None,
 ) -> DrawList:
     """Culled (object, view) instances grouped by mesh, and mirror instances.
 
@@ -141,8 +143,11 @@ def draw_list(
     (faster culling). ``keep`` (V,N) further limits the objects of each view
     (its sampled cone, see cones.py). Object rows are sorted by mesh (see
     tables.py), so object-major order groups instances by mesh with no sort here.
+    ``clusters`` (per mesh, or None): draw only the clusters of each instance
+    that its view can show (meshlets.py).
     """
     n = len(objects)
+    behind = behind_plane  # (the cube-face path folds it into its culling)
     if n == 0:
         vis = np.zeros((len(views), 0), bool)
     elif cube_faces is not None:
@@ -165,8 +170,15 @@ def draw_list(
         vis &= dist > -s[:, 3]
     n_idx, v_idx = np.nonzero(vis.T)
     n_idx, v_idx, mesh, mesh_ids, counts = _front_to_back(objects, views, n_idx, v_idx)
-    instances = np.stack([n_idx, v_idx], axis=1).astype(np.int32)
-    commands = np.stack([mesh_ids, counts], axis=1).astype(np.int32)
+    if clusters:
+        planes = view_planes(views, behind)
+        instances, commands = cluster_commands(
+            objects, views, planes, n_idx, v_idx, mesh_ids, counts, clusters
+        )
+    else:
+        instances = np.stack([n_idx, v_idx], axis=1).astype(np.int32)
+        whole = np.zeros_like(mesh_ids), np.full_like(mesh_ids, WHOLE)
+        commands = np.stack([mesh_ids, counts, *whole], axis=1).astype(np.int32)
 
     if len(mirrors):
         spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]]).astype(np.float32)
@@ -180,7 +192,7 @@ def draw_list(
     else:
         mirror_instances = np.zeros((0, 3), np.int32)
     return DrawList(
-        instances.reshape(-1, 2), commands.reshape(-1, 2), mirror_instances.reshape(-1, 3)
+        instances.reshape(-1, 2), commands.reshape(-1, 4), mirror_instances.reshape(-1, 3)
     )
 
 

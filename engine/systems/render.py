@@ -61,6 +61,7 @@ class RenderSystem(esper.Processor):
         self.report = FrameReport()
         self.camera_override: ViewCamera | None = None
         self._look_at: tuple[bytes, np.ndarray | None] = (b"", None)  # see main_camera
+        self._clusters: tuple[list | None, list] = (None, [])  # (mesh list, their clusters)
         self.enabled = True
 
     # -- camera -----------------------------------------------------------
@@ -91,6 +92,8 @@ class RenderSystem(esper.Processor):
         room = next((r for _, r in esper.get_component(RoomBounds)), None)
         objects, meshes, textures, changed = self.objects.objects()
         self._changed_objects = changed
+        if self._clusters[0] is not meshes:  # the same list until the tables rebuild
+            self._clusters = meshes, [self.resources.mesh(r).clusters() for r in meshes]
         mt = mirror_table(env.time, {}, (room.min, room.max) if room else None)
         slots = self.pools.assign(mt.entity, mt.kind)
         mt.slot = np.array([slots.get(int(e), -1) for e in mt.entity], np.int32)
@@ -123,6 +126,7 @@ class RenderSystem(esper.Processor):
             time=env.time,
             size=self.size,
             objects_changed=bool(changed.any()),
+            clusters=self._clusters[1],
             pool_resolution={
                 "dynamic": res["dynamic"],
                 "rec0": res["recursive"],

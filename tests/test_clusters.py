@@ -1,0 +1,104 @@
+"""Mesh clusters: every triangle in one, and culling one only when nothing of it can show."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from engine.assets.clusters import MAX_TRIANGLES, cluster_mesh
+from engine.assets.primitives import box, sphere
+from engine.bench.room import room_mesh
+from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, trs
+from engine.render.frame import ObjectTable, Views
+from engine.render.meshlets import cluster_commands, cluster_visible, view_planes
+
+
+def test_clusters_hold_every_triangle_once_in_contiguous_ranges():
+    for mesh in (room_mesh(), sphere(0.5, 32, 16)):
+        cl = mesh.clusters()
+        assert 2 <= len(cl) and (cl.count <= 3 * MAX_TRIANGLES).all()
+        assert (cl.first == np.concatenate([[0], np.cumsum(cl.count)[:-1]])).all()
+        assert sorted(map(tuple, cl.indices)) == sorted(map(tuple, mesh.indices))
+        for k in range(len(cl)):
+            tri = cl.indices[cl.first[k] // 3 : (cl.first[k] + cl.count[k]) // 3]
+            pts = mesh.positions[tri].reshape(-1, 3)
+            assert (np.linalg.norm(pts - cl.sphere[k, :3], axis=1) <= cl.sphere[k, 3] + 1e-5).all()
+            p = mesh.positions[tri]
+            n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+            n = n[np.linalg.norm(n, axis=1) > 0]
+            n /= np.linalg.norm(n, axis=1, keepdims=True)
+            assert (n @ cl.cone[k, :3] >= cl.cone[k, 3] - 1e-5).all()
+    assert len(box().clusters()) == 1  # small meshes stay whole
+
+
+def one_object(model: np.ndarray) -> ObjectTable:
+    t = ObjectTable.empty()
+    t.entity, t.mesh = np.array([1]), np.int32([0])
+    t.model = model[None].astype(np.float32)
+    t.normal = np.linalg.inv(model[:3, :3]).T[None].astype(np.float32)
+    return t
+
+
+def one_view(eye, target, fov=60.0) -> Views:
+    view = look_at(np.float32(eye), np.float32(target))
+    return Views(
+        view=view[None], proj=perspective(fov, 1.0, 0.05, 100.0)[None], eye=np.float32([eye]),
+        layer=np.int32([0]), exclude_mirror=np.int32([-1]), hide_for=np.int64([-1]),
+        clip=np.float32([[0, 0, 0, 1]]),
+    )  # fmt: skip
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    yaw=st.floats(-180, 180), pitch=st.floats(-80, 80), dist=st.floats(0.6, 6),
+    look_yaw=st.floats(-60, 60), look_pitch=st.floats(-40, 40), fov=st.floats(20, 100),
+    scale=st.floats(0.3, 3), turn=st.floats(-180, 180),
+)  # fmt: skip
+def test_a_cluster_is_culled_only_when_none_of_its_triangles_can_show(
+    yaw, pitch, dist, look_yaw, look_pitch, fov, scale, turn
+):
+    mesh = sphere(0.5, 32, 16)
+    cl = mesh.clusters()
+    model = trs(
+        np.float32([[1, 2, 3]]), rotation_ypr([turn, 0, 0])[None], np.float32([[scale] * 3])
+    )[0]
+    eye = model[:3, 3] + dist * scale * rotation_ypr([yaw, pitch, 0])[:, 2]
+    ahead = rotation_ypr([yaw + look_yaw, pitch + look_pitch, 0])[:, 2]
+    views = one_view(eye, eye - ahead, fov)
+    vis = cluster_visible(
+        one_object(model), views, view_planes(views), np.array([0]), np.array([0]), cl
+    )[0]
+    # Every triangle facing the eye with a point inside the frustum is in a kept cluster.
+    tri = mesh.positions[cl.indices] @ model[:3, :3].T + model[:3, 3]  # (T,3,3) world
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    facing = np.einsum("tj,tj->t", normal, eye - tri[:, 0]) > 1e-9
+    planes = frustum_planes(views.view_proj)[0]
+    pts = np.concatenate([tri, tri.mean(axis=1, keepdims=True)], axis=1)  # corners, centroid
+    inside = ((pts @ planes[:, :3].T + planes[:, 3]) >= 0).all(axis=2).any(axis=1)
+    cluster_of = np.repeat(np.arange(len(cl)), cl.count // 3)
+    shown = facing & inside
+    assert vis[cluster_of[shown]].all()
+    # ... and culling does something: the sphere's far side is dropped.
+    assert not vis.all() or shown.mean() > 0.4
+
+
+def test_cluster_runs_become_draw_records_of_the_mesh_ranges_seen():
+    mesh = room_mesh()
+    cl = mesh.clusters()
+    objects = one_object(np.eye(4))
+    # Standing in the room looking down at a corner of the floor: a few clusters.
+    views = one_view([4.0, 1.0, 4.0], [5.5, 0.0, 5.5], 40.0)
+    planes = view_planes(views)
+    inst, cmds = cluster_commands(
+        objects, views, planes, np.array([0]), np.array([0]), np.array([0]), np.array([1]), [cl]
+    )
+    vis = cluster_visible(objects, views, planes, np.array([0]), np.array([0]), cl)[0]
+    assert 0 < vis.sum() < len(cl) // 2
+    drawn = np.zeros(len(mesh.indices) * 3, bool)
+    for mesh_id, count, first, n_indices in cmds:
+        assert mesh_id == 0 and count == 1
+        drawn[first : first + n_indices] = True
+    want = np.repeat(vis, cl.count)  # exactly the visible clusters' indices
+    assert (drawn == want).all() and len(cmds) <= vis.sum()
+    assert (inst == [[0, 0]] * len(cmds)).all()
