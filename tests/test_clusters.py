@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.assets.clusters import MAX_TRIANGLES, cluster_mesh
+from engine.assets.clusters import MAX_TRIANGLES
 from engine.assets.primitives import box, sphere
 from engine.bench.room import room_mesh
 from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, trs
@@ -17,7 +17,7 @@ from engine.render.meshlets import cluster_commands, cluster_visible, view_plane
 def test_clusters_hold_every_triangle_once_in_contiguous_ranges():
     for mesh in (room_mesh(), sphere(0.5, 32, 16)):
         cl = mesh.clusters()
-        assert 2 <= len(cl) and (cl.count <= 3 * MAX_TRIANGLES).all()
+        assert len(cl) >= 2 and (cl.count <= 3 * MAX_TRIANGLES).all()
         assert (cl.first == np.concatenate([[0], np.cumsum(cl.count)[:-1]])).all()
         assert sorted(map(tuple, cl.indices)) == sorted(map(tuple, mesh.indices))
         for k in range(len(cl)):
