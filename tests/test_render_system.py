@@ -242,3 +242,33 @@ def test_capture_plan_is_reused_only_while_nothing_it_depends_on_changes(make):
     e.set_view((-2, 1.6, 0.5), (-5.9, 1.6, -2), 60)
     moved = [capture()[0] for _ in range(2)]
     assert all(not np.array_equal(a.cones, b.cones) for a, b in zip(moved, still))
+
+
+def test_main_pass_follows_the_camera_and_the_objects_while_its_plan_is_reused(make):
+    """Unchanged frames reuse the main pass's views and draws (planner.py); a
+    moved object or camera must still show up in the very next frame."""
+    import esper
+
+    from engine.components import Transform
+
+    box = {"mesh": "builtin:box", "position": [0, 1.6, 4], "spin": {"axis": [0, 1, 0], "speed": 0}}
+    e, backend = make([{**WEST, "update": "always"}], entities=[box])
+    e.set_view((0, 1.6, 2), (0, 1.6, -5), 60)
+    ent = e.spawned.entities[0]
+
+    def main():
+        e.step()
+        return by_name(backend)["main"]
+
+    def drawn(p):
+        return {int(x) for d in p.draws for x in d.entities}
+
+    frames = [main() for _ in range(3)]  # behind the camera: never drawn
+    assert all(ent not in drawn(p) for p in frames)
+    e.world.activate()
+    esper.component_for_entity(ent, Transform).position = np.float32([0, 1.6, -2])
+    assert all(ent in drawn(main()) for _ in range(3))  # in front now, every frame
+    before = main().view_proj
+    e.set_view((1, 1.6, 2), (0, 1.6, -5), 60)
+    after = [main().view_proj for _ in range(2)]
+    assert all(not np.allclose(a, before) for a in after)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-MAX_TRIANGLES = 48
+MAX_TRIANGLES = 32
 
 
 @dataclass(eq=False)

@@ -13,7 +13,7 @@ from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, v
 from engine.gl.programs import MIRROR_SOURCES, ProgramSet
 from engine.gl.targets import FrameTarget, LayeredPool
 from engine.render.backend import FrameStats
-from engine.render.frame import FrameScene, ScenePassData, SwapData
+from engine.render.frame import FrameScene, ScenePassData, SwapData, Views
 from engine.render.graph import RenderPass
 from engine.resources import Resources
 
@@ -36,6 +36,10 @@ class GLBackend:
         self.mirror_instances = GrowingBuffer(self.ctx)
         self.mirror_indirect = GrowingBuffer(self.ctx)
         self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
+        # Packed views of the passes of the last frames, by identity: a pass the
+        # planner reused (nothing moved; recursive pools alternate) is not packed again.
+        self._packed: dict[int, tuple[Views, bytes, int]] = {}
+        self._frame_no = 0
         corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
         self.quad = self.ctx.buffer(corners.tobytes())
         self.pools: dict[str, LayeredPool] = {}
@@ -145,6 +149,10 @@ class GLBackend:
     def begin_frame(self, scene: FrameScene, resources: Resources) -> None:
         self._collect_queries()
         self.stats = FrameStats()
+        self._frame_no += 1
+        old = [k for k, (_, _, used) in self._packed.items() if used < self._frame_no - 2]
+        for k in old:
+            del self._packed[k]
         self.meshes.ensure(scene.meshes, resources)
         self._ensure_sky(scene, resources)
         self._ensure_textures(scene, resources)
@@ -235,6 +243,12 @@ class GLBackend:
                 self._draw(data, scene, (v, v + 1), scissor=pool.size)
         self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
+    def _views_bytes(self, views: Views) -> bytes:
+        hit = self._packed.get(id(views))
+        packed = hit[1] if hit is not None and hit[0] is views else views_bytes(views)
+        self._packed[id(views)] = views, packed, self._frame_no
+        return packed
+
     def _clear_windows(self, lo: int, hi: int) -> None:
         """Clear just the window of each face of views ``lo..hi``: the rest of
         the layers keeps what it holds (nobody samples it this frame)."""
@@ -271,7 +285,7 @@ class GLBackend:
         if (lo, hi) != (0, len(data.views)):
             inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
-            self.ssbo["views"].write(views_bytes(data.views))
+            self.ssbo["views"].write(self._views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
         mirrors = mirrors[np.argsort(mirrors[:, 2], kind="stable")]  # grouped by source
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())

@@ -108,6 +108,7 @@ class Planner:
         self._cone_value: tuple = ()
         self._capture_memo: dict[str, tuple] = {}  # pool -> (inputs, passes), see plan
         self._objects_epoch = 0  # bumps whenever the object table changes
+        self._main_memo: dict[str, tuple] = {}  # front -> (inputs, the main pass's data)
         self._objects_seen: object = None
 
     def plan(
@@ -190,16 +191,29 @@ class Planner:
             writes = tuple(f"planar:{m.names[i]}" for i in planar_rows)
             graph.add(RenderPass("planar", "scene", tuple(reads(everyone, src)), writes, data))
 
-        main = make_views(
-            camera.view[None], camera.proj, camera.eye[None], [0], -1, camera.hide_for
-        )
-        data = ScenePassData(
-            target=Target("frame", size=scene.size),
-            views=main,
-            draws=draw_list(scene.objects, m, main, final),
-            draw_sky=scene.sky is not None,
-            per_object_draws=naive,
-        )
+        # The main pass's views and draws, like the captures, are reused while
+        # the camera, the mirrors, what they sample and the objects stay put.
+        key = (
+            *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
+            camera.hide_for, final.tobytes(), mirror_key, self._objects_epoch,
+            scene.sky is not None, scene.size, naive,
+        )  # fmt: skip
+        memo = self._main_memo.get(front)  # one per buffer the mirrors sample
+        if memo is None or memo[0] != key:
+            main = make_views(
+                camera.view[None], camera.proj, camera.eye[None], [0], -1, camera.hide_for
+            )
+            memo = self._main_memo[front] = (
+                key,
+                ScenePassData(
+                    target=Target("frame", size=scene.size),
+                    views=main,
+                    draws=draw_list(scene.objects, m, main, final),
+                    draw_sky=scene.sky is not None,
+                    per_object_draws=naive,
+                ),
+            )
+        data = memo[1]
         graph.add(
             RenderPass(
                 "main", "scene", tuple(reads(np.flatnonzero(visible), final)), ("frame",), data
