@@ -2,6 +2,10 @@
 #include "common.glsl"
 #include "lighting.glsl"
 
+#ifndef TEXTURED
+#define TEXTURED 1
+#endif
+
 layout(binding = 6) uniform sampler2DArray u_textures;
 
 in vec3 v_world;
@@ -17,9 +21,11 @@ void main() {
     vec3 n = normalize(v_normal);
     if (!gl_FrontFacing) n = -n;
     vec3 albedo = v_color;
+#if TEXTURED  // 0 in the programs of scenes without textures (see lighting.glsl)
     if (v_material.z >= 0.0) {
         albedo *= texture(u_textures, vec3(v_uv, v_material.z)).rgb;
     }
+#endif
     vec3 c = shade(albedo, n, v_world, v_eye, v_material.x, v_material.y);
     f_color = vec4(c, 1.0);
 }

@@ -89,3 +89,34 @@ def test_showcase_matches_golden_image(gl_backend):
     if diff.mean() > 1.5 or np.percentile(diff, 99.5) > 40:
         save_failure("showcase", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
         pytest.fail(f"showcase differs from golden: mean {diff.mean():.2f}, see tests/_failures/")
+
+
+def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_backend):
+    # The showcase has a directional and a point light, shiny and textured
+    # objects: its variant unrolls both light loops and keeps every feature.
+    level = load_level(levels_dir() / "showcase.json")
+    shots = {}
+    for name in ("variant", "generic"):
+        e = Engine(gl_backend, size=(320, 180))
+        if name == "generic":
+            gl_backend._scene_variant = lambda scene: gl_backend.programs["scene"]
+        e.load(level)
+        shots[name] = frame(e, steps=3)[..., :3].astype(int)
+        e.close()
+    del gl_backend._scene_variant
+    assert shots["variant"].std() > 10  # a real picture
+    diff = np.abs(shots["variant"] - shots["generic"])
+    if diff.max() > 1:
+        save_failure("variant", variant=shots["variant"], generic=shots["generic"])
+    assert diff.max() <= 1
+
+
+def test_a_scene_without_lights_or_textures_gets_a_program_without_them(tmp_path, gl_backend):
+    e = engine_for(tmp_path, {**UNLIT, "entities": [{"mesh": "builtin:box", "position": [0, 1.7, -3],
+                                            "color": [0.2, 0.6, 0.4]}]}, gl_backend)  # fmt: skip
+    img = frame(e)
+    prog = gl_backend.scene_program
+    assert prog is not gl_backend.programs["scene"]
+    assert "u_light_vec" not in prog and "u_textures" not in prog  # compiled away
+    assert np.allclose(pixel(img, 0.5, 0.5), [0.2, 0.6, 0.4], atol=0.01)
+    e.close()

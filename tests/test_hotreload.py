@@ -127,3 +127,46 @@ def test_broken_shader_edit_keeps_the_last_good_programs(gl_context, shader_copy
     assert backend.reload_shaders() == (True, None)
     backend.release()
     assert gl_context.error == "GL_NO_ERROR"
+
+
+def test_a_variant_that_fails_to_build_falls_back_to_the_plain_program(gl_context, shader_copy):
+    # An error only the unrolled light loop compiles (the plain program loops
+    # over u_light_count instead): the scene still draws, the error is kept.
+    inc = shader_copy / "lighting.glsl"
+    text = inc.read_text()
+    marker = "    for (int i = 0; i < DIRECTIONAL_LIGHTS; ++i) {"
+    assert marker in text
+    inc.write_text(text.replace(marker, marker + " oops;", 1))
+    line = next(i for i, s in enumerate(inc.read_text().splitlines(), 1) if " oops;" in s)
+    programs = ProgramSet(gl_context, folder=shader_copy)
+    programs.load_all()  # the plain programs build
+    assert programs.error is None
+    prog = programs.variant("scene", {"DIRECTIONAL_LIGHTS": 1, "POINT_LIGHTS": 0})
+    assert prog is programs["scene"]
+    assert f"lighting.glsl:{line}:" in programs.error and "oops" in programs.error
+    programs.drop_variants()
+    for p in programs.programs.values():
+        p.release()
+
+
+def test_an_edit_that_breaks_only_the_scenes_variant_is_reported_at_reload(
+    tmp_path, gl_context, shader_copy
+):
+    backend = GLBackend(gl_context)
+    backend.programs = ProgramSet(gl_context, folder=shader_copy)
+    backend.programs.load_all()
+    lit = {**LEVEL, "ambient": 0.2,
+           "lights": [{"kind": "directional", "direction": [0, 0, 1], "intensity": 0.5}]}  # fmt: skip
+    engine = Engine(backend, size=(64, 36))
+    engine.load(load_level(write_level(tmp_path, lit)))
+    engine.set_view((0, 1.7, 3), (0, 1.7, 0))
+    before = centre(engine).astype(int)
+    assert before[0] > before[1] + 100 and before[0] > 0.2 * 255 + 20  # the red box, lit
+    inc = shader_copy / "lighting.glsl"
+    marker = "    for (int i = 0; i < DIRECTIONAL_LIGHTS; ++i) {"
+    inc.write_text(inc.read_text().replace(marker, marker + " oops;", 1))
+    bump_mtime(inc)
+    changed, error = backend.reload_shaders()
+    assert changed and "lighting.glsl:" in error and "oops" in error
+    assert np.abs(centre(engine).astype(int) - before).max() <= 1  # the plain program draws it
+    engine.close()

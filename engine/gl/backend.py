@@ -30,6 +30,8 @@ class GLBackend:
         self.layered = has_layer_export(self.ctx)
         self.programs = ProgramSet(self.ctx)
         self.programs.load_all()
+        self.scene_program = self.programs["scene"]  # this scene's variant (begin_frame)
+        self._scene_defines: dict[str, int] = {}
         self.meshes = MeshBuffers(self.ctx)
         self.instances = GrowingBuffer(self.ctx)
         self.indirect = GrowingBuffer(self.ctx)
@@ -63,19 +65,17 @@ class GLBackend:
     # -- resources ------------------------------------------------------------
     def _ensure_vaos(self) -> None:
         key = (self.programs.generation, self.meshes.version, self.instances.version,
-               self.mirror_instances.version)  # fmt: skip
+               self.mirror_instances.version, id(self.scene_program))  # fmt: skip
         if key == self._vao_key:
             return
         for v in self._vaos.values():
             v.release()
         p = self.programs
+        layout, names = _vertex_layout(self.scene_program)
         self._vaos = {
             "scene": self.ctx.vertex_array(
-                p["scene"],
-                [
-                    (self.meshes.vbo, "3f 3f 2f 3f", "in_pos", "in_normal", "in_uv", "in_color"),
-                    (self.instances.buffer, "2i/i", "in_inst"),
-                ],
+                self.scene_program,
+                [(self.meshes.vbo, layout, *names), (self.instances.buffer, "2i/i", "in_inst")],
                 index_buffer=self.meshes.ibo,
                 index_element_size=4,
             ),
@@ -169,16 +169,16 @@ class GLBackend:
             self.ssbo["objects"].write(objects_bytes(scene.objects))  # else: still on the GPU
             self._objects_table = scene.objects
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
+        prog = self.scene_program = self._scene_variant(scene)
         lt = scene.lights
-        n = min(len(lt.vectors), 16)
-        prog = self.programs["scene"]
-        prog["u_ambient"].value = float(lt.ambient)
-        prog["u_light_count"].value = n
+        order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:16]  # directional first
+        _set(prog, "u_ambient", float(lt.ambient))
+        _set(prog, "u_light_count", len(order))
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
             padded = np.zeros((16, 4), np.float32)  # GL wants the whole uniform array
-            padded[:n] = rows[:n]
-            if name in prog:
-                prog[name].write(padded.tobytes())
+            padded[: len(order)] = rows[order]
+            if name in prog:  # (as long as the variant uses: it may use fewer lights)
+                prog[name].write(padded[: prog[name].array_length].tobytes())
         for src in MIRROR_SOURCES:
             mp = self.programs[f"mirror:{src}"]
             _set(mp, "u_has_sky", scene.sky is not None)
@@ -186,6 +186,20 @@ class GLBackend:
             _set(mp, "u_clear_color", tuple(float(c) for c in scene.clear_color[:3]))
             _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
         self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
+
+    def _scene_variant(self, scene: FrameScene) -> moderngl.Program:
+        """The scene program for this scene's lights and materials: how many
+        directional and point lights, whether anything shines or is textured
+        (shaders/lighting.glsl); built once per setup."""
+        point = scene.lights.vectors[:16, 3] > 0.5
+        mat = scene.objects.material
+        self._scene_defines = {
+            "DIRECTIONAL_LIGHTS": int((~point).sum()),
+            "POINT_LIGHTS": int(point.sum()),
+            "SPECULAR": int((mat[:, 0] > 0).any()),
+            "TEXTURED": int((mat[:, 2] >= 0).any()),
+        }
+        return self.programs.variant("scene", self._scene_defines)
 
     def _bind_samplers(self, writing: str = "") -> None:
         """Bind every pool for sampling, except the one this pass renders into
@@ -389,8 +403,11 @@ class GLBackend:
         """Rebuild programs whose files changed; (changed, error of a broken edit)."""
         if not self.programs.changed():
             return False, None
-        changed = self.programs.reload_if_changed()
-        return changed, None if changed else self.programs.error
+        if not self.programs.reload_if_changed():
+            return False, self.programs.error
+        if self._scene_defines:  # build this scene's variant now: its errors come with the reload
+            self.programs.variant("scene", self._scene_defines)
+        return True, self.programs.error
 
     def read_cube(self, pool: str, slot: int) -> np.ndarray:
         """A mirror's six faces as (6, H, W, 4) uint8, rows as GL stores them (tests, tools)."""
@@ -488,8 +505,22 @@ class GLBackend:
         for t in (self.frame, self.sky_tex, self.textures, self.quad):
             if t is not None:
                 t.release()
+        self.programs.drop_variants()
         for p in self.programs.programs.values():
             p.release()
+
+
+def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
+    """The mesh buffer's layout for ``prog``: attributes a variant compiled
+    away (no texture, no uv) become padding."""
+    parts, names = [], []
+    for name, size in (("in_pos", 3), ("in_normal", 3), ("in_uv", 2), ("in_color", 3)):
+        if name in prog:
+            parts.append(f"{size}f")
+            names.append(name)
+        else:
+            parts.append(f"{4 * size}x")
+    return " ".join(parts), names
 
 
 def _set(prog: moderngl.Program, name: str, value) -> None:

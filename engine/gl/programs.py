@@ -52,9 +52,12 @@ class ProgramSet:
     sources: dict[str, list[ShaderSource]] = field(default_factory=dict)
     error: str | None = None
     generation: int = 0  # bumps when programs are replaced (VAOs must follow)
+    # (name, defines) -> a program specialised by extra defines (see variant)
+    variants: dict[tuple, moderngl.Program] = field(default_factory=dict)
 
     def load_all(self) -> None:
         """Build every program; raises ShaderError on the first broken one."""
+        self.drop_variants()
         for name, (vert, frag, defines) in PROGRAMS.items():
             self.programs[name], self.sources[name] = build(
                 self.ctx, vert, frag, self.folder, defines
@@ -63,6 +66,29 @@ class ProgramSet:
 
     def __getitem__(self, name: str) -> moderngl.Program:
         return self.programs[name]
+
+    def variant(self, name: str, defines: dict[str, int]) -> moderngl.Program:
+        """``name`` built with ``defines`` added (cached until the files change):
+        one program per scene setup, its loops and branches fixed at compile
+        time. A variant that fails to build falls back to the plain program,
+        with the error kept like a broken edit's."""
+        key = (name, tuple(sorted(defines.items())))
+        prog = self.variants.get(key)
+        if prog is None:
+            vert, frag, base = PROGRAMS[name]
+            try:
+                prog, _ = build(self.ctx, vert, frag, self.folder, {**base, **defines})
+            except ShaderError as exc:
+                self.error = str(exc)
+                prog = self.programs[name]
+            self.variants[key] = prog
+        return prog
+
+    def drop_variants(self) -> None:
+        for prog in self.variants.values():
+            if prog not in self.programs.values():
+                prog.release()
+        self.variants.clear()
 
     def changed(self) -> bool:
         for sources in self.sources.values():
@@ -95,6 +121,7 @@ class ProgramSet:
                         with contextlib.suppress(OSError):
                             s.mtimes[path] = path.stat().st_mtime
             return False
+        self.drop_variants()
         for p in self.programs.values():
             p.release()
         self.programs, self.sources, self.error = fresh, fresh_src, None
