@@ -324,10 +324,14 @@ def window_planes(center: np.ndarray, face: np.ndarray, win: np.ndarray) -> np.n
 
 
 def spheres_in_cones(planes: np.ndarray, spheres: np.ndarray) -> np.ndarray:
-    """(V,N) spheres not wholly outside any of the four planes of each view."""
-    norm = np.linalg.norm(planes[..., :3], axis=-1, keepdims=True)  # (V,4,1)
-    dist = np.einsum("pkj,nj->pkn", planes[..., :3], spheres[:, :3]) + planes[..., 3:4]
-    return (dist > -spheres[None, None, :, 3] * norm).all(axis=1)
+    """(V,N) spheres not wholly outside any of the four planes of each view
+    (fused multiply-adds in float32, as math3d.spheres_visible)."""
+    p = planes.astype(np.float32, copy=False)
+    p = p / np.maximum(np.linalg.norm(p[..., :3], axis=-1, keepdims=True), 1e-30)
+    p = p[..., None]  # (V,4,4,1); planes (0, 0, 0, 1) stay as they are: cut nothing
+    s = spheres.astype(np.float32, copy=False)
+    d = p[:, :, 0] * s[:, 0] + p[:, :, 1] * s[:, 1] + p[:, :, 2] * s[:, 2] + p[:, :, 3]
+    return (d > -s[:, 3]).all(axis=1)
 
 
 def hemisphere_windows(normal: np.ndarray, face: np.ndarray, reach: np.ndarray) -> np.ndarray:

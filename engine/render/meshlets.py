@@ -38,12 +38,12 @@ def cluster_visible(
     """(I,C) which clusters of instances (object ``n``, view ``v``) can show."""
     model = objects.model[n]  # (I,4,4)
     lin = model[:, :3, :3]
-    centre = np.einsum("iab,cb->ica", lin, clusters.sphere[:, :3]) + model[:, None, :3, 3]
+    centre = (lin @ clusters.sphere[:, :3].T).transpose(0, 2, 1) + model[:, None, :3, 3]
     scale = np.linalg.norm(lin, axis=1)  # (I,3) each axis's stretch
     stretch = scale.max(axis=1)
     radius = clusters.sphere[None, :, 3] * stretch[:, None]  # (I,C)
     p = planes[v]  # (I,L,4)
-    dist = np.einsum("ilj,icj->icl", p[..., :3], centre) + p[:, None, :, 3]
+    dist = centre @ p[..., :3].transpose(0, 2, 1) + p[:, None, :, 3]  # (I,C,L)
     inside = (dist >= -radius[..., None]).all(axis=-1)
     # Facing away: every face normal n within the cone's angle t of its axis a,
     # every point within the sphere: n . (p - eye) >= |w| cos(phi + t) - r > 0
@@ -51,11 +51,11 @@ def cluster_visible(
     # normals out of the cone, so only rotated and evenly scaled ones qualify.
     even = np.ptp(scale, axis=1) <= 1e-4 * stretch
     flip = np.sign(np.linalg.det(lin))  # a mirrored transform swaps the winding
-    axis = np.einsum("iab,cb->ica", objects.normal[n], clusters.cone[:, :3])
+    axis = (objects.normal[n] @ clusters.cone[:, :3].T).transpose(0, 2, 1)
     axis *= flip[:, None, None]
     axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
     w = centre - views.eye[v][:, None, :]
-    along = np.einsum("icj,icj->ic", axis, w)
+    along = (axis * w).sum(axis=-1)
     across = np.linalg.norm(np.cross(axis, w), axis=-1)
     cos = clusters.cone[:, 3]
     sin = np.sqrt(np.maximum(1.0 - cos * cos, 0.0))
