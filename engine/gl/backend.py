@@ -42,6 +42,7 @@ class GLBackend:
         # planner reused (nothing moved; recursive pools alternate) is not packed again.
         self._packed: dict[int, tuple[Views, bytes, int]] = {}
         self._frame_no = 0
+        self._unfinished: set[str] = set()  # written by a layered capture not waited for
         corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
         self.quad = self.ctx.buffer(corners.tobytes())
         self.pools: dict[str, LayeredPool] = {}
@@ -212,6 +213,14 @@ class GLBackend:
         self.textures.use(UNITS["textures"])
 
     def execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
+        if self._unfinished & set(render_pass.reads):
+            # This pass samples what a layered capture just rendered: let that
+            # finish first. llvmpipe would bin this pass on this thread while its
+            # two threads rasterise the capture; on two cores the three contend,
+            # and the frame measured 1-1.5 ms slower at 1-4 mirrors for it. (Face
+            # passes, one small scene each, overlap better: they are not waited.)
+            self.ctx.finish()
+            self._unfinished.clear()
         if self.profile:
             q = self._spare_queries.pop() if self._spare_queries else self.ctx.query(time=True)
             with q:
@@ -247,6 +256,7 @@ class GLBackend:
             # (Submitting it in flushed parts, so llvmpipe rasterises one while
             # this thread bins the next, measured no faster on two cores.)
             self._draw(data, scene, windows=True)
+            self._unfinished.update(render_pass.writes)
         else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
             layers = data.views.layer
             for v in range(len(data.views)):
