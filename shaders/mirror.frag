@@ -13,6 +13,7 @@ uniform vec3 u_clear_color;
 
 // Per-mirror data arrives flat from mirror.vert (no storage-buffer reads here).
 in vec3 v_world;
+in vec3 v_reflect;
 in vec2 v_local;
 flat in int v_source;
 flat in vec4 v_normal;
@@ -30,14 +31,28 @@ flat in vec3 v_view_y;
 out vec4 f_color;
 
 
+// Programs per kind of mirror (engine/gl/backend.py): MIRROR_BUMP 0 and
+// MIRROR_PARALLAX 0 leave out the bump and the box code, and the inputs only
+// they read; a CPU rasteriser pays for both on every pixel, taken or not.
+#ifndef MIRROR_BUMP
+#define MIRROR_BUMP 1
+#endif
+#ifndef MIRROR_PARALLAX
+#define MIRROR_PARALLAX 1
+#endif
+
 // The funhouse normal: tilted by sines of the position on the mirror
 // (frequency in radians per metre along its width and height).
 vec3 bumped_normal() {
     vec3 n = v_normal.xyz;
+#if MIRROR_BUMP
     if (v_bump.x <= 0.0) return n;
     float du = v_bump.x * sin(v_bump.y * v_local.x + v_bump.w);
     float dv = v_bump.x * sin(v_bump.z * v_local.y + v_bump.w * 0.7);
     return normalize(n + du * v_right + dv * v_up);
+#else
+    return n;
+#endif
 }
 
 void main() {
@@ -46,13 +61,21 @@ void main() {
         return;
     }
     vec3 n = bumped_normal();
-    vec3 i = normalize(v_world - v_eye);
-    vec3 r = reflect(i, n);
+#if MIRROR_BUMP || MIRROR_PARALLAX
+    vec3 r = reflect(normalize(v_world - v_eye), n);
+#else
+    // A flat mirror: the vertex shader's reflected ray, interpolated. It is
+    // affine in the position, so interpolation gives it exactly, and a cube
+    // lookup needs no unit vector: no per-pixel normalize or reflect.
+    vec3 r = v_reflect;
+#endif
     vec3 dir = r;
+#if MIRROR_PARALLAX
     if (v_capture.w > 0.5) {
         dir = parallax_direction(v_world, r, v_capture.xyz, v_box_center, v_box_half,
                                  v_box_axes[0], v_box_axes[1], v_box_axes[2]);
     }
+#endif
     float layer = v_normal.w;
 #ifdef MIRROR_SOURCE
     const int source = MIRROR_SOURCE;  // this program's (the dead branches fold away)

@@ -11,6 +11,7 @@ in ivec3 in_inst;    // (mirror row, view, what it samples)
 // buffer read per fragment costs a CPU rasteriser (llvmpipe) a gather per
 // pixel, several times the price of the cube lookup itself.
 out vec3 v_world;
+out vec3 v_reflect;          // the eye's ray reflected in the (flat) mirror, not unit
 out vec2 v_local;            // metres from the centre along right / up
 flat out int v_source;
 flat out vec4 v_normal;      // xyz, layer
@@ -32,6 +33,7 @@ void main() {
     v_local = in_corner * vec2(m.right.w, m.up.w);
     vec3 world = m.center.xyz + m.right.xyz * v_local.x + m.up.xyz * v_local.y;
     v_world = world;
+    v_reflect = reflect(world - v.eye.xyz, m.normal.xyz);
     v_source = in_inst.z;
     v_normal = m.normal;
     v_eye = v.eye.xyz;

@@ -226,17 +226,20 @@ def test_two_facing_recursive_mirrors_gain_bounces_then_settle(tmp_path, gl_back
 
 
 def test_mirrors_of_different_kinds_in_one_pass_each_look_as_they_do_alone(tmp_path, gl_backend):
-    # Each source (dynamic cube, recursive cubes, planar image, sky) has its own
-    # mirror program, drawn as its own group of one indirect buffer: every group
-    # must draw its own mirrors, whatever the others are.
-    kinds = ["dynamic", "planar", "recursive", "static"]
+    # Each source (dynamic cube, recursive cubes, planar image, sky), bumped or
+    # flat, parallax-corrected or not, has its own mirror program, drawn as its
+    # own group of one indirect buffer: every group must draw its own mirrors,
+    # whatever the others are.
+    kinds = ["dynamic", "planar", "recursive", "static", "dynamic", "dynamic"]
     mirrors = [
-        {"name": k, "position": [-3 + 2 * i, 1.6, -4], "size": [1.6, 1.6], "reflection": k,
-         "resolution": 64, "update": "always"}
+        {"name": f"{k}{i}", "position": [-5 + 2 * i, 1.6, -4], "size": [1.6, 1.6],
+         "reflection": k, "resolution": 64, "update": "always"}
         for i, k in enumerate(kinds)
     ]  # fmt: skip
+    mirrors[4]["bump"] = {"amplitude": 0.05, "frequency": [6, 6]}
+    mirrors[5]["parallax"] = {"min": [-8, 0, -8], "max": [8, 4, 8]}
     entities = [
-        box([-3 + 2 * i, 1.6, 7], col) for i, col in enumerate(MARKER_COLOURS[:4])
+        box([-5 + 2 * i, 1.6, 7], col) for i, col in enumerate(MARKER_COLOURS[:6])
     ]  # behind
     level = {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY}, "entities": entities,
              "sky": {"cubemap": "builtin:default"}}  # fmt: skip

@@ -1,10 +1,11 @@
 """``funhouse bench``: times the bench room (design/bench-room.md) headless.
 
-For each mirror count M the room is built once per method, each in its own
-engine (so each keeps its own recursive front/back parity and caches), all on
-one GL context. After the warm-up, frames are timed *interleaved*: frame i of
-every method, then frame i + 1 in the reverse order, so drift and neighbour
-noise on a shared machine hit all methods alike.
+The room is built once per mirror count M and method, each in its own engine
+(so each keeps its own recursive front/back parity and caches), all on one GL
+context and all at once. After the warm-up, frames are timed *interleaved*:
+frame i of every (M, method), then frame i + 1 in the reverse order, so drift
+and neighbour noise on a shared machine hit every configuration alike; the
+figures compare t(M) with t(0) as well as one method with the other.
 
 A timed frame is ``engine.step()`` (every capture pass and the main pass)
 plus a synchronous read-back of the whole frame (``--finish``: one
@@ -324,26 +325,27 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
     ctx = headless_context()
     renderer = ctx.info.get("GL_RENDERER", "?")
     results = []
+    plan = [(mirrors, method) for mirrors in opts.mirrors for method in opts.methods]
+    runs: list[_Run] = []
     try:
-        for mirrors in opts.mirrors:
-            runs = [_new_run(m, mirrors, opts, GLBackend(ctx)) for m in opts.methods]
-            try:
-                _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False))
-                for run in runs:
-                    run.profiler = cProfile.Profile() if opts.profile else None
-                _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True))
-                if opts.passes:
-                    _measure_passes(runs, opts.pass_frames)
-                for run in runs:
-                    line = _summary(run, mirrors, opts, renderer)
-                    results.append(line)
-                    emit(line)
-                    _print_profile(run, f"M={mirrors}")
-            finally:
-                for run in runs:
-                    run.engine.close()
-                    run.backend.release()
+        # Every configuration at once: this machine's speed drifts by 10-20 %
+        # over minutes, so t(8) / t(0) measured minutes apart would say little.
+        runs = [_new_run(method, mirrors, opts, GLBackend(ctx)) for mirrors, method in plan]
+        _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False))
+        for run in runs:
+            run.profiler = cProfile.Profile() if opts.profile else None
+        _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True))
+        if opts.passes:
+            _measure_passes(runs, opts.pass_frames)
+        for (mirrors, _), run in zip(plan, runs):
+            line = _summary(run, mirrors, opts, renderer)
+            results.append(line)
+            emit(line)
+            _print_profile(run, f"M={mirrors}")
     finally:
+        for run in runs:
+            run.engine.close()
+            run.backend.release()
         ctx.release()
     return results
 

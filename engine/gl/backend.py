@@ -10,7 +10,7 @@ from engine.gl import rawgl as gl
 from engine.gl.context import has_layer_export, headless_context
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
-from engine.gl.programs import MIRROR_SOURCES, ProgramSet
+from engine.gl.programs import ProgramSet
 from engine.gl.targets import FrameTarget, LayeredPool
 from engine.render.backend import FrameStats
 from engine.render.frame import FrameScene, ScenePassData, SwapData, Views
@@ -32,6 +32,7 @@ class GLBackend:
         self.programs.load_all()
         self.scene_program = self.programs["scene"]  # this scene's variant (begin_frame)
         self._scene_defines: dict[str, int] = {}
+        self._mirror_uniforms: dict[str, object] = {}
         self.meshes = MeshBuffers(self.ctx)
         self.instances = GrowingBuffer(self.ctx)
         self.indirect = GrowingBuffer(self.ctx)
@@ -51,7 +52,7 @@ class GLBackend:
         self.sky_ref: object = ()
         self.textures: moderngl.TextureArray | None = None
         self.texture_refs: list[str] | None = None
-        self._vaos: dict[str, moderngl.VertexArray] = {}
+        self._vaos: dict[str | tuple, moderngl.VertexArray] = {}  # (mirror programs: tuples)
         self._vao_key: tuple = ()
         self._overlay: tuple[moderngl.Texture, np.ndarray] | None = None  # (texture, its image)
         self._overlay_vao: tuple[int, moderngl.VertexArray] | None = None  # (generation, vao)
@@ -80,20 +81,28 @@ class GLBackend:
                 index_buffer=self.meshes.ibo,
                 index_element_size=4,
             ),
-            **{
-                f"mirror:{src}": self.ctx.vertex_array(
-                    p[f"mirror:{src}"],
-                    [
-                        (self.quad, "2f", "in_corner"),
-                        (self.mirror_instances.buffer, "3i/i", "in_inst"),
-                    ],
-                )
-                for src in MIRROR_SOURCES
-            },
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
         self._vao_key = key
+
+    def _mirror_vao(self, source: int, bump: int, parallax: int) -> moderngl.VertexArray:
+        """The mirrors of one source, bumped or not, parallax-corrected or not: a
+        program each (shaders/mirror.frag), so a flat mirror's pixels neither run
+        the bump and box code nor read their inputs (llvmpipe pays for both)."""
+        key = (source, bump, parallax)
+        vao = self._vaos.get(key)
+        if vao is None:
+            prog = self.programs.variant(
+                f"mirror:{source}", {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax}
+            )
+            for name, value in self._mirror_uniforms.items():
+                _set(prog, name, value)
+            vao = self._vaos[key] = self.ctx.vertex_array(
+                prog,
+                [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
+            )
+        return vao
 
     def _ensure_pool(
         self, name: str, cube: bool, size: tuple[int, int], count: int
@@ -180,12 +189,18 @@ class GLBackend:
             padded[: len(order)] = rows[order]
             if name in prog:  # (as long as the variant uses: it may use fewer lights)
                 prog[name].write(padded[: prog[name].array_length].tobytes())
-        for src in MIRROR_SOURCES:
-            mp = self.programs[f"mirror:{src}"]
-            _set(mp, "u_has_sky", scene.sky is not None)
-            _set(mp, "u_back_color", BACK_COLOR)
-            _set(mp, "u_clear_color", tuple(float(c) for c in scene.clear_color[:3]))
-            _set(mp, "u_viewport", (float(scene.size[0]), float(scene.size[1])))
+        uniforms = {
+            "u_has_sky": scene.sky is not None,
+            "u_back_color": BACK_COLOR,
+            "u_clear_color": tuple(float(c) for c in scene.clear_color[:3]),
+            "u_viewport": (float(scene.size[0]), float(scene.size[1])),
+        }
+        if uniforms != self._mirror_uniforms:  # to every mirror program built so far
+            self._mirror_uniforms = uniforms
+            for key, vao in self._vaos.items():
+                if isinstance(key, tuple):
+                    for name, value in uniforms.items():
+                        _set(vao.program, name, value)
         self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
 
     def _scene_variant(self, scene: FrameScene) -> moderngl.Program:
@@ -311,7 +326,13 @@ class GLBackend:
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(self._views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
-        mirrors = mirrors[np.argsort(mirrors[:, 2], kind="stable")]  # grouped by source
+        # Grouped by program: what they sample, and whether bumped / parallax-corrected.
+        group = mirrors[:, 2] * 4
+        if len(mirrors):
+            m = scene.mirrors
+            group = group + 2 * (m.bump[mirrors[:, 0], 0] > 0) + m.box_enabled[mirrors[:, 0]]
+        order = np.argsort(group, kind="stable")
+        mirrors, group = mirrors[order], group[order]
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
@@ -333,20 +354,18 @@ class GLBackend:
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         if len(mirrors):  # first: the walls they hide are then not shaded (early z)
             ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
-            sources, starts, counts = np.unique(
-                mirrors[:, 2], return_index=True, return_counts=True
-            )
+            groups, starts, counts = np.unique(group, return_index=True, return_counts=True)
             # glDrawArraysIndirect records (6 corners, instances, first vertex, base
             # instance), padded to the 20-byte stride moderngl's render_indirect uses
             # for every vertex array, indexed or not.
-            records = np.zeros((len(sources), 5), np.uint32)
+            records = np.zeros((len(groups), 5), np.uint32)
             records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
             self.mirror_indirect.write(records.tobytes())
-            for k, src in enumerate(sources.tolist()):  # one program per source
-                self._vaos[f"mirror:{src}"].render_indirect(
+            for k, g in enumerate(groups.tolist()):  # one program per group
+                self._mirror_vao(g // 4, (g >> 1) & 1, g & 1).render_indirect(
                     self.mirror_indirect.buffer, moderngl.TRIANGLES, 1, k
                 )
-            self.stats.draw_calls += len(sources)
+            self.stats.draw_calls += len(groups)
             ctx.enable(moderngl.CULL_FACE)
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
