@@ -67,17 +67,23 @@ def ypr_from_rotation(r: np.ndarray) -> np.ndarray:
 
 def axis_angle(axis: np.ndarray, angle_deg: float) -> np.ndarray:
     """Rotation matrix about a (not necessarily unit) axis."""
-    x, y, z = normalize(np.asarray(axis, dtype=F32))
-    a = np.radians(angle_deg)
-    c, s, t = np.cos(a), np.sin(a), 1 - np.cos(a)
-    return np.array(
+    return axis_angles(np.asarray(axis, dtype=F32)[None], np.float32([angle_deg]))[0]
+
+
+def axis_angles(axes: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
+    """(N,3,3) rotations about axes (N,3) (not necessarily unit) by angles (N,)."""
+    x, y, z = normalize(np.asarray(axes, dtype=F32).reshape(-1, 3)).T
+    a = np.radians(np.asarray(angles_deg, dtype=F32).reshape(-1))
+    c, s = np.cos(a), np.sin(a)
+    t = 1 - c
+    return np.stack(
         [
-            [t * x * x + c, t * x * y - s * z, t * x * z + s * y],
-            [t * x * y + s * z, t * y * y + c, t * y * z - s * x],
-            [t * x * z - s * y, t * y * z + s * x, t * z * z + c],
+            np.stack([t * x * x + c, t * x * y - s * z, t * x * z + s * y], axis=-1),
+            np.stack([t * x * y + s * z, t * y * y + c, t * y * z - s * x], axis=-1),
+            np.stack([t * x * z - s * y, t * y * z + s * x, t * z * z + c], axis=-1),
         ],
-        dtype=F32,
-    )
+        axis=1,
+    ).astype(F32)
 
 
 def trs(position: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:

@@ -121,3 +121,17 @@ def test_spin_rotates_at_its_speed(world):
 
 def test_each_test_has_its_own_world(world):
     assert list(esper.get_component(Player)) == []
+
+
+def test_spins_about_different_axes_each_turn_about_their_own(world):
+    esper.add_processor(AnimationSystem())
+    spins = {  # axis (not unit), degrees per second, where +Z is after one second
+        "x": (np.float32([2, 0, 0]), 90.0, [0, -1, 0]),  # right-handed about +X
+        "y": (np.float32([0, 1, 0]), -45.0, [-0.70711, 0, 0.70711]),
+        "still": (np.float32([0, 0, 1]), 0.0, [0, 0, 1]),
+    }
+    ents = {k: esper.create_entity(Transform(), Spin(a, v)) for k, (a, v, _) in spins.items()}
+    run(1.0, 1 / 60)
+    for k, (_, _, want) in spins.items():
+        got = esper.component_for_entity(ents[k], Transform).rotation
+        np.testing.assert_allclose(got @ [0, 0, 1], want, atol=1e-4, err_msg=k)
