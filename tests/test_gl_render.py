@@ -99,7 +99,7 @@ def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_bac
     for name in ("variant", "generic"):
         e = Engine(gl_backend, size=(320, 180))
         if name == "generic":
-            gl_backend._scene_variant = lambda scene: gl_backend.programs["scene"]
+            gl_backend._scene_variant = lambda scene, point: gl_backend.programs["scene"]
         e.load(level)
         shots[name] = frame(e, steps=3)[..., :3].astype(int)
         e.close()

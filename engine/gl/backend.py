@@ -52,7 +52,9 @@ class GLBackend:
         self.sky_ref: object = ()
         self.textures: moderngl.TextureArray | None = None
         self.texture_refs: list[str] | None = None
-        self._vaos: dict[str | tuple, moderngl.VertexArray] = {}  # (mirror programs: tuples)
+        self._vaos: dict[str, moderngl.VertexArray] = {}
+        # (source, bumped, parallax) -> the mirrors' VAO, made on first use (_mirror_vao)
+        self._mirror_vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
         self._vao_key: tuple = ()
         self._overlay: tuple[moderngl.Texture, np.ndarray] | None = None  # (texture, its image)
         self._overlay_vao: tuple[int, moderngl.VertexArray] | None = None  # (generation, vao)
@@ -70,8 +72,9 @@ class GLBackend:
                self.mirror_instances.version, id(self.scene_program))  # fmt: skip
         if key == self._vao_key:
             return
-        for v in self._vaos.values():
+        for v in (*self._vaos.values(), *self._mirror_vaos.values()):
             v.release()
+        self._mirror_vaos = {}
         p = self.programs
         layout, names = _vertex_layout(self.scene_program)
         self._vaos = {
@@ -91,14 +94,14 @@ class GLBackend:
         program each (shaders/mirror.frag), so a flat mirror's pixels neither run
         the bump and box code nor read their inputs (llvmpipe pays for both)."""
         key = (source, bump, parallax)
-        vao = self._vaos.get(key)
+        vao = self._mirror_vaos.get(key)
         if vao is None:
             prog = self.programs.variant(
                 f"mirror:{source}", {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax}
             )
             for name, value in self._mirror_uniforms.items():
                 _set(prog, name, value)
-            vao = self._vaos[key] = self.ctx.vertex_array(
+            vao = self._mirror_vaos[key] = self.ctx.vertex_array(
                 prog,
                 [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
             )
@@ -179,9 +182,9 @@ class GLBackend:
             self.ssbo["objects"].write(objects_bytes(scene.objects))  # else: still on the GPU
             self._objects_table = scene.objects
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
-        prog = self.scene_program = self._scene_variant(scene)
         lt = scene.lights
         order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:16]  # directional first
+        prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5)
         _set(prog, "u_ambient", float(lt.ambient))
         _set(prog, "u_light_count", len(order))
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
@@ -197,17 +200,16 @@ class GLBackend:
         }
         if uniforms != self._mirror_uniforms:  # to every mirror program built so far
             self._mirror_uniforms = uniforms
-            for key, vao in self._vaos.items():
-                if isinstance(key, tuple):
-                    for name, value in uniforms.items():
-                        _set(vao.program, name, value)
+            for vao in self._mirror_vaos.values():
+                for name, value in uniforms.items():
+                    _set(vao.program, name, value)
         self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
 
-    def _scene_variant(self, scene: FrameScene) -> moderngl.Program:
-        """The scene program for this scene's lights and materials: how many
-        directional and point lights, whether anything shines or is textured
+    def _scene_variant(self, scene: FrameScene, point: np.ndarray) -> moderngl.Program:
+        """The scene program for this scene's lights (``point``: which of the
+        uploaded ones are point lights) and materials: how many directional and
+        point lights, whether anything shines or is textured
         (shaders/lighting.glsl); built once per setup."""
-        point = scene.lights.vectors[:16, 3] > 0.5
         mat = scene.objects.material
         self._scene_defines = {
             "DIRECTIONAL_LIGHTS": int((~point).sum()),
@@ -517,9 +519,10 @@ class GLBackend:
         for pool in self.pools.values():
             pool.release()
         self.pools.clear()
-        for v in self._vaos.values():
+        for v in (*self._vaos.values(), *self._mirror_vaos.values()):
             v.release()
         self._vaos.clear()
+        self._mirror_vaos.clear()
         if self._overlay_vao is not None:
             self._overlay_vao[1].release()
         if self._overlay is not None:

@@ -348,7 +348,8 @@ class Planner:
         mirror can sample: the front hemisphere of a flat mirror (within the
         tilt of a bump), or, with ``cones``, for a mirror sampled only by this
         frame's viewers, the windows they reach (a view per window, so a face
-        may have several); faces nobody reaches are not rendered at all. The window is given twice: as four planes through the
+        may have several); faces nobody reaches are not rendered at all. The
+        window is given twice: as four planes through the
         capture point (``Views.cone``: clip distances in a layered pass, and
         culling here) and as a rectangle of the face (``Views.rect``: the
         scissor when faces are drawn one at a time).
