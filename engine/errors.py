@@ -23,8 +23,11 @@ class Problem:
     message: str
 
     def __str__(self) -> str:
+        """One printable line: a file name may hold escape codes or not be UTF-8."""
+        from .text import shown
+
         where = f"{self.path}: " if self.path else ""
-        return f"{self.file}: {where}{self.message}"
+        return shown(f"{self.file or repr('')}: {where}{self.message}", None)
 
 
 class LevelError(FunhouseError):

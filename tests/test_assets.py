@@ -308,9 +308,9 @@ def test_cache_loads_each_file_once(tmp_path, monkeypatch):
     calls = []
     real = models_module.load_model
 
-    def counting(path):
+    def counting(path, *args):
         calls.append(path)
-        return real(path)
+        return real(path, *args)
 
     monkeypatch.setattr("engine.assets.load_model", counting)
     cache = AssetCache()
@@ -415,3 +415,265 @@ def test_shipped_sky_files_are_in_assets():
     for name in ("default", "axes"):
         for face in FACES:
             assert (assets_dir() / "sky" / name / f"{face}.png").is_file()
+
+
+# ----------------------------------------------------------------- hostile files
+
+EPS = b"%!PS-Adobe-3.0 EPSF-3.0\n%%BoundingBox: 0 0 8 8\nshowpage\n"
+
+
+@pytest.fixture
+def fake_ghostscript(tmp_path, monkeypatch):
+    """A ``gs`` on PATH that leaves a marker when run: Pillow runs it for EPS files."""
+    from PIL import EpsImagePlugin
+
+    marker = tmp_path / "ghostscript-ran"
+    bin_dir = tmp_path / "bin"
+    bin_dir.mkdir()
+    gs = bin_dir / "gs"
+    gs.write_text(f'#!/bin/sh\necho "$@" >> {marker}\n')
+    gs.chmod(0o755)
+    monkeypatch.setenv("PATH", f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}")
+    monkeypatch.setattr(EpsImagePlugin, "gs_binary", None)  # look it up again
+    return marker
+
+
+def test_a_postscript_texture_runs_no_program(tmp_path, fake_ghostscript):
+    evil = tmp_path / "evil.png"
+    evil.write_bytes(EPS)
+    with pytest.raises(AssetError, match="evil.png: cannot read image .*PNG or JPEG"):
+        load_image(evil)
+    assert not fake_ghostscript.exists()
+    sky = tmp_path / "sky"
+    sky.mkdir()
+    for name in FACES:
+        (sky / f"{name}.png").write_bytes(EPS)
+    with pytest.raises(AssetError, match="px.png: cannot read image"):
+        load_sky("sky", tmp_path)
+    assert not fake_ghostscript.exists()
+
+
+def test_images_are_checked_by_content_not_by_name(tmp_path):
+    Image.new("RGB", (4, 4), (0, 255, 0)).save(tmp_path / "really.png", format="JPEG")
+    assert load_image(tmp_path / "really.png").size == (4, 4)  # a JPEG named .png is fine
+    Image.new("RGB", (4, 4)).save(tmp_path / "a.png", format="BMP")
+    with pytest.raises(AssetError, match="a.png: cannot read image .*PNG or JPEG"):
+        load_image(tmp_path / "a.png")
+
+
+def test_postscript_images_inside_models_run_no_program(tmp_path, fake_ghostscript):
+    import base64
+    import json
+
+    (tmp_path / "evil.png").write_bytes(EPS)
+    (tmp_path / "m.mtl").write_text("newmtl m\nKd 1 0 0\nmap_Kd evil.png\n")
+    (tmp_path / "m.obj").write_text(
+        "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl m\nf 1/1 2/2 3/3\n"
+    )
+    assert np.allclose(load_model(tmp_path / "m.obj").colors, (1, 0, 0))
+    gltf = _triangle_gltf()
+    gltf["images"] = [{"uri": "data:image/png;base64," + base64.b64encode(EPS).decode()}]
+    gltf["textures"] = [{"source": 0}]
+    gltf["materials"] = [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]
+    gltf["meshes"][0]["primitives"][0]["material"] = 0
+    (tmp_path / "m.gltf").write_text(json.dumps(gltf))
+    assert load_model(tmp_path / "m.gltf").triangle_count == 1
+    assert not fake_ghostscript.exists()
+
+
+def _triangle_gltf(nodes: list[dict] | None = None, uri: str | None = None) -> dict:
+    """A glTF of one triangle (its buffer inline unless ``uri`` names a file)."""
+    import base64
+
+    data = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes()
+    data += np.array([0, 1, 2], np.uint16).tobytes() + b"\0\0"
+    buffer = {"byteLength": len(data)}
+    buffer["uri"] = uri or "data:application/octet-stream;base64," + base64.b64encode(data).decode()
+    return {
+        "asset": {"version": "2.0"},
+        "scene": 0,
+        "scenes": [{"nodes": list(range(len(nodes or [{}])))}],
+        "nodes": nodes or [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+        "buffers": [buffer],
+        "bufferViews": [
+            {"buffer": 0, "byteOffset": 0, "byteLength": 36},
+            {"buffer": 0, "byteOffset": 36, "byteLength": 6},
+        ],
+        "accessors": [
+            {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+             "min": [0, 0, 0], "max": [1, 1, 0]},
+            {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"},
+        ],
+    }  # fmt: skip
+
+
+def _write_gltf(path: Path, gltf: dict) -> Path:
+    import json
+
+    path.write_text(json.dumps(gltf))
+    return path
+
+
+def test_sky_faces_may_not_leave_the_level_folder(tmp_path):
+    level_dir = tmp_path / "level"
+    sky = level_dir / "sky"
+    sky.mkdir(parents=True)
+    for name in FACES:
+        Image.new("RGB", (8, 8)).save(tmp_path / f"{name}.png")
+        os.symlink(tmp_path / f"{name}.png", sky / f"{name}.png")
+    with pytest.raises(AssetError, match="px.png: image path leaves the level folder"):
+        load_sky("sky", level_dir)
+    with pytest.raises(AssetError, match="leaves the level folder"):
+        AssetCache().sky("sky", level_dir)
+    assert load_sky("sky", level_dir, [tmp_path]).size == 8  # an allowed root
+
+
+def test_files_a_model_names_may_not_leave_the_level_folder(tmp_path):
+    level_dir = tmp_path / "level"
+    level_dir.mkdir()
+    (tmp_path / "secret.mtl").write_text("newmtl m\nKd 1 0 0\n")
+    (level_dir / "m.obj").write_text(
+        "mtllib ../secret.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
+    )
+    with pytest.raises(AssetError, match="m.obj: .*leaves the level folder"):
+        load_model(level_dir / "m.obj", [level_dir])
+    with pytest.raises(AssetError, match="leaves the level folder"):
+        AssetCache().mesh("m.obj", level_dir)
+    (tmp_path / "tri.bin").write_bytes(b"\0" * 48)
+    gltf = _write_gltf(level_dir / "t.gltf", _triangle_gltf(uri="../tri.bin"))
+    with pytest.raises(AssetError, match="t.gltf: .*leaves the level folder"):
+        load_model(gltf, [level_dir])
+    os.symlink(tmp_path / "tri.bin", level_dir / "tri.bin")
+    gltf = _write_gltf(level_dir / "t.gltf", _triangle_gltf(uri="tri.bin"))
+    with pytest.raises(AssetError, match="t.gltf: .*leaves the level folder"):
+        load_model(gltf, [level_dir])
+
+
+@pytest.fixture
+def no_hang():
+    """Fail (instead of hanging the suite) if the test blocks for 20 s."""
+    import signal
+
+    def stop(signum, frame):
+        raise TimeoutError("blocked on a file")
+
+    old = signal.signal(signal.SIGALRM, stop)
+    signal.alarm(20)
+    yield
+    signal.alarm(0)
+    signal.signal(signal.SIGALRM, old)
+
+
+def test_fifos_are_refused_without_blocking(tmp_path, no_hang):
+    fifo = tmp_path / "fifo"
+    os.mkfifo(fifo)
+    os.symlink(fifo, tmp_path / "fifo.png")
+    with pytest.raises(AssetError, match="fifo.png: not a regular file \\(a FIFO\\)"):
+        load_image(tmp_path / "fifo.png")
+    os.symlink(fifo, tmp_path / "fifo.obj")
+    with pytest.raises(AssetError, match="fifo.obj: not a regular file"):
+        load_model(tmp_path / "fifo.obj")
+    gltf = _write_gltf(tmp_path / "t.gltf", _triangle_gltf(uri="fifo"))
+    with pytest.raises(AssetError, match="t.gltf: fifo: not a regular file"):
+        load_model(gltf)
+    (tmp_path / "m.obj").write_text("mtllib fifo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(AssetError, match="m.obj: fifo: not a regular file"):
+        load_model(tmp_path / "m.obj")
+    sky = tmp_path / "sky"
+    sky.mkdir()
+    os.symlink(fifo, sky / "px.png")
+    with pytest.raises(AssetError, match="px.png: not a regular file"):
+        load_sky("sky", tmp_path)
+
+
+def test_read_regular_refuses_what_is_not_a_regular_file(tmp_path):
+    from engine.files import ReadRefused, read_regular
+
+    (tmp_path / "a").write_bytes(b"12345")
+    assert read_regular(tmp_path / "a", 5) == b"12345"
+    with pytest.raises(ReadRefused, match="too large") as info:
+        read_regular(tmp_path / "a", 4)
+    assert info.value.size == 5
+    with pytest.raises(ReadRefused, match="a folder"):
+        read_regular(tmp_path, 10)
+    with pytest.raises(ReadRefused, match="a device"):
+        read_regular("/dev/zero", 10)
+
+
+def test_model_limits_count_triangles_after_instancing(tmp_path, monkeypatch):
+    import trimesh
+
+    scene = trimesh.Scene()
+    mesh = trimesh.creation.icosphere(subdivisions=5)  # 20,480 triangles
+    for i in range(60):
+        scene.add_geometry(
+            mesh, geom_name="ball", node_name=f"n{i}", transform=_move(i) + np.eye(4)
+        )
+    scene.export(tmp_path / "many.glb")
+    assert (tmp_path / "many.glb").stat().st_size < 2 * 1024 * 1024
+    monkeypatch.setattr(models_module, "MAX_MODEL_TRIANGLES", 1_000_000)
+    with pytest.raises(AssetError, match="many.glb: model too large: 1,228,800 triangles"):
+        load_model(tmp_path / "many.glb")
+    monkeypatch.setattr(models_module, "MAX_MODEL_TRIANGLES", 2_000_000)
+    monkeypatch.setattr(models_module, "MAX_MODEL_VERTICES", 100_000)
+    with pytest.raises(AssetError, match="many.glb: model too large: .* vertices"):
+        load_model(tmp_path / "many.glb")
+
+
+def test_model_buffers_are_measured_before_they_are_read(tmp_path, monkeypatch):
+    big = tmp_path / "big.bin"
+    with open(big, "wb") as f:
+        f.truncate(models_module.MAX_MODEL_BYTES + 1)  # sparse: costs no disk
+    gltf = _write_gltf(tmp_path / "t.gltf", _triangle_gltf(uri="big.bin"))
+    read = []
+    real = os.read
+    monkeypatch.setattr(os, "read", lambda fd, n: read.append(n) or real(fd, n))
+    with pytest.raises(AssetError, match="t.gltf: big.bin: file too large .*at most 64 MiB"):
+        load_model(gltf)
+    assert max(read, default=0) < 1024 * 1024  # only the .gltf was read
+
+
+def test_glb_node_transforms_are_checked_after_they_apply(tmp_path):
+    nan = [float("nan")] * 16
+    gltf = _write_gltf(tmp_path / "nan.gltf", _triangle_gltf([{"mesh": 0, "matrix": nan}]))
+    with pytest.raises(AssetError, match="nan.gltf: .*not finite"):
+        load_model(gltf)
+    huge = [1e300, 0, 0, 0, 0, 1e300, 0, 0, 0, 0, 1e300, 0, 0, 0, 0, 1]
+    gltf = _write_gltf(tmp_path / "huge.gltf", _triangle_gltf([{"mesh": 0, "matrix": huge}]))
+    with pytest.raises(AssetError, match="huge.gltf: .*not finite"):
+        load_model(gltf)
+    hidden = [{"mesh": 0}, {"mesh": 0, "scale": [0, 0, 0], "translation": [5, 0, 0]}]
+    mesh = load_model(_write_gltf(tmp_path / "hidden.gltf", _triangle_gltf(hidden)))
+    assert mesh.triangle_count == 1  # the zero-scale node is dropped, not an error
+    flat = [{"mesh": 0, "scale": [1, 1, 0]}]
+    mesh = load_model(_write_gltf(tmp_path / "flat.gltf", _triangle_gltf(flat)))
+    assert mesh.triangle_count == 1 and np.isfinite(mesh.normals).all()
+
+
+def test_binary_stl_with_a_false_triangle_count_is_one_clear_line(tmp_path):
+    import struct
+
+    triangle = np.array([0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1, 0], np.float32).tobytes() + b"\0\0"
+    data = b"\0" * 80 + struct.pack("<I", 5) + triangle  # says 5, holds 1
+    (tmp_path / "bad.stl").write_bytes(data)
+    with pytest.raises(AssetError) as info:
+        load_model(tmp_path / "bad.stl")
+    message = str(info.value)
+    assert message.startswith(f"{tmp_path / 'bad.stl'}: not a valid .stl model")
+    assert "module" not in message.lower()
+
+
+def test_levels_doc_states_the_limits_and_full_builtin_names():
+    from engine.assets.textures import MAX_IMAGE_BYTES, MAX_IMAGE_PIXELS
+
+    doc = (ROOT / "docs" / "levels.md").read_text(encoding="utf-8")
+    mesh_row = next(line for line in doc.splitlines() if line.startswith("| `mesh` |"))
+    for name in BUILTIN_MESHES:
+        assert f"`builtin:{name}`" in mesh_row
+        assert f"`{name}`" not in mesh_row.replace("a bare `sphere` is", "")
+    flat = " ".join(doc.split())
+    assert f"{models_module.MAX_MODEL_TRIANGLES:,} triangles" in flat
+    assert f"{models_module.MAX_MODEL_VERTICES:,} vertices" in flat
+    assert f"hold at most {models_module.MAX_MODEL_BYTES >> 20} MiB" in flat
+    assert f"at most {MAX_IMAGE_BYTES >> 20} MiB and {int(MAX_IMAGE_PIXELS**0.5)}²" in flat

@@ -327,7 +327,7 @@ def test_bad_parallax(tmp_path: Path) -> None:
         "mirrors": [mirror(parallax="rom"), mirror(parallax={"x": 1})],
     }
     found = [(p.path, p.message) for p in problems(write(tmp_path, data))]
-    expected = "must be 'none', 'room', {min,max} or {center,size,rotation}"
+    expected = "must be 'none', 'room', 'depth', {min,max} or {center,size,rotation}"
     assert found == [
         ("mirrors[0].parallax", f"{expected}, got \"rom\" (did you mean 'room'?)"),
         ("mirrors[1].parallax", f"{expected}, got an object"),
@@ -506,7 +506,7 @@ def test_unsupported_format(tmp_path: Path) -> None:
 def test_unexpected_errors_are_wrapped(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import engine.assets.models as models
 
-    def broken(path: Any) -> None:
+    def broken(path: Any, roots: Any = None) -> None:
         raise ZeroDivisionError("loader bug")
 
     monkeypatch.setattr(models, "load_model", broken)
@@ -617,3 +617,35 @@ def test_nul_in_file_name() -> None:
     with pytest.raises(LevelError) as info:
         load_level("bad\x00name.json")
     assert "cannot read" in str(info.value)
+
+
+def test_a_fifo_level_is_refused_without_blocking(tmp_path: Path) -> None:
+    import signal
+
+    def stop(signum: int, frame: Any) -> None:
+        raise TimeoutError("blocked on a FIFO")
+
+    fifo = tmp_path / "level.json"
+    os.mkfifo(fifo)
+    old = signal.signal(signal.SIGALRM, stop)
+    signal.alarm(20)
+    try:
+        p = only(fifo)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert p.message == "cannot read: not a regular file (a FIFO)"
+
+
+def test_an_empty_path_says_so() -> None:
+    with pytest.raises(LevelError) as info:
+        load_level("")
+    assert str(info.value) == "'': empty path (expected a level file name)"
+
+
+def test_a_builtin_name_without_its_prefix_is_suggested(tmp_path: Path) -> None:
+    p = only(write(tmp_path, {"format": 1, "entities": [{"mesh": "sphere"}]}))
+    assert p.message.endswith("did you mean 'builtin:sphere'?")
+    p = only(write(tmp_path, {"format": 1, "room": {"min": [0, 0, 0], "max": [1, 1, 1],
+                                                    "texture": "grid"}}))  # fmt: skip
+    assert p.path == "room.texture" and p.message.endswith("did you mean 'builtin:grid'?")

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import copy
 import json
+import os
+import signal
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +18,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from engine.assets.models import MAX_MODEL_BYTES
 from engine.errors import LevelError
 from engine.level import LoadedLevel, load_level, schema
 from engine.level.messages import file_keys
@@ -54,6 +57,17 @@ REFS = [
     "C:\\model.obj",
     "\ud800.obj",
     "bad\nline.obj",
+    "files/fifo",  # a FIFO: must not block
+    "files/fifo.png",
+    "files/fifo.obj",
+    "files/leak.png",  # a symlink out of the level folder
+    "files/leaky_sky",  # a sky folder whose faces link out of it
+    "files/postscript.png",  # PostScript named .png: Pillow would run Ghostscript
+    "files/fifo_mtl.obj",  # an OBJ whose mtllib is a FIFO
+    "files/big_buffer.gltf",  # a glTF naming a buffer over the model limit
+    "sphere",  # a builtin's name without builtin:
+    "\x1b[31mred.obj",
+    "y" * 100_000,
 ]
 
 numbers = st.one_of(
@@ -141,21 +155,47 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     (files / "garbage.obj").write_bytes(b"\x00\xffnot a model\n" * 20)
     (files / "garbage.png").write_bytes(b"not a png")
     (files / "tri.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    os.mkfifo(files / "fifo")
+    for name in ("fifo.png", "fifo.obj"):
+        os.symlink(files / "fifo", files / name)
+    (root / "outside.png").write_bytes(b"\x89PNG\r\n\x1a\n")
+    os.symlink(root / "outside.png", files / "leak.png")
+    (files / "leaky_sky").mkdir()
+    for face in ("px", "nx", "py", "ny", "pz", "nz"):
+        os.symlink(root / "outside.png", files / "leaky_sky" / f"{face}.png")
+    (files / "postscript.png").write_bytes(b"%!PS-Adobe-3.0 EPSF-3.0\n%%BoundingBox: 0 0 8 8\n")
+    (files / "fifo_mtl.obj").write_text("mtllib fifo\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with open(files / "big.bin", "wb") as f:
+        f.truncate(MAX_MODEL_BYTES + 1)  # sparse
+    (files / "big_buffer.gltf").write_text(
+        json.dumps({"asset": {"version": "2.0"}, "buffers": [{"uri": "big.bin", "byteLength": 9}]})
+    )
     return root
 
 
+def _blocked(signum: int, frame: Any) -> None:
+    raise TimeoutError("the loader blocked (a FIFO?)")
+
+
 def _check(path: Path, check_files: bool) -> None:
+    old = signal.signal(signal.SIGALRM, _blocked)
+    signal.alarm(30)
     try:
         loaded = load_level(path, check_files=check_files)
     except LevelError as exc:
         assert exc.problems
         for problem in exc.problems:
+            line = str(problem)
             assert problem.file == str(path)
             assert problem.message
-            assert "\n" not in str(problem)
-            str(problem).encode("utf-8")  # printable: no lone surrogates
+            assert line.isprintable(), line  # no newline, escape code or lone surrogate
+            line.encode("utf-8")
+            assert len(line) < 1000, line[:200]  # long values are cut
     else:
         assert isinstance(loaded, LoadedLevel)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 @settings(

@@ -14,7 +14,7 @@ from .data import ImageData, MeshData, SkyData
 from .models import MAX_MODEL_BYTES, load_model
 from .primitives import BUILTIN_MESHES, room_box
 from .resolve import BUILTIN_PREFIX, resolve_ref
-from .sky import load_sky, load_sky_folder, sky_folder
+from .sky import load_sky, load_sky_folder, sky_folder, sky_roots
 from .textures import BUILTIN_TEXTURES, load_image
 
 __all__ = [
@@ -49,13 +49,17 @@ class AssetCache:
     def _key(self, ref: str, base_dir: Path, kind) -> str | Path:
         return resolve_ref(ref, Path(base_dir), self.allowed_roots, kind=kind)
 
+    def _roots(self, base_dir: Path) -> list[Path]:
+        """Where files a level names may really be: its folder and the allowed roots."""
+        return [Path(base_dir), *self.allowed_roots]
+
     def mesh(self, ref: str, base_dir: Path) -> MeshData:
         key = self._key(ref, base_dir, "mesh")
         if key not in self._meshes:
             if isinstance(key, str):
                 self._meshes[key] = BUILTIN_MESHES[key[len(BUILTIN_PREFIX) :]]()
             else:
-                self._meshes[key] = load_model(key)
+                self._meshes[key] = load_model(key, self._roots(base_dir))
         return self._meshes[key]
 
     def texture(self, ref: str, base_dir: Path) -> ImageData:
@@ -64,13 +68,14 @@ class AssetCache:
             if isinstance(key, str):
                 self._textures[key] = BUILTIN_TEXTURES[key[len(BUILTIN_PREFIX) :]]()
             else:
-                self._textures[key] = load_image(key)
+                self._textures[key] = load_image(key, self._roots(base_dir))
         return self._textures[key]
 
     def sky(self, ref: str, base_dir: Path) -> SkyData:
         folder = sky_folder(ref, Path(base_dir), self.allowed_roots).resolve()
         if folder not in self._skies:
-            self._skies[folder] = load_sky_folder(folder)
+            roots = sky_roots(ref, Path(base_dir), self.allowed_roots)
+            self._skies[folder] = load_sky_folder(folder, roots)
         return self._skies[folder]
 
     def clear(self) -> None:

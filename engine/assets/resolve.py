@@ -11,7 +11,9 @@ from pathlib import Path
 from typing import Literal
 
 from ..errors import AssetError
+from ..files import ReadRefused, confine
 from ..paths import assets_dir
+from ..text import shown
 from .primitives import BUILTIN_MESHES
 from .textures import BUILTIN_TEXTURES
 
@@ -53,16 +55,17 @@ def resolve_ref(
         name = ref[len(BUILTIN_PREFIX) :]
         known = builtin_names(kind)
         if name not in known:
-            raise AssetError(f"unknown builtin {kind} {ref!r} (known: {', '.join(known)})")
+            listed = ", ".join(known)
+            raise AssetError(f"unknown builtin {kind} {shown(repr(ref))} (known: {listed})")
         return ref
+    base = Path(base_dir)
     try:
-        base = Path(base_dir).resolve()
-        path = (base / ref).resolve()
-        roots = [base, *(Path(r).resolve() for r in allowed_roots)]
-    except (OSError, ValueError, RuntimeError) as exc:  # NUL bytes, symlink loops
-        raise AssetError(f"{ref}: invalid {kind} path ({exc})") from None
-    if not any(path.is_relative_to(root) for root in roots):
-        raise AssetError(f"{ref}: {kind} path leaves the level folder {base} (refused)")
+        path = confine(base / ref, [base, *allowed_roots], kind)
+    except ReadRefused as exc:
+        raise AssetError(f"{shown(ref)}: {exc.reason}") from None
     if not path.exists():
-        raise AssetError(f"{ref}: {kind} file not found ({path})")
+        hint = ""
+        if ref in builtin_names(kind):  # "sphere" for "builtin:sphere"
+            hint = f"; did you mean '{BUILTIN_PREFIX}{ref}'?"
+        raise AssetError(f"{shown(ref)}: {kind} file not found ({shown(str(path))}){hint}")
     return path

@@ -6,18 +6,22 @@ are what the file holds (sRGB-encoded for ordinary images).
 
 from __future__ import annotations
 
+import io
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
 from PIL import Image
 
 from ..errors import AssetError
+from ..files import ReadRefused, confine, read_regular
+from ..text import shown
 from .data import ImageData
 
 SIZE = 256
 MAX_IMAGE_PIXELS = 8192 * 8192  # refuse decompression bombs
+MAX_IMAGE_BYTES = 64 * 1024 * 1024  # checked before reading
 
 
 def _rgba(gray: np.ndarray) -> np.ndarray:
@@ -57,21 +61,48 @@ BUILTIN_TEXTURES: dict[str, Callable[[], ImageData]] = {
 }
 
 
-def load_image(path: Path | str) -> ImageData:
-    """Read any image Pillow knows as RGBA8; every failure is an :class:`AssetError`."""
+IMAGE_FORMATS = ("PNG", "JPEG")
+"""The only image formats read (checked by content): Pillow's other plugins parse
+far more than a texture needs, and its EPS plugin runs Ghostscript."""
+_MAGIC = {"PNG": b"\x89PNG\r\n\x1a\n", "JPEG": b"\xff\xd8\xff"}
+
+
+def image_format(data: bytes) -> str | None:
+    """``PNG`` or ``JPEG`` when ``data`` starts as one does, else None."""
+    for name, magic in _MAGIC.items():
+        if data.startswith(magic):
+            return name
+    return None
+
+
+def load_image(path: Path | str, roots: Sequence[Path] | None = None) -> ImageData:
+    """Read a PNG or JPEG file as RGBA8; every failure is an :class:`AssetError`.
+
+    With ``roots`` the file's real path must lie in one of them (a symlink may
+    not lead out of the level's folder).
+    """
     path = Path(path)
-    if not path.is_file():
-        raise AssetError(f"{path}: image file not found")
+    try:
+        real = confine(path, roots, "image") if roots is not None else path
+        data = read_regular(real, MAX_IMAGE_BYTES)
+    except ReadRefused as exc:  # named as the caller named it, not by its real path
+        raise AssetError(f"{shown(str(path))}: {exc.reason}") from None
+    if image_format(data) is None:
+        raise AssetError(
+            f"{shown(str(path))}: cannot read image (not a PNG or JPEG file, checked by content)"
+        )
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", Image.DecompressionBombWarning)
-            with Image.open(path) as im:
+            with Image.open(io.BytesIO(data), formats=IMAGE_FORMATS) as im:
                 if im.width * im.height > MAX_IMAGE_PIXELS:
-                    raise AssetError(f"{path}: image too large ({im.width}x{im.height})")
+                    raise AssetError(
+                        f"{shown(str(path))}: image too large ({im.width}x{im.height})"
+                    )
                 pixels = np.asarray(im.convert("RGBA"), dtype=np.uint8)
     except AssetError:
         raise
     except Exception as exc:  # Pillow raises many types for broken files
         reason = "not an image or unreadable" if isinstance(exc, OSError) else str(exc)
-        raise AssetError(f"{path}: cannot read image ({reason})") from None
+        raise AssetError(f"{shown(str(path))}: cannot read image ({shown(reason)})") from None
     return ImageData(path.name, np.ascontiguousarray(pixels))

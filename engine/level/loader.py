@@ -8,19 +8,21 @@ and no other exception type escapes :func:`load_level` for any file content.
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any, Literal
 
 from pydantic import ValidationError
 
 from engine.errors import AssetError, LevelError, Problem
+from engine.files import ReadRefused, read_regular
 from engine.level.jsonschema import level_json_schema
 from engine.level.messages import capped, convert, join_key, short
 from engine.level.save import save_level
 from engine.level.schema import MAX_FILE_BYTES, Level
+from engine.text import shown
 
 __all__ = [
     "LoadedLevel",
@@ -78,18 +80,15 @@ def _duplicates(root: Any) -> Iterator[tuple[str, str]]:
 
 
 def _read_text(path: Path, file: str) -> str:
+    if not file:
+        raise _Fail([Problem(file, "", "empty path (expected a level file name)")])
     try:
-        size = os.stat(path).st_size
-        if size > MAX_FILE_BYTES:
-            raise _Fail([Problem(file, "", _too_large(size))])
-        with open(path, "rb") as f:
-            data = f.read(MAX_FILE_BYTES + 1)  # stat can lie (pipes, /proc)
-    except OSError as exc:
-        raise _Fail([Problem(file, "", f"cannot read: {exc.strerror or exc}")]) from None
-    except ValueError as exc:  # a NUL byte in the name
-        raise _Fail([Problem(file, "", f"cannot read: {exc}")]) from None
-    if len(data) > MAX_FILE_BYTES:
-        raise _Fail([Problem(file, "", _too_large(len(data)))])
+        data = read_regular(path, MAX_FILE_BYTES)
+    except ReadRefused as exc:
+        reason = exc.reason if exc.reason.startswith("cannot") else f"cannot read: {exc.reason}"
+        if exc.size is not None:
+            reason = _too_large(exc.size)
+        raise _Fail([Problem(file, "", reason)]) from None
     try:
         return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
@@ -170,7 +169,7 @@ def check_assets(loaded: LoadedLevel) -> list[Problem]:
 def _check_assets(loaded: LoadedLevel, file: str) -> list[Problem]:
     from engine.assets.models import load_model
     from engine.assets.resolve import resolve_ref
-    from engine.assets.sky import load_sky
+    from engine.assets.sky import load_sky_folder, sky_folder, sky_roots
     from engine.assets.textures import load_image
     from engine.paths import assets_dir
 
@@ -184,23 +183,34 @@ def _check_assets(loaded: LoadedLevel, file: str) -> list[Problem]:
             return
         try:
             if kind == "sky":
-                load_sky(ref, loaded.base_dir, roots)
+                folder = sky_folder(ref, loaded.base_dir, roots)
+                try:
+                    load_sky_folder(folder, sky_roots(ref, loaded.base_dir, roots))
+                except AssetError as exc:  # name the face as the level does
+                    message, named = str(exc), shown(str(folder))
+                    if not ref.startswith("builtin:") and message.startswith(named):
+                        message = shown(ref.rstrip("/")) + message[len(named) :]
+                    problems.append(Problem(file, json_path, message))
                 return
             resolved = resolve_ref(ref, loaded.base_dir, roots, kind=kind)
             if isinstance(resolved, str):
                 return  # a builtin that exists
             key = (kind, str(resolved))
             if key not in seen:  # many entities may share one file: load it once
-                seen[key] = _try_load(load_model if kind == "mesh" else load_image, resolved)
+                loader = load_model if kind == "mesh" else load_image
+                seen[key] = _try_load(partial(loader, roots=[loaded.base_dir, *roots]), resolved)
             message = seen[key]
             if message is not None:
-                if message.startswith(str(resolved)):  # name the file as the level does
-                    message = ref + message[len(str(resolved)) :]
+                named = shown(str(resolved))
+                if message.startswith(named):  # name the file as the level does
+                    message = shown(ref) + message[len(named) :]
                 problems.append(Problem(file, json_path, message))
         except AssetError as exc:
             problems.append(Problem(file, json_path, str(exc)))
         except Exception as exc:  # a loader bug must not hide behind a traceback
-            problems.append(Problem(file, json_path, f"cannot load {ref!r}: {_describe(exc)}"))
+            problems.append(
+                Problem(file, json_path, f"cannot load {shown(repr(ref))}: {_describe(exc)}")
+            )
 
     if level.room is not None:
         check("room.texture", level.room.texture, "texture")
@@ -220,7 +230,7 @@ def _try_load(loader: Callable[[Path], object], path: Path) -> str | None:
     except AssetError as exc:
         return str(exc)
     except Exception as exc:  # a loader bug must not hide behind a traceback
-        return f"cannot load {path.name!r}: {_describe(exc)}"
+        return f"cannot load {shown(repr(path.name))}: {_describe(exc)}"
     return None
 
 
@@ -230,12 +240,11 @@ def _final(problems: list[Problem]) -> list[Problem]:
 
 
 def _clean(text: str) -> str:
-    text = " ".join(text.splitlines())
-    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+    return shown(" ".join(text.splitlines()), None)
 
 
 def _describe(exc: BaseException) -> str:
-    text = str(exc).splitlines()[0][:200] if str(exc) else ""
+    text = shown(str(exc).splitlines()[0], 200) if str(exc).strip() else ""
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
