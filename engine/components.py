@@ -119,7 +119,9 @@ class Mirror:
     reflection: Reflection = "dynamic"
     resolution: int = 256
     parallax: ParallaxBox | None = None
-    parallax_mode: str = "none"  # "none", "room" or "box" (kept for saving / toggling)
+    # "none", "room", "box" or "depth" (the room box, refined by the capture's
+    # depths: dynamic and recursive mirrors only); kept for saving / toggling
+    parallax_mode: str = "none"
     bump: Bump | None = None
     bump_enabled: bool = True
     update: UpdateMode = "always"

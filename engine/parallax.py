@@ -1,4 +1,5 @@
-"""Parallax correction, in numpy: the same math as shaders/parallax.glsl.
+"""Parallax correction, in numpy: the same math as shaders/parallax.glsl
+(the box, and the march through a capture's depths).
 
 A cube captured at ``capture`` is sampled along a direction that depends on
 where the reflected ray ``p + t d`` leaves the (oriented) box: the ray goes
@@ -38,3 +39,124 @@ def corrected_direction(p, d, capture, center, half_size, rotation=None) -> np.n
     out = hit - np.asarray(capture, np.float64)
     degenerate = np.einsum("...i,...i->...", out, out) <= 1e-12
     return np.where(degenerate[..., None], np.asarray(d, np.float64), out)
+
+
+# -- depth parallax: the march through a capture's depths (shaders/parallax.glsl) --
+DEPTH_STEPS = 12  # linear search steps from the mirror to the box
+DEPTH_REFINE = 5  # bisection steps in the first bracket, then one secant step
+# A bracket is a surface when the depth changes across it by less than
+# ABS + REL * depth (metres): a jump larger than that is a silhouette, behind
+# which the capture point saw nothing (the box is used there).
+DEPTH_TOL_ABS = 0.05
+DEPTH_TOL_REL = 0.05
+DEPTH_REACH = 0.995  # search to this fraction of the box's distance; the box is the rest
+
+
+def _shader_defines() -> dict[str, object]:
+    from engine.render.planner import CAPTURE_FAR, CAPTURE_NEAR  # (one owner: the planner)
+
+    return {
+        "DEPTH_STEPS": DEPTH_STEPS, "DEPTH_REFINE": DEPTH_REFINE,
+        "DEPTH_TOL_ABS": f"{DEPTH_TOL_ABS:.6f}", "DEPTH_TOL_REL": f"{DEPTH_TOL_REL:.6f}",
+        "DEPTH_REACH": f"{DEPTH_REACH:.6f}",
+        "CAPTURE_NEAR": f"{CAPTURE_NEAR:.6f}", "CAPTURE_FAR": f"{CAPTURE_FAR:.6f}",
+    }  # fmt: skip
+
+
+DEPTH_SHADER_DEFINES = _shader_defines()
+"""What the mirror program's depth variant is built with (#defines)."""
+
+
+def major(q: np.ndarray) -> np.ndarray:
+    """The largest absolute component: a cube face's depth of a point."""
+    return np.abs(q).max(axis=-1)
+
+
+def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
+    """The cube lookup directions of rays ``p + t d`` marched through depths.
+
+    ``seen_z(q)`` (vectorised over (..., 3)) is the face depth (:func:`major`)
+    of what the capture saw in direction ``q``; ``t_box`` (...,) where each
+    ray leaves the box. Returns (directions (..., 3), hit (...,) bool: a
+    surface was found; else the direction is the box's). The same steps as
+    ``depth_direction`` in shaders/parallax.glsl.
+    """
+    o = np.asarray(p, np.float64) - np.asarray(capture, np.float64)
+    d = np.asarray(d, np.float64)
+    t_box = np.asarray(t_box, np.float64)
+    dt = t_box * DEPTH_REACH / DEPTH_STEPS
+
+    def behind(t):
+        q = o + d * t[..., None]
+        return major(q) - seen_z(q)
+
+    a, fa = np.zeros_like(t_box), -dt
+    b, fb = np.zeros_like(t_box), np.zeros_like(t_box)
+    found = np.zeros(t_box.shape, bool)
+    for i in range(1, DEPTH_STEPS + 1):
+        t = dt * i
+        f = behind(t)
+        new = ~found & (f >= 0)
+        b, fb = np.where(new, t, b), np.where(new, f, fb)
+        stay = ~found & ~new
+        a, fa = np.where(stay, t, a), np.where(stay, f, fa)
+        found |= new
+    for _ in range(DEPTH_REFINE):
+        m = 0.5 * (a + b)
+        f = behind(m)
+        up = f >= 0
+        b, fb = np.where(up, m, b), np.where(up, f, fb)
+        a, fa = np.where(up, a, m), np.where(up, fa, f)
+    t = a + (b - a) * (-fa) / np.maximum(fb - fa, 1e-6)
+    q = o + d * t[..., None]
+    surface = found & (fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * major(q))
+    surface &= np.einsum("...i,...i->...", q, q) > 1e-12
+    box = o + d * t_box[..., None]
+    return np.where(surface[..., None], q, box), surface
+
+
+def box_exit_t(p, d, center, half_size, rotation=None) -> np.ndarray:
+    """The ``t`` at which rays ``p + t d`` leave the box (see :func:`box_exit`)."""
+    rot = np.eye(3) if rotation is None else np.asarray(rotation, np.float64)
+    lp = (np.asarray(p, np.float64) - np.asarray(center, np.float64)) @ rot
+    ld = np.asarray(d, np.float64) @ rot
+    half = np.asarray(half_size, np.float64)
+    safe = np.where(np.abs(ld) > EPS, ld, EPS)
+    t_far = np.maximum((half - lp) / safe, (-half - lp) / safe)
+    return np.maximum(t_far.min(axis=-1), 0.0)
+
+
+def cube_texel(q: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(face, row, column) of the texel a cube lookup along ``q`` reads, nearest
+    (GL's face selection and orientation; rows as GL stores them)."""
+    q = np.asarray(q, np.float64)
+    x, y, z = q[..., 0], q[..., 1], q[..., 2]
+    ax, ay, az = np.abs(x), np.abs(y), np.abs(z)
+    xm = (ax >= ay) & (ax >= az)
+    ym = ~xm & (ay >= az)
+    face = np.where(xm, np.where(x > 0, 0, 1), np.where(ym, np.where(y > 0, 2, 3),
+                                                        np.where(z > 0, 4, 5)))  # fmt: skip
+    sc = np.choose(face, [-z, z, x, x, x, -x])
+    tc = np.choose(face, [-y, -y, z, -z, -y, -y])
+    ma = np.maximum(np.choose(face, [ax, ax, ay, ay, az, az]), 1e-30)
+    col = np.clip(((sc / ma + 1) / 2 * size).astype(np.int64), 0, size - 1)
+    row = np.clip(((tc / ma + 1) / 2 * size).astype(np.int64), 0, size - 1)
+    return face, row, col
+
+
+def depth_to_z(depth: np.ndarray) -> np.ndarray:
+    """A capture's depth-buffer values (0..1) as face depths in metres."""
+    from engine.render.planner import CAPTURE_FAR as f
+    from engine.render.planner import CAPTURE_NEAR as n
+
+    return n * f / (f - np.asarray(depth, np.float64) * (f - n))
+
+
+def cube_depths(faces_z: np.ndarray):
+    """``seen_z`` for :func:`depth_march` from (6, H, W) face depths (nearest)."""
+
+    def seen_z(q: np.ndarray) -> np.ndarray:
+        face, row, col = cube_texel(q, faces_z.shape[1])
+        return faces_z[face, row, col]
+
+    return seen_z

@@ -1,4 +1,5 @@
-"""Game keys on top of the engine: the mirror toggles P, B, R and the kind cycle M.
+"""Game keys on top of the engine: the mirror toggles P (none / room / depth), B,
+R and the kind cycle M.
 
 P, B and R are *view* toggles for every mirror at once. Before one changes a
 mirror it records the level's own setting in an :class:`Authored` component,
@@ -64,32 +65,51 @@ def has_room(engine: Engine) -> bool:
 
 
 # -- P: parallax ----------------------------------------------------------------
+PARALLAX_CYCLE = ("none", "room", "depth")  # what P steps through, in order
+
+
+def parallax_state(engine: Engine) -> str:
+    """``none`` (every mirror off), ``depth`` (any marches depths) or ``room``."""
+    modes = {m.parallax_mode for _, _, m in mirrors(engine)}
+    if "depth" in modes:
+        return "depth"
+    return "room" if modes - {"none"} else "none"
+
+
 def parallax_on(engine: Engine) -> bool:
-    return any(m.parallax_mode != "none" for _, _, m in mirrors(engine))
+    return parallax_state(engine) != "none"
 
 
 def toggle_parallax(engine: Engine) -> str:
-    """Parallax off for every mirror, or back on: each to its level setting, else the room."""
+    """Cycle every mirror's parallax: none, room (each to its level's box, else
+    the room), depth (dynamic and recursive mirrors march their cubes' depths,
+    against the room; the others stay as in room), then none again."""
     rows = mirrors(engine)
     if not rows:
         return "parallax: no mirrors"
-    if parallax_on(engine):
-        for e, _, m in rows:
-            authored(e, m)
-            m.parallax_mode = "none"
-            commit(e, m)
-        return "parallax off"
+    now = parallax_state(engine)
+    want = PARALLAX_CYCLE[(PARALLAX_CYCLE.index(now) + 1) % len(PARALLAX_CYCLE)]
     room = has_room(engine)
+    if want == "depth" and not (room and any(m.reflection in CUBE_KINDS for _, _, m in rows)):
+        want = "none"  # nothing could march: skip the step
     for e, _, m in rows:
-        level = esper.try_component(e, Authored)
-        mode = level.parallax_mode if level else m.parallax_mode
-        if mode == "none":
-            mode = "box" if m.parallax is not None else ("room" if room else "none")
+        authored(e, m)
+        mode = "none"
+        if want != "none":
+            level = esper.try_component(e, Authored)
+            mode = level.parallax_mode if level else m.parallax_mode
+            if mode in ("none", "depth"):
+                mode = "box" if m.parallax is not None else ("room" if room else "none")
+            if want == "depth" and room and m.reflection in CUBE_KINDS:
+                mode = "depth"
         m.parallax_mode = mode
         commit(e, m)
-    if parallax_on(engine):
-        return "parallax on"
-    return "parallax: no box to correct against (the level has no room)"
+    state = parallax_state(engine)
+    if state != "none":
+        return f"parallax on ({state})"
+    if want != "none":
+        return "parallax: no box to correct against (the level has no room)"
+    return "parallax off"
 
 
 # -- B: bump ----------------------------------------------------------------------
@@ -190,8 +210,9 @@ def toggles_line(engine: Engine) -> str:
     def state(on: bool, any_: bool) -> str:
         return ("on" if on else "off") if any_ else "-"
 
+    depth = " (depth)" if parallax_state(engine) == "depth" else ""
     return (
-        f"[P] parallax {state(parallax_on(engine), bool(mirrors(engine)))}"
+        f"[P] parallax {state(parallax_on(engine), bool(mirrors(engine)))}{depth}"
         f"  [B] bump {state(bump_on(engine), bool(bumpy(engine)))}"
         f"  [R] recursion {state(recursion_on(engine), bool(cube_mirrors(engine)))}"
         "  [M] kind"

@@ -271,7 +271,7 @@ def mirror_spec(
 
 
 def _parallax(mode: str, m: Mirror, original: MirrorSpec | None):
-    if mode in ("none", "room"):
+    if mode in ("none", "room", "depth"):
         return mode
     if original is not None and isinstance(original.parallax, (AxisBox, OrientedBox)):
         return original.parallax

@@ -6,6 +6,10 @@ layout(binding = 2) uniform samplerCubeArray u_rec0;
 layout(binding = 3) uniform samplerCubeArray u_rec1;
 layout(binding = 4) uniform sampler2DArray u_planar;
 layout(binding = 5) uniform samplerCube u_sky;
+// The captures' depth buffers: what each texel shows, how far (depth parallax).
+layout(binding = 8) uniform samplerCubeArray u_dynamic_depth;
+layout(binding = 9) uniform samplerCubeArray u_rec0_depth;
+layout(binding = 10) uniform samplerCubeArray u_rec1_depth;
 uniform vec2 u_viewport;
 uniform bool u_has_sky;
 uniform vec3 u_back_color;
@@ -34,11 +38,36 @@ out vec4 f_color;
 // Programs per kind of mirror (engine/gl/backend.py): MIRROR_BUMP 0 and
 // MIRROR_PARALLAX 0 leave out the bump and the box code, and the inputs only
 // they read; a CPU rasteriser pays for both on every pixel, taken or not.
+// MIRROR_PARALLAX 2 marches the capture's depths (only where the source is a
+// live cube: MIRROR_SOURCE 1..3), falling back to the box.
 #ifndef MIRROR_BUMP
 #define MIRROR_BUMP 1
 #endif
 #ifndef MIRROR_PARALLAX
 #define MIRROR_PARALLAX 1
+#endif
+// The cubes carry mip chains; the level comes from the pixel's footprint.
+// MIRROR_LOD0 1: a mirror captured only in windows reads level 0 (its coarser
+// levels average in texels outside the windows, which nobody drew).
+#ifndef MIRROR_LOD0
+#define MIRROR_LOD0 0
+#endif
+#if MIRROR_LOD0
+#define CUBE_LOOKUP(s, d) textureLod(s, vec4(d, layer), 0.0)
+#else
+#define CUBE_LOOKUP(s, d) texture(s, vec4(d, layer))
+#endif
+#if MIRROR_PARALLAX == 2 && defined(MIRROR_SOURCE)
+#if MIRROR_SOURCE == 1
+#define DEPTH_CUBE u_dynamic_depth
+#define COLOR_CUBE u_dynamic
+#elif MIRROR_SOURCE == 2
+#define DEPTH_CUBE u_rec0_depth
+#define COLOR_CUBE u_rec0
+#elif MIRROR_SOURCE == 3
+#define DEPTH_CUBE u_rec1_depth
+#define COLOR_CUBE u_rec1
+#endif
 #endif
 
 // The funhouse normal: tilted by sines of the position on the mirror
@@ -70,22 +99,36 @@ void main() {
     vec3 r = v_reflect;
 #endif
     vec3 dir = r;
-#if MIRROR_PARALLAX
+    float layer = v_normal.w;
+#ifdef DEPTH_CUBE
+    float t_box = box_exit_t(v_world, r, v_box_center, v_box_half, v_box_axes[0],
+                             v_box_axes[1], v_box_axes[2]);
+    vec3 box = v_world + r * t_box - v_capture.xyz;
+    dir = depth_direction(DEPTH_CUBE, layer, v_world, r, v_capture.xyz, t_box);
+    // The level of detail from the pixel's footprint: the derivatives of the
+    // marched direction, except across a silhouette (where it jumps), whose
+    // pixels take the box direction's (smooth) footprint instead.
+    vec3 u = normalize(dir), ub = normalize(box);
+    vec3 gx = dFdx(u), gy = dFdy(u), bx = dFdx(ub), by = dFdy(ub);
+    if (dot(gx, gx) > 4.0 * dot(bx, bx) + 1e-12) gx = bx;
+    if (dot(gy, gy) > 4.0 * dot(by, by) + 1e-12) gy = by;
+    f_color = vec4(textureGrad(COLOR_CUBE, vec4(u, layer), gx, gy).rgb * v_tint, 1.0);
+    return;
+#elif MIRROR_PARALLAX
     if (v_capture.w > 0.5) {
         dir = parallax_direction(v_world, r, v_capture.xyz, v_box_center, v_box_half,
                                  v_box_axes[0], v_box_axes[1], v_box_axes[2]);
     }
 #endif
-    float layer = v_normal.w;
 #ifdef MIRROR_SOURCE
     const int source = MIRROR_SOURCE;  // this program's (the dead branches fold away)
 #else
     int source = v_source;
 #endif
     vec3 c;
-    if (source == 1) c = texture(u_dynamic, vec4(dir, layer)).rgb;
-    else if (source == 2) c = texture(u_rec0, vec4(dir, layer)).rgb;
-    else if (source == 3) c = texture(u_rec1, vec4(dir, layer)).rgb;
+    if (source == 1) c = CUBE_LOOKUP(u_dynamic, dir).rgb;
+    else if (source == 2) c = CUBE_LOOKUP(u_rec0, dir).rgb;
+    else if (source == 3) c = CUBE_LOOKUP(u_rec1, dir).rgb;
     else if (source == 4) {
         vec2 uv = gl_FragCoord.xy / u_viewport;
         vec3 dn = n - v_normal.xyz;  // the bump shifts the image

@@ -386,7 +386,10 @@ def test_bench_gl_line_has_the_contract_fields(capsys):
                 "frames", "update"):  # fmt: skip
         assert key in line, key
     assert 1 <= line["faces"] <= 5 and line["scene_passes"] == 2  # faces: what the camera sees
-    assert line["gpu_memory_bytes"] == 2 * 6 * 16 * 16 * 8  # rec0 + rec1, RGBA8 + depth
+    mips = (8 * 8 + 4 * 4 + 2 * 2 + 1) * 4  # the colour's mip chain below 16 x 16
+    assert line["gpu_memory_bytes"] == 2 * 6 * (16 * 16 * 8 + mips)  # rec0 + rec1, RGBA8 + depth
+    assert line["mip_memory_bytes"] == 2 * 6 * mips
+    assert line["distance_memory_bytes"] == 0  # depth parallax reads the capture's depth buffer
     assert set(line["pass_gpu_ms"]) >= {"capture", "main", "total"}
 
 

@@ -98,13 +98,19 @@ def test_p_turns_parallax_off_and_back_to_the_level_setting(showcase):
     on = {n: bool(m.box_enabled[row(m, n)]) for n in m.names}
     assert on["west"] and on["east"] and on["funhouse"]
 
+    assert controls.toggle_parallax(showcase) == "parallax on (depth)"  # room -> depth
+    m = scene(showcase)
+    assert m.depth[[row(m, n) for n in ("west", "east", "funhouse")]].all()
+    assert "parallax on (depth)" in controls.toggles_line(showcase)
+
     assert controls.toggle_parallax(showcase) == "parallax off"
     m = scene(showcase)
     assert not m.box_enabled.any()
     assert "parallax off" in controls.toggles_line(showcase)
 
-    assert controls.toggle_parallax(showcase) == "parallax on"
+    assert controls.toggle_parallax(showcase) == "parallax on (room)"
     m = scene(showcase)
+    assert not m.depth.any()
     assert m.box_enabled.all()  # mirrors without a setting use the room
     lo, hi = np.float32([-6, 0, -6]), np.float32([6, 4, 6])
     np.testing.assert_allclose(m.box_center[row(m, "west")], (lo + hi) / 2)
@@ -119,10 +125,13 @@ def test_p_keeps_a_mirrors_own_box(tmp_path):
     }
     engine = engine_for(tmp_path, level, NullBackend())
     try:
-        controls.toggle_parallax(engine)
+        assert controls.toggle_parallax(engine) == "parallax on (depth)"
+        assert scene(engine).depth.all()
+        assert controls.toggle_parallax(engine) == "parallax off"
         assert not scene(engine).box_enabled.any()
         controls.toggle_parallax(engine)
         m = scene(engine)
+        assert not m.depth.any()
         np.testing.assert_allclose(m.box_center[0], [0, 1, -2])  # its own box, not the room
     finally:
         engine.close()

@@ -293,6 +293,8 @@ def _summary(run: _Run, mirrors: int, opts: BenchOptions, renderer: str) -> dict
             "renderer": renderer,
             "gpu_memory_bytes": cube_bytes,
             "gpu_memory_per_mirror": cube_bytes // mirrors if mirrors else 0,
+            "mip_memory_bytes": mem.get("cube_mips", 0),  # in gpu_memory_bytes
+            "distance_memory_bytes": mem.get("cube_distance", 0),  # what depth parallax adds
             "frame_memory_bytes": mem.get("frame", 0),
             "frames": opts.frames,
             "warmup": opts.warmup,

@@ -12,13 +12,25 @@ from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
 from engine.gl.programs import ProgramSet
 from engine.gl.targets import FrameTarget, LayeredPool
+from engine.parallax import DEPTH_SHADER_DEFINES
 from engine.render.backend import FrameStats
-from engine.render.frame import FrameScene, ScenePassData, SwapData, Views
+from engine.render.cones import cone_eligible
+from engine.render.frame import (
+    SOURCE_DYNAMIC,
+    SOURCE_REC0,
+    SOURCE_REC1,
+    FrameScene,
+    ScenePassData,
+    SwapData,
+    Views,
+)
 from engine.render.graph import RenderPass
 from engine.resources import Resources
 
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
-UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7}
+UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7,
+         "dynamic_depth": 8, "rec0_depth": 9, "rec1_depth": 10}  # fmt: skip
+LIVE_SOURCES = (SOURCE_DYNAMIC, SOURCE_REC0, SOURCE_REC1)  # cubes that have depths to march
 BACK_COLOR = (0.25, 0.25, 0.25)
 
 
@@ -44,6 +56,7 @@ class GLBackend:
         self._packed: dict[int, tuple[Views, bytes, int]] = {}
         self._frame_no = 0
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
+        self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
         corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
         self.quad = self.ctx.buffer(corners.tobytes())
         self.pools: dict[str, LayeredPool] = {}
@@ -54,7 +67,7 @@ class GLBackend:
         self.texture_refs: list[str] | None = None
         self._vaos: dict[str, moderngl.VertexArray] = {}
         # (source, bumped, parallax) -> the mirrors' VAO, made on first use (_mirror_vao)
-        self._mirror_vaos: dict[tuple[int, int, int], moderngl.VertexArray] = {}
+        self._mirror_vaos: dict[tuple[int, ...], moderngl.VertexArray] = {}
         self._vao_key: tuple = ()
         self._overlay: tuple[moderngl.Texture, np.ndarray] | None = None  # (texture, its image)
         self._overlay_vao: tuple[int, moderngl.VertexArray] | None = None  # (generation, vao)
@@ -89,16 +102,22 @@ class GLBackend:
         }
         self._vao_key = key
 
-    def _mirror_vao(self, source: int, bump: int, parallax: int) -> moderngl.VertexArray:
-        """The mirrors of one source, bumped or not, parallax-corrected or not: a
-        program each (shaders/mirror.frag), so a flat mirror's pixels neither run
-        the bump and box code nor read their inputs (llvmpipe pays for both)."""
-        key = (source, bump, parallax)
+    def _mirror_vao(
+        self, source: int, bump: int, parallax: int, lod0: int = 0
+    ) -> moderngl.VertexArray:
+        """The mirrors of one source, bumped or not, parallax-corrected or not
+        (0 none, 1 box, 2 depth): a program each (shaders/mirror.frag), so a
+        flat mirror's pixels neither run the bump, box or march code nor read
+        their inputs (llvmpipe pays for all of it). ``lod0``: a mirror captured in
+        windows (engine/render/cones.py) reads only level 0 of its cube: its
+        coarser levels average in texels outside the windows, which nobody drew."""
+        key = (source, bump, parallax, lod0)
         vao = self._mirror_vaos.get(key)
         if vao is None:
-            prog = self.programs.variant(
-                f"mirror:{source}", {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax}
-            )
+            defines = {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0}
+            if parallax == 2:
+                defines.update(DEPTH_SHADER_DEFINES)
+            prog = self.programs.variant(f"mirror:{source}", defines)
             for name, value in self._mirror_uniforms.items():
                 _set(prog, name, value)
             vao = self._mirror_vaos[key] = self.ctx.vertex_array(
@@ -226,6 +245,8 @@ class GLBackend:
             pool = self.pools.get(name) if name != writing else None
             target = gl.GL_TEXTURE_2D_ARRAY if name == "planar" else gl.GL_TEXTURE_CUBE_MAP_ARRAY
             gl.bind_texture(UNITS[name], target, pool.color if pool else 0)
+            if name != "planar":  # the capture's depths (depth parallax)
+                gl.bind_texture(UNITS[f"{name}_depth"], target, pool.depth if pool else 0)
         self.sky_tex.use(UNITS["sky"])
         self.textures.use(UNITS["textures"])
 
@@ -238,6 +259,12 @@ class GLBackend:
             # passes, one small scene each, overlap better: they are not waited.)
             self.ctx.finish()
             self._unfinished.clear()
+        data = render_pass.data
+        writing = data.target.pool if isinstance(data, ScenePassData) else ""
+        for name in sorted(self._stale_mips - {writing}):  # a pool written face by face
+            self._stale_mips.discard(name)  # is complete once another pass runs
+            if name in self.pools:
+                self.pools[name].build_mips()
         if self.profile:
             q = self._spare_queries.pop() if self._spare_queries else self.ctx.query(time=True)
             with q:
@@ -268,6 +295,7 @@ class GLBackend:
             gl.bind_framebuffer(pool.layer_fbo(t.face), *pool.size)
             gl.clear(*self._scene_clear)
             self._draw(data, scene)
+            self._stale_mips.add(t.pool)  # its mips: once all its faces are drawn
         elif self.layered:  # every face of every mirror in one layered framebuffer
             gl.bind_framebuffer(pool.fbo, *pool.size)
             # (Submitting it in flushed parts, so llvmpipe rasterises one while
@@ -282,6 +310,8 @@ class GLBackend:
                     for u in np.flatnonzero(layers == layers[v]):  # all cleared first
                         self._scissor(data.views.rect[u], pool.size, clear=True)
                 self._draw(data, scene, (v, v + 1), scissor=pool.size)
+        if t.face < 0:
+            pool.build_mips()  # on the GPU: glGenerateMipmap after the capture
         self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
     def _views_bytes(self, views: Views) -> bytes:
@@ -328,11 +358,15 @@ class GLBackend:
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(self._views_bytes(data.views))
         self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
-        # Grouped by program: what they sample, and whether bumped / parallax-corrected.
-        group = mirrors[:, 2] * 4
+        # Grouped by program: what they sample, whether bumped, and parallax (0 none,
+        # 1 box, 2 depth: only where they sample a live cube, which has depths).
+        # And whether captured in windows (their cubes' mips are not whole: level 0 only).
+        group = mirrors[:, 2] * 12
         if len(mirrors):
-            m = scene.mirrors
-            group = group + 2 * (m.bump[mirrors[:, 0], 0] > 0) + m.box_enabled[mirrors[:, 0]]
+            m, rows = scene.mirrors, mirrors[:, 0]
+            live = np.isin(mirrors[:, 2], LIVE_SOURCES)
+            parallax = m.box_enabled[rows] * (1 + (m.depth[rows] & live))
+            group = group + 6 * cone_eligible(m)[rows] + 3 * (m.bump[rows, 0] > 0) + parallax
         order = np.argsort(group, kind="stable")
         mirrors, group = mirrors[order], group[order]
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
@@ -364,7 +398,7 @@ class GLBackend:
             records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
             self.mirror_indirect.write(records.tobytes())
             for k, g in enumerate(groups.tolist()):  # one program per group
-                self._mirror_vao(g // 4, (g >> 1) & 1, g & 1).render_indirect(
+                self._mirror_vao(g // 12, (g // 3) % 2, g % 3, (g // 6) % 2).render_indirect(
                     self.mirror_indirect.buffer, moderngl.TRIANGLES, 1, k
                 )
             self.stats.draw_calls += len(groups)
@@ -407,10 +441,11 @@ class GLBackend:
         src, dst = self.pools.get(old_front), self.pools.get(data.new_front)
         if src is None or dst is None:
             return
+        cube = gl.GL_TEXTURE_CUBE_MAP_ARRAY
         for slot in data.carry:  # keep images of mirrors not captured this frame
-            gl.copy_layers(
-                src.color, dst.color, gl.GL_TEXTURE_CUBE_MAP_ARRAY, src.size[0], 6 * slot, 6
-            )
+            for level in range(src.levels):  # with their mips, and their depths
+                gl.copy_layers(src.color, dst.color, cube, src.level_size(level), 6 * slot, 6, level)
+            gl.copy_layers(src.depth, dst.depth, cube, src.size[0], 6 * slot, 6)
 
     def end_frame(self) -> None:
         pass
@@ -440,12 +475,17 @@ class GLBackend:
             self.programs.variant("scene", self._scene_defines)
         return True, self.programs.error
 
-    def read_cube(self, pool: str, slot: int) -> np.ndarray:
-        """A mirror's six faces as (6, H, W, 4) uint8, rows as GL stores them (tests, tools)."""
+    def read_cube(self, pool: str, slot: int, depth: bool = False) -> np.ndarray:
+        """A mirror's six faces as (6, H, W, 4) uint8, rows as GL stores them, or
+        with ``depth`` its depth buffer as (6, H, W) float32 0..1 (tests, tools)."""
         p = self.pools[pool]
         w, h = p.size
-        raw = gl.get_texture_image(p.color, 0x1908, 0x1401, w * h * 4 * p.layers)
-        layers = np.frombuffer(raw, np.uint8).reshape(p.layers, h, w, 4)
+        if depth:  # GL_DEPTH_COMPONENT, GL_FLOAT
+            raw = gl.get_texture_image(p.depth, 0x1902, 0x1406, w * h * 4 * p.layers)
+            layers = np.frombuffer(raw, np.float32).reshape(p.layers, h, w)
+        else:
+            raw = gl.get_texture_image(p.color, 0x1908, 0x1401, w * h * 4 * p.layers)
+            layers = np.frombuffer(raw, np.uint8).reshape(p.layers, h, w, 4)
         per = 6 if p.cube else 1
         return layers[slot * per : (slot + 1) * per].copy()
 
@@ -508,6 +548,9 @@ class GLBackend:
 
     def memory_report(self) -> dict[str, int]:
         out = {name: pool.bytes for name, pool in self.pools.items()}
+        cubes = [p for p in self.pools.values() if p.cube]
+        out["cube_mips"] = sum(p.mip_bytes for p in cubes)  # counted in the pools' bytes
+        out["cube_distance"] = 0  # depth parallax reads the capture's own depth buffer
         if self.frame is not None:
             out["frame"] = self.frame.bytes
         return out

@@ -24,6 +24,8 @@ GL_TEXTURE_MIN_FILTER = 0x2801
 GL_TEXTURE_MAG_FILTER = 0x2800
 GL_TEXTURE_WRAP_S, GL_TEXTURE_WRAP_T, GL_TEXTURE_WRAP_R = 0x2802, 0x2803, 0x8072
 GL_LINEAR = 0x2601
+GL_NEAREST = 0x2600
+GL_LINEAR_MIPMAP_LINEAR = 0x2703
 GL_CLAMP_TO_EDGE = 0x812F
 GL_RGBA8 = 0x8058
 GL_DEPTH_COMPONENT24 = 0x81A6
@@ -83,19 +85,29 @@ def bind_texture(unit: int, target: int, tex: int) -> None:
 
 
 def layered_texture(
-    target: int, internal_format: int, size: int, layers: int, height: int = 0
+    target: int,
+    internal_format: int,
+    size: int,
+    layers: int,
+    height: int = 0,
+    levels: int = 1,
+    filter: int = GL_LINEAR,
 ) -> int:
-    """An immutable layered texture (cube-map array or 2-D array), linear, clamped."""
+    """An immutable layered texture (cube-map array or 2-D array), clamped.
+
+    ``levels`` > 1 gives it a mip chain sampled trilinearly (filled on the GPU
+    by :func:`generate_mipmap`); ``filter`` is the one-level filter otherwise.
+    """
     tex = gen_texture()
     unit = 0
     bind_texture(unit, target, tex)
     _fn("glTexStorage3D", _U, _I, _U, _I, _I, _I)(
-        target, 1, internal_format, size, height or size, layers
+        target, levels, internal_format, size, height or size, layers
     )
     param = _fn("glTexParameteri", _U, _U, _I)
     for pname, value in (
-        (GL_TEXTURE_MIN_FILTER, GL_LINEAR),
-        (GL_TEXTURE_MAG_FILTER, GL_LINEAR),
+        (GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR if levels > 1 else filter),
+        (GL_TEXTURE_MAG_FILTER, filter),
         (GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE),
         (GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE),
         (GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE),
@@ -147,11 +159,20 @@ def disable(cap: int) -> None:
     _fn("glDisable", _U)(cap)
 
 
-def copy_layers(src: int, dst: int, target: int, size: int, first_layer: int, count: int) -> None:
-    """GPU-side copy of ``count`` layers from ``src`` to ``dst`` (same layer index)."""
+def copy_layers(
+    src: int, dst: int, target: int, size: int, first_layer: int, count: int, level: int = 0
+) -> None:
+    """GPU-side copy of ``count`` layers of mip ``level`` (``size`` there) from
+    ``src`` to ``dst`` (same layer index)."""
     _fn("glCopyImageSubData", _U, _U, _I, _I, _I, _I, _U, _U, _I, _I, _I, _I, _I, _I, _I)(
-        src, target, 0, 0, 0, first_layer, dst, target, 0, 0, 0, first_layer, size, size, count
+        src, target, level, 0, 0, first_layer, dst, target, level, 0, 0, first_layer, size, size,
+        count,
     )
+
+
+def generate_mipmap(tex: int) -> None:
+    """Fill a texture's mip chain from its level 0, on the GPU (GL 4.5, no binding)."""
+    _fn("glGenerateTextureMipmap", _U)(tex)
 
 
 def bind_framebuffer(fbo: int, width: int, height: int) -> None:

@@ -13,7 +13,19 @@ import moderngl
 from engine.gl import rawgl as gl
 
 
+def mip_levels(size: int) -> int:
+    """Levels of a full mip chain down to 1x1."""
+    return max(int(size).bit_length(), 1)
+
+
 class LayeredPool:
+    """``cube`` pools keep a mip chain on their colour (rebuilt on the GPU after
+    each capture, :meth:`build_mips`), so a mirror far away or seen at a slant
+    reads a filtered level instead of aliasing. Their depth texture is the
+    capture's depth buffer and also what depth parallax reads (the distance
+    with the colour, at no extra memory: see docs/architecture.md); it is read
+    unfiltered, so a silhouette stays a jump the march can tell from a surface."""
+
     def __init__(self, cube: bool, size: tuple[int, int], count: int) -> None:
         self.cube = cube
         self.target = gl.GL_TEXTURE_CUBE_MAP_ARRAY if cube else gl.GL_TEXTURE_2D_ARRAY
@@ -21,16 +33,32 @@ class LayeredPool:
         self.count = count  # mirrors it holds
         self.layers = count * (6 if cube else 1)
         w, h = size
-        self.color = gl.layered_texture(self.target, gl.GL_RGBA8, w, self.layers, h)
-        self.depth = gl.layered_texture(self.target, gl.GL_DEPTH_COMPONENT24, w, self.layers, h)
+        self.levels = mip_levels(w) if cube else 1
+        self.color = gl.layered_texture(self.target, gl.GL_RGBA8, w, self.layers, h, self.levels)
+        self.depth = gl.layered_texture(
+            self.target, gl.GL_DEPTH_COMPONENT24, w, self.layers, h, filter=gl.GL_NEAREST
+        )
         self.fbo = gl.framebuffer(self.color, self.depth)
         self._layer_fbos: dict[int, int] = {}
         self.cleared = False
 
+    def level_size(self, level: int) -> int:
+        return max(self.size[0] >> level, 1)
+
+    def build_mips(self) -> None:
+        if self.levels > 1:
+            gl.generate_mipmap(self.color)
+
+    @property
+    def mip_bytes(self) -> int:
+        """The colour's levels above 0 (what the mip chain adds)."""
+        return sum(self.level_size(k) ** 2 for k in range(1, self.levels)) * self.layers * 4
+
     @property
     def bytes(self) -> int:
         w, h = self.size
-        return w * h * self.layers * (4 + 4)  # RGBA8 + 24-bit depth (stored in 32 bits)
+        # RGBA8 + 24-bit depth (stored in 32 bits), plus the colour's mip chain
+        return w * h * self.layers * (4 + 4) + self.mip_bytes
 
     def layer_fbo(self, layer: int) -> int:
         if layer not in self._layer_fbos:

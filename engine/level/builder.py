@@ -45,8 +45,8 @@ def mirror_component(spec: MirrorSpec) -> c.Mirror:
     elif isinstance(p, OrientedBox):
         box = c.ParallaxBox(F32(p.center), F32(p.size) / 2, rotation_ypr(p.rotation))
         mode = "box"
-    elif p == "room":
-        mode = "room"
+    elif p in ("room", "depth"):
+        mode = p
     bump = None
     if spec.bump is not None:
         b = spec.bump

@@ -259,7 +259,8 @@ class OrientedBox(_Model):
 
 Resolution = Annotated[int, Strict(), Field(ge=MIN_CUBE_RESOLUTION, le=MAX_CUBE_RESOLUTION)]
 
-PARALLAX_MESSAGE = "must be 'none', 'room', {min,max} or {center,size,rotation}"
+PARALLAX_MESSAGE = "must be 'none', 'room', 'depth', {min,max} or {center,size,rotation}"
+DEPTH_KINDS = ("dynamic", "recursive")  # mirrors with a live cube, whose depths 'depth' marches
 
 
 def _parallax_tag(value: Any) -> str | None:
@@ -279,7 +280,7 @@ def _parallax_tag(value: Any) -> str | None:
 
 
 Parallax = Annotated[
-    Annotated[Literal["none", "room"], Tag("name")]
+    Annotated[Literal["none", "room", "depth"], Tag("name")]
     | Annotated[AxisBox, Tag("axis")]
     | Annotated[OrientedBox, Tag("oriented")],
     Discriminator(
@@ -303,7 +304,8 @@ class MirrorSpec(_Model):
     resolution: Resolution = 256
     """Cube face edge in pixels."""
     parallax: Parallax = "none"
-    """Box the reflection is corrected against; ``room`` is the level's room."""
+    """Box the reflection is corrected against; ``room`` is the level's room;
+    ``depth`` marches the capture's depths, falling back to the room."""
     bump: Bump | None = None
     update: Literal["always", "once", "auto"] = "always"
     """Re-render every frame, once at load, or only when what it sees has changed."""
@@ -382,12 +384,22 @@ class Level(_Model):
     def _cross_checks(self) -> Level:
         """Checks across keys; all found are reported together (see ``items``)."""
         items: list[tuple[str, str]] = []
-        if self.room is None:
-            for i, m in enumerate(self.mirrors):
-                if m.parallax == "room":
-                    items.append(
-                        (f"mirrors[{i}].parallax", "'room' needs a room, and this level has none")
+        for i, m in enumerate(self.mirrors):
+            if self.room is None and m.parallax in ("room", "depth"):
+                items.append(
+                    (
+                        f"mirrors[{i}].parallax",
+                        f"'{m.parallax}' needs a room, and this level has none",
                     )
+                )
+            elif m.parallax == "depth" and m.reflection not in DEPTH_KINDS:
+                items.append(
+                    (
+                        f"mirrors[{i}].parallax",
+                        f"'depth' needs a dynamic or recursive mirror (a {m.reflection} one "
+                        "has no captured depths); use 'room'",
+                    )
+                )
         total = sum(cubemap_bytes(m) for m in self.mirrors)
         if total > CUBEMAP_BUDGET_BYTES:
             items.append(

@@ -62,6 +62,12 @@ class MirrorTable:
     bump: np.ndarray  # (M,4): amplitude, freq x, freq y, phase (radians)
     tint: np.ndarray  # (M,4): rgb tint, reflectance
     update: list[str]
+    # (M,) bool: depth parallax (march the capture's depths; the box is the fallback)
+    depth: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.depth is None:
+            self.depth = np.zeros(len(self.entity), bool)
 
     def __len__(self) -> int:
         return len(self.entity)

@@ -402,6 +402,7 @@ class Planner:
 def _mirror_key(m) -> bytes:
     """Everything about the mirrors a capture's plan depends on, as bytes."""
     arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.kind, m.slot, m.resolution,
-              m.bump, m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity)  # fmt: skip
+              m.bump, m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity,
+              m.depth)  # fmt: skip
     text = "|".join(m.update) + "|" + "|".join(m.names)
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()

@@ -149,7 +149,7 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
     box_c, box_r, box_h, box_on = [], [], [], []
     for x in mi:
         box = x.parallax
-        if x.parallax_mode == "room" and room_box is not None:
+        if x.parallax_mode in ("room", "depth") and room_box is not None:
             lo, hi = (np.asarray(v, np.float32) for v in room_box)
             box_c.append((lo + hi) / 2), box_r.append(np.eye(3)), box_h.append((hi - lo) / 2)
             box_on.append(True)
@@ -190,4 +190,9 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
         bump=bump,
         tint=np.array([[*x.tint, x.reflectance] for x in mi], np.float32).reshape(m, 4),
         update=[x.update for x in mi],
+        depth=np.array(
+            [x.parallax_mode == "depth" and x.reflection in ("dynamic", "recursive") for x in mi],
+            bool,
+        ).reshape(m)
+        & np.array(box_on, bool).reshape(m),
     )
