@@ -13,6 +13,7 @@ import pkgutil
 import sys
 
 from engine.errors import FunhouseError
+from engine.text import shown
 from game import commands
 
 
@@ -40,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(args.run(args) or 0)
     except FunhouseError as exc:
         for line in str(exc).splitlines() or [type(exc).__name__]:
+            line = shown(line, None)  # a path may hold escape codes or not be UTF-8
             print(f"funhouse: {line}" if not _has_file_prefix(line) else line, file=sys.stderr)
         return 1
     except KeyboardInterrupt:

@@ -59,10 +59,45 @@ def test_validate_exit_codes(tmp_path, capsys):
         str(p) for p in sorted(levels_dir().rglob("*.json")) if not p.name.endswith(".schema.json")
     ]
     assert main(["validate", *good]) == 0
+    assert capsys.readouterr().out.splitlines() == [f"{path}: ok" for path in good]
     bad = write_level(tmp_path, {"mirrors": [{"position": [0, 1, 0], "size": [0, 2]}]})
     assert main(["validate", good[0], str(bad)]) == 1
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines == [f"{bad}: mirrors[0].size[0]: must be > 0, got 0"]
+    assert lines == [f"{good[0]}: ok", f"{bad}: mirrors[0].size[0]: must be >= 0.0001, got 0"]
+
+
+def test_validate_an_empty_path_says_so(capsys):
+    assert main(["validate", ""]) == 1
+    assert capsys.readouterr().out == "'': empty path (expected a level file name)\n"
+
+
+def test_render_refuses_a_camera_with_no_direction(tmp_path, capsys):
+    level = str(levels_dir() / "showcase.json")
+    out = tmp_path / "a.png"
+    args = ["render", level, "-o", str(out), "--eye", "0,1,0", "--target", "0,1,0"]
+    assert main(args) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["funhouse: --eye and --target are the same point: the camera would look nowhere"]
+    assert not out.exists()
+
+
+def test_render_refuses_a_missing_output_folder(tmp_path, capsys):
+    out = tmp_path / "x" / "y" / "a.png"
+    assert main(["render", str(levels_dir() / "showcase.json"), "-o", str(out)]) == 1
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "no folder" in err[0] and str(tmp_path / "x" / "y") in err[0]
+    assert not (tmp_path / "x").exists()
+
+
+def test_vec3_refuses_non_finite_numbers():
+    import argparse
+
+    from game.commands.common import vec3
+
+    assert vec3("1,-2,3.5") == (1.0, -2.0, 3.5)
+    for text in ("nan,0,0", "0,inf,0", "0,0,1e39"):
+        with pytest.raises(argparse.ArgumentTypeError, match="finite"):
+            vec3(text)
 
 
 def test_missing_file_is_one_line(tmp_path, capsys):
@@ -110,4 +145,7 @@ def test_installed_command_runs_without_traceback(tmp_path):
     )
     assert proc.returncode == 1
     assert "Traceback" not in proc.stderr + proc.stdout
-    assert proc.stdout.strip() == f"{bad}: room.max: must be greater than min on every axis"
+    assert (
+        proc.stdout.strip()
+        == f"{bad}: room.max: must be greater than min on every axis (by >= 0.0001)"
+    )

@@ -302,21 +302,21 @@ def test_zero_and_negative_size(tmp_path: Path) -> None:
     }
     found = {p.path: p.message for p in problems(write(tmp_path, data))}
     assert found == {
-        "entities[0].scale": "must be > 0, got 0",
-        "entities[1].scale[1]": "must be > 0, got -2",
-        "mirrors[0].size[0]": "must be > 0, got 0",
+        "entities[0].scale": "must be >= 0.0001, got 0",
+        "entities[1].scale[1]": "must be >= 0.0001, got -2",
+        "mirrors[0].size[0]": "must be >= 0.0001, got 0",
     }
 
 
 def test_inverted_box(tmp_path: Path) -> None:
     data = {"format": 1, "room": {"min": [0, 0, 0], "max": [1, 0, 1]}}
     p = only(write(tmp_path, data))
-    assert str(p).endswith("room.max: must be greater than min on every axis")
+    assert str(p).endswith("room.max: must be greater than min on every axis (by >= 0.0001)")
     box = {"min": [0, 0, 0], "max": [1, 1, -1]}
     p = only(write(tmp_path, {"format": 1, "mirrors": [mirror(parallax=box)]}))
     assert (p.path, p.message) == (
         "mirrors[0].parallax.max",
-        "must be greater than min on every axis",
+        "must be greater than min on every axis (by >= 0.0001)",
     )
 
 
@@ -649,3 +649,34 @@ def test_a_builtin_name_without_its_prefix_is_suggested(tmp_path: Path) -> None:
     p = only(write(tmp_path, {"format": 1, "room": {"min": [0, 0, 0], "max": [1, 1, 1],
                                                     "texture": "grid"}}))  # fmt: skip
     assert p.path == "room.texture" and p.message.endswith("did you mean 'builtin:grid'?")
+
+
+def test_long_and_odd_values_are_cut_and_escaped(tmp_path: Path) -> None:
+    path = tmp_path / "level.json"
+    path.write_text(json.dumps({"format": 1, "k" * 10_000_000: 1}), encoding="utf-8")
+    p = only(path)
+    assert len(str(p)) < len(str(path)) + 200
+    assert p.path.startswith('["kkkk') and p.path.endswith("...]")
+    data = {"format": 1, "entities": [{"mesh": "\x1b[2Jx.obj"}]}
+    p = only(write(tmp_path, data))
+    assert "\x1b" not in str(p) and p.message.startswith("\\x1b[2Jx.obj: mesh file not found")
+
+
+def test_file_names_that_are_not_utf8_print(tmp_path: Path) -> None:
+    name = os.fsdecode(b"caf\xe9\x1b.json")  # a lone surrogate in Python's view
+    path = tmp_path / name
+    path.write_text("{", encoding="utf-8")
+    with pytest.raises(LevelError) as info:
+        load_level(path)
+    line = str(info.value.problems[0])
+    line.encode("utf-8")  # printable
+    assert "caf\\udce9\\x1b.json: line 1" in line
+
+
+def test_levels_doc_states_the_number_bounds() -> None:
+    from engine.level.schema import MAX_MAGNITUDE, MAX_SPEED, MIN_POSITIVE
+
+    doc = " ".join((levels_dir().parent / "docs" / "levels.md").read_text().split())
+    assert f"at most {MAX_MAGNITUDE:.0f} in magnitude" in doc
+    assert f"at least {MIN_POSITIVE}" in doc
+    assert f"`player.speed` is at most {MAX_SPEED:.0f} m/s" in doc

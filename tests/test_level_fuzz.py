@@ -73,16 +73,25 @@ REFS = [
 numbers = st.one_of(
     st.integers(-(10**30), 10**30),
     st.sampled_from([0, -1, 1, 10**9, 2**63, -(2**63), 10**400, 1e308, -1e308, 5e-324]),
+    # float32's edges: what the schema must bound before the renderer sees them
+    st.sampled_from([3.5e38, -3.5e38, 1e39, 1e-39, 1e-45, 1e-300, 1e-200, 1e6, 100_000.5]),
     st.floats(allow_nan=True, allow_infinity=True),
 )
+ODD_TEXT = ["\ud800", "a\udfff", "\x1b[2J\x1b[31m", "k" * 100_000]  # lone surrogates, escapes
 scalars = st.one_of(
-    st.none(), st.booleans(), numbers, st.text(max_size=12), st.sampled_from(KEYS + REFS)
+    st.none(),
+    st.booleans(),
+    numbers,
+    st.text(max_size=12),
+    st.sampled_from(KEYS + REFS + ODD_TEXT),
 )
 values = st.recursive(
     scalars,
     lambda inner: st.one_of(
         st.lists(inner, max_size=4),
-        st.dictionaries(st.one_of(st.sampled_from(KEYS), st.text(max_size=6)), inner, max_size=3),
+        st.dictionaries(
+            st.one_of(st.sampled_from(KEYS + ODD_TEXT), st.text(max_size=6)), inner, max_size=3
+        ),
     ),
     max_leaves=8,
 )
@@ -125,7 +134,7 @@ def mutated_levels(draw: Any) -> str:
             del container[key]
         elif op == "insert":
             if isinstance(container, dict):
-                new_key = draw(st.one_of(st.sampled_from(KEYS), st.text(max_size=8)))
+                new_key = draw(st.one_of(st.sampled_from(KEYS + ODD_TEXT), st.text(max_size=8)))
                 container[new_key] = draw(values)
             else:
                 container.insert(key, draw(values))

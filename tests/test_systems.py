@@ -135,3 +135,67 @@ def test_spins_about_different_axes_each_turn_about_their_own(world):
     for k, (_, _, want) in spins.items():
         got = esper.component_for_entity(ents[k], Transform).rotation
         np.testing.assert_allclose(got @ [0, 0, 1], want, atol=1e-4, err_msg=k)
+
+
+def _extreme_levels() -> list[dict]:
+    """Levels at the schema's bounds: each number as small or as large as it may be."""
+    from engine.level.schema import MAX_MAGNITUDE as BIG
+    from engine.level.schema import MAX_SPEED
+    from engine.level.schema import MIN_POSITIVE as TINY
+
+    room = {"min": [-BIG, -1, -BIG], "max": [BIG, 3, BIG]}
+    thin = {"min": [0, 0, 0], "max": [TINY, TINY, TINY]}
+    mirror = {"position": [0, 1, -2], "size": [TINY, TINY], "parallax": {"min": [-BIG] * 3,
+              "max": [BIG] * 3}, "bump": {"amplitude": 0.5, "frequency": [BIG, BIG], "speed": BIG}}  # fmt: skip
+    entity = {"mesh": "builtin:sphere", "scale": TINY, "position": [BIG, 0, -BIG],
+              "rotation": [BIG, -BIG, BIG], "shininess": TINY, "spin": {"axis": [TINY, 0, 0],
+              "speed": BIG}}  # fmt: skip
+    big = {"mesh": "builtin:box", "scale": [BIG, TINY, BIG], "shininess": BIG, "collide": True}
+    lights = [{"kind": "point", "position": [BIG, BIG, BIG], "intensity": BIG, "range": TINY},
+              {"kind": "directional", "direction": [TINY, -TINY, TINY]}]  # fmt: skip
+    player = {"speed": MAX_SPEED, "yaw": BIG, "eye_height": TINY, "radius": TINY,
+              "position": [BIG, 0, BIG]}  # fmt: skip
+    return [
+        {"room": room, "mirrors": [mirror], "entities": [entity, big], "lights": lights,
+         "player": player},
+        {"room": thin, "mirrors": [{**mirror, "size": [BIG, BIG], "parallax": "room"}],
+         "player": {**player, "radius": BIG, "eye_height": BIG}},
+    ]  # fmt: skip
+
+
+@pytest.mark.parametrize("index", [0, 1])
+def test_levels_at_the_schemas_bounds_run_without_warnings(tmp_path, index):
+    import time
+    import warnings
+
+    from engine.render.null_backend import NullBackend
+    from tests.helpers import engine_for
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        engine = engine_for(tmp_path, _extreme_levels()[index], NullBackend())
+        try:
+            for _, intent in esper.get_component(Intent):
+                intent.move = np.float32([1.0, 1.0])
+                intent.run = True
+            start = time.perf_counter()
+            for _ in range(3):
+                engine.step(0.25)
+            assert time.perf_counter() - start < 5.0  # capped sub-steps
+        finally:
+            engine.close()
+
+
+def test_a_fast_player_costs_a_bounded_number_of_sub_steps(player, monkeypatch):
+    from engine.systems import movement
+
+    e, state = player
+    esper.component_for_entity(e, Player).speed = 1e6
+    esper.create_entity(RoomBounds(np.float32([-2, 0, -2]), np.float32([2, 3, 2])))
+    calls = []
+    real = movement._slide
+    monkeypatch.setattr(movement, "_slide", lambda *a: calls.append(1) or real(*a))
+    state.press("w")
+    run(1 / 60, 1 / 60)
+    assert 0 < len(calls) <= movement.MAX_SUBSTEPS
+    assert position(e)[2] == pytest.approx(-2 + 0.3, abs=1e-3)  # still stopped by the wall

@@ -22,6 +22,7 @@ from pydantic_core import ErrorDetails
 
 from engine.errors import Problem
 from engine.level.schema import Expect, Level
+from engine.text import SHOWN_CHARS, shown
 
 MAX_PROBLEMS = 200
 """At most this many problems are listed per file (then one line says how many more)."""
@@ -217,7 +218,7 @@ def _unknown_key(key: str, model: type[BaseModel] | None) -> str:
     if model is None:
         return "unknown key"
     keys = file_keys(model)
-    close = difflib.get_close_matches(key, keys, n=1, cutoff=0.7)
+    close = difflib.get_close_matches(key[:SHOWN_CHARS], keys, n=1, cutoff=0.7)
     if close:
         return f"unknown key (did you mean '{close[0]}'?)"
     return "unknown key (expected one of: " + ", ".join(keys) + ")"
@@ -278,9 +279,9 @@ _PLAIN_KEY = re.compile(r"[A-Za-z0-9_$+\-]+")
 
 def join_key(path: str, key: str) -> str:
     """``path.key``; a key with odd characters is quoted (``path["a b"]``) to keep one line."""
-    if _PLAIN_KEY.fullmatch(key):
+    if len(key) <= SHOWN_CHARS and _PLAIN_KEY.fullmatch(key):
         return f"{path}.{key}" if path else key
-    return f"{path}[{json.dumps(key)}]"
+    return f"{path}[{shown(json.dumps(key[: SHOWN_CHARS + 1]))}]"
 
 
 def convert(file: str, errors: typing.Iterable[ErrorDetails]) -> list[Problem]:

@@ -18,6 +18,7 @@ import math
 from typing import Annotated, Any, Literal
 
 from pydantic import (
+    AfterValidator,
     AllowInfNan,
     BaseModel,
     BeforeValidator,
@@ -30,6 +31,8 @@ from pydantic import (
     model_validator,
 )
 from pydantic_core import PydanticCustomError
+
+from engine.text import shown
 
 MAX_FILE_BYTES = 16 * 1024 * 1024
 """A level file larger than this is refused before it is read (16 MiB)."""
@@ -45,6 +48,14 @@ MAX_LIGHTS = 16
 """Most lights in one level (the shaders' light array size)."""
 CUBEMAP_BUDGET_BYTES = 1024**3
 """GPU memory all mirrors' cubemaps may need together (1 GiB); see :func:`cubemap_bytes`."""
+MAX_MAGNITUDE = 100_000.0
+"""Largest magnitude of any number in a level (metres, degrees, per second...): far inside
+float32, whose products and sums the renderer and the simulation take of them."""
+MIN_POSITIVE = 0.0001
+"""Smallest value of a length, size, scale or other positive quantity (and of a room's or
+box's extent): smaller ones round to 0 in float32 products (a singular matrix)."""
+MAX_SPEED = 100.0
+"""Fastest ``player.speed`` (m/s): what movement's capped sub-steps still resolve."""
 
 
 class Expect:
@@ -61,14 +72,30 @@ def _custom(message: str, at: str | None = None, **ctx: Any) -> PydanticCustomEr
     return PydanticCustomError("funhouse", message, ctx or None)
 
 
-Float = Annotated[float, Strict(), AllowInfNan(False)]
-PositiveFloat = Annotated[float, Strict(), AllowInfNan(False), Field(gt=0)]
-NonNegFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0)]
+Float = Annotated[float, Strict(), AllowInfNan(False), Field(ge=-MAX_MAGNITUDE, le=MAX_MAGNITUDE)]
+PositiveFloat = Annotated[
+    float, Strict(), AllowInfNan(False), Field(ge=MIN_POSITIVE, le=MAX_MAGNITUDE)
+]
+NonNegFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=MAX_MAGNITUDE)]
 UnitFloat = Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=1)]
 Int = Annotated[int, Strict()]
 Bool = Annotated[bool, Strict()]
-Str = Annotated[str, Strict()]
-Ref = Annotated[str, Strict(), Field(min_length=1)]
+
+
+def _unicode(value: str) -> str:
+    """Refuse lone surrogates (``"\\ud800"`` is legal JSON): no caption, key or file can
+    hold them."""
+    try:
+        value.encode("utf-8")
+    except UnicodeEncodeError as exc:
+        bad = shown(value[exc.start])
+        message = f"not valid Unicode text (a lone surrogate {bad} at character {exc.start})"
+        raise _custom(message) from None
+    return value
+
+
+Str = Annotated[str, Strict(), AfterValidator(_unicode)]
+Ref = Annotated[str, Strict(), Field(min_length=1), AfterValidator(_unicode)]
 """A mesh/texture/sky reference: ``builtin:NAME`` or a path relative to the level."""
 
 Vec3 = tuple[Float, Float, Float]
@@ -83,8 +110,10 @@ def _scalar_to_vec3(value: Any) -> Any:
     if isinstance(value, (int, float)) and not isinstance(value, bool):
         if isinstance(value, float) and not math.isfinite(value):
             raise _custom(f"must be a finite number, got {_short(value)}")
-        if not value > 0:
-            raise _custom(f"must be > 0, got {_short(value)}")
+        if not value >= MIN_POSITIVE:
+            raise _custom(f"must be >= {MIN_POSITIVE}, got {_short(value)}")
+        if not value <= MAX_MAGNITUDE:
+            raise _custom(f"must be <= {MAX_MAGNITUDE:.0f}, got {_short(value)}")
         return (value, value, value)
     return value
 
@@ -94,6 +123,12 @@ Scale = Annotated[
     BeforeValidator(_scalar_to_vec3, json_schema_input_type=PositiveFloat | PositiveVec3),
     Expect("a number or 3 numbers"),
 ]
+
+
+def _check_extent(lo: tuple[float, ...], hi: tuple[float, ...]) -> None:
+    """A box's ``max`` must exceed its ``min`` by :data:`MIN_POSITIVE` on every axis."""
+    if any(h - low < MIN_POSITIVE for low, h in zip(lo, hi)):
+        raise _custom(f"must be greater than min on every axis (by >= {MIN_POSITIVE})", at="max")
 
 
 def _is_zero(v: tuple[float, float, float]) -> bool:
@@ -137,8 +172,7 @@ class Room(_Model):
 
     @model_validator(mode="after")
     def _box(self) -> Room:
-        if any(h <= lo for lo, h in zip(self.min, self.max)):
-            raise _custom("must be greater than min on every axis", at="max")
+        _check_extent(self.min, self.max)
         return self
 
 
@@ -182,7 +216,9 @@ class PlayerSpec(_Model):
     """Degrees about +Y, counter-clockwise seen from above; 0 looks toward -Z."""
     pitch: Annotated[float, Strict(), AllowInfNan(False), Field(ge=-89, le=89)] = 0.0
     eye_height: PositiveFloat = 1.7
-    speed: PositiveFloat = 3.0
+    speed: Annotated[float, Strict(), AllowInfNan(False), Field(ge=MIN_POSITIVE, le=MAX_SPEED)] = (
+        3.0
+    )
     """Walking speed in metres per second."""
     model: Ref | None = "builtin:player"
     """The player's body as mirrors see it (never drawn in the player's own view)."""
@@ -244,8 +280,7 @@ class AxisBox(_Model):
 
     @model_validator(mode="after")
     def _box(self) -> AxisBox:
-        if any(h <= lo for lo, h in zip(self.min, self.max)):
-            raise _custom("must be greater than min on every axis", at="max")
+        _check_extent(self.min, self.max)
         return self
 
 

@@ -15,6 +15,8 @@ from engine.math3d import rotation_ypr
 
 PITCH_LIMIT = 89.0
 MAX_STEP = 0.1  # metres per sub-step, so a long frame cannot tunnel through a wall
+MAX_SUBSTEPS = 64
+"""Most sub-steps a frame: a fast player or a long frame costs at most this many slides."""
 
 
 class MovementSystem(esper.Processor):
@@ -36,7 +38,10 @@ class MovementSystem(esper.Processor):
             forward = np.float32([-np.sin(yaw), 0.0, -np.cos(yaw)])
             right = np.float32([np.cos(yaw), 0.0, -np.sin(yaw)])
             delta = (right * intent.move[0] + forward * intent.move[1]) * speed * dt
-            steps = max(1, int(np.ceil(np.linalg.norm(delta) / MAX_STEP)))
+            distance = float(np.linalg.norm(delta))
+            if not np.isfinite(distance):
+                continue  # nothing sane to move by (the schema bounds speed; dt may be odd)
+            steps = min(MAX_SUBSTEPS, max(1, int(np.ceil(distance / MAX_STEP))))
             for _ in range(steps):
                 tf.position[:] = _slide(tf.position, delta / steps, player, room, boxes)
 

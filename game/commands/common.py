@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import math
 
+from engine.level.schema import MAX_MAGNITUDE
 from engine.paths import levels_dir
+from engine.text import shown
 
 SHOWCASE = "showcase.json"
 
@@ -27,7 +30,11 @@ def vec3(text: str) -> tuple[float, float, float]:
     try:
         x, y, z = (float(v) for v in text.split(","))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}") from None
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {shown(repr(text))}") from None
+    if not all(math.isfinite(v) and abs(v) <= MAX_MAGNITUDE for v in (x, y, z)):
+        raise argparse.ArgumentTypeError(
+            f"expected finite numbers of at most {MAX_MAGNITUDE:.0f}, got {shown(repr(text))}"
+        )
     return x, y, z
 
 

@@ -5,7 +5,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+import numpy as np
+
 from engine.errors import FunhouseError
+from engine.text import shown
 from game.commands.common import size, vec3
 
 
@@ -29,18 +32,28 @@ def run(args: argparse.Namespace) -> int:
         raise FunhouseError("--eye and --target go together")
     if args.fov is not None and not 1.0 <= args.fov <= 179.0:
         raise FunhouseError(f"--fov must be between 1 and 179 degrees, got {args.fov}")
+    if args.eye is not None and not _distinct(args.eye, args.target):
+        raise FunhouseError("--eye and --target are the same point: the camera would look nowhere")
     out = Path(args.output)
+    name = shown(str(out))
     if out.suffix.lower() != ".png":
-        raise FunhouseError(f"{out}: the output must be a .png file")
+        raise FunhouseError(f"{name}: the output must be a .png file")
+    if not out.parent.is_dir():  # a typo in a folder name must not create folders
+        raise FunhouseError(f"{name}: no folder {shown(str(out.parent))} to write into")
     from game.headless import render_level
 
     image = render_level(
         args.level, args.size, args.frames, args.eye, args.target, args.fov, args.method
     )
     try:
-        out.parent.mkdir(parents=True, exist_ok=True)
         image.save(out)
     except OSError as exc:
-        raise FunhouseError(f"{out}: cannot write: {exc.strerror or exc}") from None
-    print(out)
+        raise FunhouseError(f"{name}: cannot write: {exc.strerror or exc}") from None
+    print(shown(str(out), None))
     return 0
+
+
+def _distinct(eye: tuple[float, float, float], target: tuple[float, float, float]) -> bool:
+    """Whether the camera has a direction (float32 must tell the points apart)."""
+    a, b = np.float32(eye), np.float32(target)
+    return bool(np.linalg.norm(b - a) > 1e-6 * max(1.0, float(np.abs(a).max())))
