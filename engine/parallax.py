@@ -78,8 +78,9 @@ def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
     ``seen_z(q)`` (vectorised over (..., 3)) is the face depth (:func:`major`)
     of what the capture saw in direction ``q``; ``t_box`` (...,) where each
     ray leaves the box. Returns (directions (..., 3), hit (...,) bool: a
-    surface was found; else the direction is the box's). The same steps as
-    ``depth_direction`` in shaders/parallax.glsl.
+    surface was found; else the direction is the box's, or at a silhouette
+    whose box point the capture did not see, the last step's in front of it). The same steps as ``depth_direction``
+    in shaders/parallax.glsl.
     """
     o = np.asarray(p, np.float64) - np.asarray(capture, np.float64)
     d = np.asarray(d, np.float64)
@@ -101,6 +102,7 @@ def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
         stay = ~found & ~new
         a, fa = np.where(stay, t, a), np.where(stay, f, fa)
         found |= new
+    a0 = a  # the last step in front: a silhouette's fallback (see the shader)
     for _ in range(DEPTH_REFINE):
         m = 0.5 * (a + b)
         f = behind(m)
@@ -112,7 +114,11 @@ def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
     surface = found & (fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * major(q))
     surface &= np.einsum("...i,...i->...", q, q) > 1e-12
     box = o + d * t_box[..., None]
-    return np.where(surface[..., None], q, box), surface
+    edge = o + d * a0[..., None]
+    box_seen = np.abs(major(box) - seen_z(box)) < DEPTH_TOL_ABS + DEPTH_TOL_REL * major(box)
+    edge_ok = found & ~box_seen & (np.einsum("...i,...i->...", edge, edge) > 1e-12)
+    fallback = np.where(edge_ok[..., None], edge, box)
+    return np.where(surface[..., None], q, fallback), surface
 
 
 def box_exit_t(p, d, center, half_size, rotation=None) -> np.ndarray:

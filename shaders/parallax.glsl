@@ -71,6 +71,7 @@ vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 c
     }
     vec3 box = o + d * t_box;
     if (!found) return box;
+    float a0 = a;  // the last step in front, well clear of any silhouette
     for (int k = 0; k < DEPTH_REFINE; ++k) {
         float m = 0.5 * (a + b);
         float f = behind_captured(depth, layer, o + d * m);
@@ -88,8 +89,15 @@ vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 c
     bool surface = fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * max(max(aq.x, aq.y), aq.z);
     if (surface && dot(q, q) > 1e-12) return q;
     // A silhouette: the ray went behind something, where the capture point saw
-    // nothing. The box there would show the occluder again (a ghost of it); the
-    // background just outside the silhouette is the better guess.
-    vec3 edge = o + d * a;
+    // nothing. Where it meets the box, if the capture saw that point, is the
+    // answer (the wall behind the occluder); if the occluder hides it too, the
+    // box would show the occluder again (a ghost of it), and the background
+    // seen from the last step in front of it is the better guess (from that
+    // step, not the bracket's end: filtering would bleed the occluder's edge
+    // texels into it).
+    aq = abs(box);
+    float zb = max(max(aq.x, aq.y), aq.z);
+    if (abs(behind_captured(depth, layer, box)) < DEPTH_TOL_ABS + DEPTH_TOL_REL * zb) return box;
+    vec3 edge = o + d * a0;
     return dot(edge, edge) > 1e-12 ? edge : box;
 }
