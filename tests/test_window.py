@@ -29,7 +29,14 @@ from engine.errors import DisplayUnavailableError
 from engine.level.loader import load_level
 from engine.paths import levels_dir
 from engine.platform.hud import PassTimes, pass_lines
-from engine.platform.window import NO_DISPLAY, FixedStep, run_window, screenshot_path
+from engine.platform.window import (
+    MAX_FRAME_S,
+    NO_DISPLAY,
+    FixedStep,
+    Meter,
+    run_window,
+    screenshot_path,
+)
 from engine.render.null_backend import NullBackend
 from game.cli import main
 
@@ -43,8 +50,34 @@ def test_fixed_step_carries_the_remainder():
     clock = FixedStep()
     assert [clock.advance(STEP / 2) for _ in range(4)] == [0, 1, 0, 1]
     assert clock.advance(STEP * 3) == 3
-    assert clock.advance(10.0) == 15  # a stall counts as at most 0.25 s
+    assert clock.advance(10.0) == round(MAX_FRAME_S / STEP)  # a stall: at most MAX_FRAME_S
     assert clock.advance(-1.0) == 0
+
+
+def test_fixed_step_keeps_the_worlds_speed_down_to_five_frames_a_second():
+    for fps in (60.0, 24.0, 5.0, 1.0 / MAX_FRAME_S):
+        clock = FixedStep()
+        steps = sum(clock.advance(1.0 / fps) for _ in range(int(fps * 4)))  # 4 s of frames
+        assert steps * STEP == pytest.approx(4.0, abs=STEP), fps
+
+
+def test_meter_shows_the_frame_rate_of_the_last_second_from_the_start():
+    meter = Meter()
+    for _ in range(20):
+        meter.add(1 / 1774, 0.5)  # a fast start (nothing drawn yet) ...
+    assert meter.shown[0] == pytest.approx(1774, rel=0.01)
+    meter.add(2.5, 2400.0)  # ... then the showcase at 0.4 frames a second
+    assert meter.shown == (pytest.approx(0.4), pytest.approx(2400.0))
+    for _ in range(30):
+        meter.add(0.1, 90.0)
+    assert meter.shown[0] == pytest.approx(10.0, rel=0.05)
+    assert meter.shown[1] == pytest.approx(90.0)
+
+
+def test_play_refuses_a_scale_out_of_range_in_one_line(monkeypatch, capsys):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    assert main(["play", str(SHOWCASE), "--scale", "3"]) == 1
+    assert capsys.readouterr().err == "funhouse: --scale must be between 0.25 and 1, got 3\n"
 
 
 def test_screenshot_names_never_overwrite(tmp_path):
@@ -313,6 +346,50 @@ def test_w_walks_toward_minus_z_and_shift_runs(showcase):
     release(showcase, key.DOWN)
     release(showcase, key.LSHIFT)
     assert (showcase.engine.player_transform().position - start)[2] == pytest.approx(1.5, abs=1e-3)
+
+
+def test_walking_speed_holds_at_five_frames_a_second(showcase):
+    key = showcase.keys
+    start = showcase.engine.player_transform().position.copy()
+    press(showcase, key.W)
+    for _ in range(5):
+        showcase.frame(0.2)  # a slow frame: 12 steps each
+    release(showcase, key.W)
+    walked = showcase.engine.player_transform().position - start
+    assert walked[2] == pytest.approx(-3.0, abs=1e-3)  # 3 m/s for 1 s
+    showcase.engine.player_transform().position[:] = start
+
+
+def test_hud_shows_the_quality_chosen_for_the_renderer(showcase):
+    line = showcase.hud_lines()[0]
+    assert f"quality {showcase.backend.quality.label}" in line
+    assert showcase.backend.quality.label == "auto: medium (llvmpipe)"
+    assert showcase.backend.quality.anisotropy == 1.0
+
+
+def test_scale_renders_at_a_fraction_and_fills_the_window(display, tmp_path):
+    from engine.platform.window import GameWindow
+
+    full = open_window(SHOWCASE)
+    try:
+        full_image = [show(full) for _ in range(3)][-1]
+    finally:
+        full.close()
+    gw = GameWindow(load_level(SHOWCASE), SIZE, capture_mouse=False, scale=0.5)
+    try:
+        gw.hud_visible = True
+        image = [show(gw) for _ in range(3)][-1]
+        assert gw.engine.size == (SIZE[0] // 2, SIZE[1] // 2)
+        assert image.shape == (SIZE[1], SIZE[0], 3)  # the whole window is drawn
+        assert gw.hud.size == SIZE  # the HUD at the window's own resolution
+        assert "(x0.5 of 192x108)" in gw.hud_lines()[0]
+        gw.hud_visible = False
+        image = show(gw)
+        diff = np.abs(image.astype(int) - full_image.astype(int)).mean()
+        assert diff < 6, diff  # the same picture, upscaled (edges softer)
+        assert gw.ctx.error == "GL_NO_ERROR"
+    finally:
+        gw.close()
 
 
 def test_mouse_looks_only_while_the_pointer_is_captured(showcase):

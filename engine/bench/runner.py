@@ -35,12 +35,14 @@ import sys
 import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from functools import partial
 
 import numpy as np
 
 from engine.app import Engine
 from engine.bench.room import MAX_MIRRORS, build_bench_room, scene_counts
 from engine.errors import FunhouseError
+from engine.render.quality import CHOICES as QUALITY_CHOICES
 
 METHODS = ("naive", "default")
 CPU_OBJECTS = 1000  # drawable objects of the --cpu scene (bench room + extra boxes)
@@ -63,10 +65,23 @@ class BenchOptions:
     finish: bool = False
     cpu: bool = False
     profile: bool = False  # cProfile the timed frames, top functions to stderr
+    levels: tuple[str, ...] = ()  # level files timed beside (or instead of) the bench room
+    eye: tuple[float, float, float] | None = None  # the levels' camera (default: player's eyes)
+    target: tuple[float, float, float] | None = None
+    quality: tuple[str, ...] = ("auto",)  # every configuration runs at each of these
 
     def check(self) -> None:
-        if not self.mirrors:
+        if not self.mirrors and not self.levels:
             raise FunhouseError("--mirrors needs at least one count")
+        if (self.eye is None) != (self.target is None):
+            raise FunhouseError("--eye and --target go together")
+        if self.levels and self.cpu:
+            raise FunhouseError("--cpu times the bench room only, not --level")
+        bad_q = [q for q in self.quality if q not in QUALITY_CHOICES]
+        if bad_q or not self.quality:
+            raise FunhouseError(
+                f"unknown --quality {bad_q[0] if bad_q else ''!r} (use {', '.join(QUALITY_CHOICES)})"
+            )
         bad = [m for m in self.mirrors if not 0 <= m <= MAX_MIRRORS]
         if bad:
             raise FunhouseError(f"--mirrors must be between 0 and {MAX_MIRRORS}, got {bad[0]}")
@@ -134,7 +149,8 @@ class _Run:
     pass_submit: list[dict[str, float]] = field(default_factory=list)
     pass_sync: list[dict[str, float]] = field(default_factory=list)
     profiler: cProfile.Profile | None = None
-    room: object = None  # the BenchRoom (its camera entity)
+    room: object = None  # the BenchRoom (its camera entity); None for a level
+    ident: dict = field(default_factory=dict)  # what names this run in its JSON line
     sway: bool = False
     frame: int = 0
 
@@ -178,7 +194,23 @@ def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes
         update=opts.update,
         extra_boxes=extra_boxes,
     )
-    return _Run(method, engine, probe, backend, room=room, sway=opts.sway)
+    ident = {"method": method, "mirrors": mirrors, "update": opts.update,
+             "moving": opts.moving, "sway": opts.sway}  # fmt: skip
+    return _Run(method, engine, probe, backend, room=room, sway=opts.sway, ident=ident)
+
+
+def _new_level_run(path: str, method: str, opts: BenchOptions, backend) -> _Run:
+    """A level file in its own engine, seen from the player's eyes or ``opts.eye``."""
+    from engine.level.loader import load_level
+
+    probe = FrameProbe(backend)
+    engine = Engine(probe, size=opts.size, method=method)
+    engine.load(load_level(path))
+    if opts.eye is not None:
+        engine.set_view(opts.eye, opts.target)
+    mirrors = len(engine.level.level.mirrors) if engine.level is not None else 0
+    ident = {"level": str(path), "method": method, "mirrors": mirrors}
+    return _Run(method, engine, probe, backend, ident=ident)
 
 
 SWAY_DEGREES = 3.0  # --sway: the camera's yaw swings this far either side of -Z
@@ -262,19 +294,17 @@ def _measure_passes(runs: list[_Run], frames: int) -> None:
         run.probe.time_passes = run.probe.sync_passes = False
 
 
-def _summary(run: _Run, mirrors: int, opts: BenchOptions, renderer: str) -> dict:
+def _summary(run: _Run, opts: BenchOptions, renderer: str) -> dict:
     s = run.samples
     p10, p50, p90 = percentiles(s["ms"])
     stats = run.backend.stats
     mem = run.backend.memory_report()
     cube_bytes = sum(v for k, v in mem.items() if k in ("dynamic", "rec0", "rec1"))
     report = run.engine.render.report
+    mirrors = run.ident["mirrors"]
     out = {
-        "method": run.method,
-        "mirrors": mirrors,
-        "update": opts.update,
-        "moving": opts.moving,
-        "sway": opts.sway,
+        **run.ident,
+        "quality": run.backend.quality.label,
         "ms_median": round(p50, 3),
         "ms_p10": round(p10, 3),
         "ms_p90": round(p90, 3),
@@ -327,23 +357,28 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
     ctx = headless_context()
     renderer = ctx.info.get("GL_RENDERER", "?")
     results = []
-    plan = [(mirrors, method) for mirrors in opts.mirrors for method in opts.methods]
+    plan: list[Callable[[object], _Run]] = [
+        partial(_new_run, method, mirrors, opts) for mirrors in opts.mirrors for method in opts.methods
+    ]
+    plan += [partial(_new_level_run, path, method, opts) for path in opts.levels
+             for method in opts.methods]  # fmt: skip
     runs: list[_Run] = []
     try:
         # Every configuration at once: this machine's speed drifts by 10-20 %
         # over minutes, so t(8) / t(0) measured minutes apart would say little.
-        runs = [_new_run(method, mirrors, opts, GLBackend(ctx)) for mirrors, method in plan]
+        for quality in opts.quality:
+            runs += [make(GLBackend(ctx, quality=quality)) for make in plan]
         _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False))
         for run in runs:
             run.profiler = cProfile.Profile() if opts.profile else None
         _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True))
         if opts.passes:
             _measure_passes(runs, opts.pass_frames)
-        for (mirrors, _), run in zip(plan, runs):
-            line = _summary(run, mirrors, opts, renderer)
+        for run in runs:
+            line = _summary(run, opts, renderer)
             results.append(line)
             emit(line)
-            _print_profile(run, f"M={mirrors}")
+            _print_profile(run, run.ident.get("level", f"M={run.ident['mirrors']}"))
     finally:
         for run in runs:
             run.engine.close()
@@ -418,7 +453,13 @@ def run_bench(opts: BenchOptions, emit: Callable[[dict], None] | None = None) ->
         print(json.dumps(line), flush=True)
 
     emit = emit or default_emit
-    return run_cpu(opts, emit) if opts.cpu else run_gl(opts, emit)
+    if opts.cpu:
+        return run_cpu(opts, emit)
+    from engine.level.loader import load_level
+
+    for path in opts.levels:  # a bad level is one line, before any GL work
+        load_level(path)
+    return run_gl(opts, emit)
 
 
 def check_plotting() -> None:
@@ -439,10 +480,11 @@ def plot_results(results: list[dict], path: str, title: str | None = None) -> No
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
-    keys = sorted({(r["method"], r.get("update", "always")) for r in results})
+    room = [r for r in results if "level" not in r]
+    keys = sorted({(r["method"], r.get("update", "always")) for r in room})
     for method, update in keys:
         rows = sorted(
-            (r for r in results if r["method"] == method and r.get("update", "always") == update),
+            (r for r in room if r["method"] == method and r.get("update", "always") == update),
             key=lambda r: r["mirrors"],
         )
         x = [r["mirrors"] for r in rows]
@@ -450,9 +492,15 @@ def plot_results(results: list[dict], path: str, title: str | None = None) -> No
         err = np.array([[m - r["ms_p10"], r["ms_p90"] - m] for r, m in zip(rows, y)]).T
         label = method if len(keys) == len({k[0] for k in keys}) else f"{method} ({update})"
         ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label)
+    for r in results:  # a level has one mirror count: a line across the plot
+        if "level" in r:
+            name = r["level"].replace("\\", "/").rsplit("/", 1)[-1]
+            ax.axhline(r["ms_median"], ls="--", lw=1, color="grey")
+            ax.annotate(f"{name} ({r['method']}, {r['quality']})", (0, r["ms_median"]),
+                        fontsize=7, va="bottom", color="dimgrey")  # fmt: skip
     ax.set_xlabel("mirrors M")
     ax.set_ylabel("ms / frame (median, p10-p90)")
-    ax.set_xticks(sorted({r["mirrors"] for r in results}))
+    ax.set_xticks(sorted({r["mirrors"] for r in room}))
     ax.set_ylim(bottom=0)
     ax.grid(alpha=0.3)
     ax.legend()

@@ -25,6 +25,8 @@ from engine.render.frame import (
     Views,
 )
 from engine.render.graph import RenderPass
+from engine.render.quality import Quality
+from engine.render.quality import choose as choose_quality
 from engine.resources import Resources
 
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
@@ -37,8 +39,11 @@ BACK_COLOR = (0.25, 0.25, 0.25)
 class GLBackend:
     name = "gl"
 
-    def __init__(self, ctx: moderngl.Context | None = None, profile: bool = False) -> None:
+    def __init__(
+        self, ctx: moderngl.Context | None = None, profile: bool = False, quality: str = "auto"
+    ) -> None:
         self.ctx = ctx or headless_context()
+        self.quality = choose_quality(quality, self.ctx.info.get("GL_RENDERER", ""))
         self.layered = has_layer_export(self.ctx)
         self.programs = ProgramSet(self.ctx)
         self.programs.load_all()
@@ -135,7 +140,7 @@ class GLBackend:
         if pool is None or pool.size != size or pool.count != count:
             if pool is not None:
                 pool.release()
-            pool = self.pools[name] = LayeredPool(cube, size, count)
+            pool = self.pools[name] = LayeredPool(cube, size, count, mips=self.quality.cube_mips)
             gl.bind_framebuffer(pool.fbo, *size)
             gl.clear(0, 0, 0, 1)
         return pool
@@ -170,12 +175,17 @@ class GLBackend:
         self.textures = self.ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 4, data)
         if scene.textures:
             self.textures.build_mipmaps()
-            self.textures.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-            self.textures.anisotropy = 8.0
+            self._filter_textures(self.quality)
         else:  # a placeholder nothing samples; but a CPU rasteriser (llvmpipe) runs the
             # masked-off fetch for every fragment, so keep it as cheap as possible
             self.textures.filter = (moderngl.NEAREST, moderngl.NEAREST)
         self.texture_refs = list(scene.textures)
+
+    def _filter_textures(self, quality: Quality) -> None:
+        """Sampler state of the level's textures at ``quality`` (see engine.render.quality)."""
+        mip = moderngl.LINEAR_MIPMAP_LINEAR if quality.trilinear else moderngl.LINEAR_MIPMAP_NEAREST
+        self.textures.filter = (mip, moderngl.LINEAR)
+        self.textures.anisotropy = quality.anisotropy
 
     # -- frame ------------------------------------------------------------------
     def begin_frame(self, scene: FrameScene, resources: Resources) -> None:
@@ -490,30 +500,29 @@ class GLBackend:
         return layers[slot * per : (slot + 1) * per].copy()
 
     # -- window ---------------------------------------------------------------
-    def present(self, screen_size: tuple[int, int]) -> bool:
-        """Draw the frame target onto the window's default framebuffer.
+    def present(self, screen_size: tuple[int, int], overlay: np.ndarray | None = None) -> bool:
+        """Draw the frame target onto the window's default framebuffer, then ``overlay``.
 
-        The render size follows the window's framebuffer size; a frame of another
-        size (the one rendered just before a resize) is skipped, never stretched.
-        A draw rather than a blit: a blit would also copy depth, which must match
-        the window's depth format exactly.
+        The frame fills the window, filtered: one rendered at a fraction of the
+        window's size (``funhouse play --scale``) is upscaled. The overlay, an
+        (H, W, 4) uint8 image top row first at the window's own size (the HUD),
+        is alpha-blended over it, so its text stays sharp at any scale; it is
+        re-uploaded only when a different array is passed. A draw rather than a
+        blit: a blit would also copy depth, which must match the window's depth
+        format exactly.
         """
-        if self.frame is None or tuple(screen_size) != self.frame.size:
+        if self.frame is None:
             return False
         self.ctx.screen.use()
         self._draw_image(self.frame.color, screen_size, top_first=False, blend=False)
+        if overlay is not None and overlay.shape[1::-1] == tuple(screen_size):
+            self._draw_image(self._overlay_texture(overlay), screen_size, top_first=True, blend=True)
         self.frame.fbo.use()
         return True
 
-    def draw_overlay(self, rgba: np.ndarray) -> None:
-        """Alpha-blend an (H, W, 4) uint8 image (top row first) over the frame target.
-
-        The texture is re-uploaded only when a different array is passed, so a HUD
-        that redraws its image a few times a second costs one draw per frame.
-        """
+    def _overlay_texture(self, rgba: np.ndarray) -> moderngl.Texture:
+        """The overlay's texture, uploaded again only for a new array."""
         h, w = rgba.shape[:2]
-        if self.frame is None or (w, h) != self.frame.size:
-            return  # drawn for the size before a resize; the next one will fit
         if self._overlay is None or self._overlay[1] is not rgba:
             tex = self._overlay[0] if self._overlay else None
             if tex is None or tex.size != (w, h):
@@ -522,8 +531,7 @@ class GLBackend:
                 tex = self.ctx.texture((w, h), 4)
             tex.write(np.ascontiguousarray(rgba, np.uint8).tobytes())
             self._overlay = (tex, rgba)
-        self.frame.fbo.use()
-        self._draw_image(self._overlay[0], (w, h), top_first=True, blend=True)
+        return self._overlay[0]
 
     def _draw_image(
         self, tex: moderngl.Texture, size: tuple[int, int], top_first: bool, blend: bool

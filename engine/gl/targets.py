@@ -26,14 +26,14 @@ class LayeredPool:
     with the colour, at no extra memory: see docs/architecture.md); it is read
     unfiltered, so a silhouette stays a jump the march can tell from a surface."""
 
-    def __init__(self, cube: bool, size: tuple[int, int], count: int) -> None:
+    def __init__(self, cube: bool, size: tuple[int, int], count: int, mips: bool = True) -> None:
         self.cube = cube
         self.target = gl.GL_TEXTURE_CUBE_MAP_ARRAY if cube else gl.GL_TEXTURE_2D_ARRAY
         self.size = size
         self.count = count  # mirrors it holds
         self.layers = count * (6 if cube else 1)
         w, h = size
-        self.levels = mip_levels(w) if cube else 1
+        self.levels = mip_levels(w) if cube and mips else 1
         self.color = gl.layered_texture(self.target, gl.GL_RGBA8, w, self.layers, h, self.levels)
         self.depth = gl.layered_texture(
             self.target, gl.GL_DEPTH_COMPONENT24, w, self.layers, h, filter=gl.GL_NEAREST

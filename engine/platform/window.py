@@ -15,8 +15,9 @@ import contextlib
 import os
 import sys
 import time
+from collections import deque
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -39,6 +40,9 @@ NO_DISPLAY = (
 POLL_S = 0.5  # how often shader and level files are checked for edits
 HUD_REFRESH_S = 0.25  # how often the HUD's numbers change (the image is rebuilt then)
 MESSAGE_S = 4.0  # how long a status message stays on the HUD
+METER_S = 1.0  # the frame rate shown is over the frames of about this last second
+MAX_FRAME_S = 0.5  # the most real time one frame may simulate (see FixedStep)
+SCALES = (0.25, 1.0)  # the least and most --scale: the render size over the window's
 
 
 class WindowHooks(Protocol):
@@ -61,12 +65,15 @@ class FixedStep:
     """Turns real frame times into whole simulation steps of ``step`` seconds.
 
     The remainder carries over to the next frame, so the simulation runs at the
-    same speed at any frame rate. A long stall (a dragged window, a debugger)
-    counts as at most ``max_frame`` seconds instead of fast-forwarding.
+    same speed at any frame rate down to ``1 / max_frame`` frames a second (a
+    slow frame simulates several steps; they do not render, so they cost next
+    to nothing). A longer frame or a stall (a dragged window, a debugger)
+    counts as ``max_frame`` seconds instead of fast-forwarding: at most
+    ``max_frame / step`` steps a frame, so slow steps cannot spiral.
     """
 
     step: float = STEP
-    max_frame: float = 0.25
+    max_frame: float = MAX_FRAME_S
     acc: float = 0.0
 
     def advance(self, dt: float) -> int:
@@ -78,17 +85,34 @@ class FixedStep:
 
 @dataclass
 class Meter:
-    """Frame rate and frame time, averaged and shown at a readable pace."""
+    """Frame rate and frame time over the last ``window`` seconds of frames,
+    shown at a readable pace.
 
-    fps: float = 0.0
-    ms: float = 0.0
+    A mean over time, not over a count of frames: at 0.4 frames a second the
+    first frames say so at once, and a fast start (the first frames of an
+    empty level) leaves the figure within a second.
+    """
+
+    window: float = METER_S
     shown: tuple[float, float] = (0.0, 0.0)
+    _frames: deque = field(default_factory=deque)  # (dt, work ms) of the last frames
+    _span: float = 0.0  # the dts in _frames, summed
     _since: float = 0.0
 
+    @property
+    def fps(self) -> float:
+        return len(self._frames) / self._span if self._span > 0 else 0.0
+
+    @property
+    def ms(self) -> float:
+        return sum(ms for _, ms in self._frames) / len(self._frames) if self._frames else 0.0
+
     def add(self, dt: float, work_ms: float) -> None:
-        if dt > 0:
-            self.fps = 1.0 / dt if self.fps == 0 else 0.9 * self.fps + 0.1 / dt
-        self.ms = work_ms if self.ms == 0 else 0.9 * self.ms + 0.1 * work_ms
+        dt = max(dt, 0.0)
+        self._frames.append((dt, work_ms))
+        self._span += dt
+        while len(self._frames) > 1 and self._span - self._frames[0][0] >= self.window:
+            self._span -= self._frames.popleft()[0]
         self._since += dt
         if self._since >= HUD_REFRESH_S or self.shown == (0.0, 0.0):
             self.shown, self._since = (self.fps, self.ms), 0.0
@@ -150,7 +174,14 @@ class GameWindow:
         *,
         capture_mouse: bool = True,
         visible: bool = True,
+        scale: float = 1.0,
+        quality: str = "auto",
     ) -> None:
+        if not SCALES[0] <= scale <= SCALES[1]:
+            raise FunhouseError(
+                f"--scale must be between {SCALES[0]:g} and {SCALES[1]:g}, got {scale:g}"
+            )
+        self.scale = scale
         pyglet = _import_pyglet()
         self.pyglet = pyglet
         self.keys = pyglet.window.key
@@ -162,7 +193,7 @@ class GameWindow:
             from engine.gl.context import window_context
 
             self.ctx = window_context()
-            self.backend = GLBackend(self.ctx)
+            self.backend = GLBackend(self.ctx, quality=quality)
         except BaseException:
             self.window.close()
             raise
@@ -171,7 +202,7 @@ class GameWindow:
         self.engine: Engine = self._start(level)
         self.clock = FixedStep()
         self.meter = Meter()
-        self.hud = Hud(self.engine.size)
+        self.hud = Hud(self.framebuffer_size())
         self.hud_visible = True
         self.pass_times = PassTimes(HUD_REFRESH_S)
         self._timed_passes: list[str] | None = None  # the passes of the frame being timed
@@ -192,7 +223,7 @@ class GameWindow:
 
     # -- engine ------------------------------------------------------------------
     def _start(self, level: LoadedLevel) -> Engine:
-        engine = Engine(self.backend, size=self.framebuffer_size())
+        engine = Engine(self.backend, size=self.render_size())
         engine.load(level)
         self.hooks = self.hooks_factory(engine) if self.hooks_factory else None
         return engine
@@ -200,6 +231,12 @@ class GameWindow:
     def framebuffer_size(self) -> tuple[int, int]:
         w, h = self.window.get_framebuffer_size()
         return max(int(w), 1), max(int(h), 1)
+
+    def render_size(self) -> tuple[int, int]:
+        """The size the scene is rendered at: the window's, times ``scale``
+        (the frame is then drawn filtered onto the whole window)."""
+        w, h = self.framebuffer_size()
+        return max(int(round(w * self.scale)), 1), max(int(round(h * self.scale)), 1)
 
     def reload(self, loaded: LoadedLevel) -> None:
         """Swap in a new version of the level; the player keeps where they stand."""
@@ -233,10 +270,9 @@ class GameWindow:
         self._collect_pass_times(dt)
         if self._want_screenshot:
             self._write_screenshot()
-        overlay = self._overlay()
-        if overlay is not None:
-            self.backend.draw_overlay(overlay)
-        shown = self.backend.present(engine.size)
+        if engine.size != self.render_size():  # rendered for the size before a resize
+            return False
+        shown = self.backend.present(self.framebuffer_size(), self._overlay())
         self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
         return shown
 
@@ -312,8 +348,11 @@ class GameWindow:
         fps, ms = self.meter.shown
         mirrors = len(esper.get_component(Mirror))
         entities = sum(1 for _ in esper.get_entities())
+        w, h = engine.size
+        scaled = f" (x{self.scale:g} of {self.hud.size[0]}x{self.hud.size[1]})"
+        scaled = scaled if self.scale != 1 else ""
         lines = [
-            f"{fps:5.1f} fps  {ms:5.1f} ms   {engine.size[0]}x{engine.size[1]}",
+            f"{fps:5.1f} fps  {ms:5.1f} ms   {w}x{h}{scaled}  quality {self.backend.quality.label}",
             f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
             f"  draws {stats.draw_calls}",
             *self.pass_lines(),
@@ -335,12 +374,13 @@ class GameWindow:
         return errors
 
     def _overlay(self) -> np.ndarray | None:
-        self.hud.size = self.engine.size
+        """The HUD at the window's own resolution (sharp whatever ``scale`` is)."""
+        self.hud.size = self.framebuffer_size()
         outlines = []
         camera = self.engine.render.main_camera()
         view_proj = camera.proj @ camera.view
         for poly in self.hooks.outlines() if self.hooks else []:
-            px = project_outline(poly, view_proj, self.engine.size)
+            px = project_outline(poly, view_proj, self.hud.size)
             if px is not None:
                 outlines.append(px)
         if not self.hud_visible:  # errors stay visible: they say why an edit did nothing
@@ -457,7 +497,7 @@ class GameWindow:
             self.minimized = True  # nothing to draw into; keep simulating
         else:
             self.minimized = False
-            self.engine.resize(self.framebuffer_size())
+            self.engine.resize(self.render_size())
         return True  # handled: pyglet's default would set its own viewport/projection
 
     def on_hide(self) -> None:
@@ -500,10 +540,12 @@ def run_window(
     level: str | Path | LoadedLevel,
     size: tuple[int, int] = (1280, 720),
     hooks: HooksFactory | None = None,
+    scale: float = 1.0,
+    quality: str = "auto",
 ) -> None:
     """Open the level in a window and run until the player quits."""
     loaded = level if isinstance(level, LoadedLevel) else load_level(level)
-    window = GameWindow(loaded, size, hooks)
+    window = GameWindow(loaded, size, hooks, scale=scale, quality=quality)
     print(
         "Funhouse: WASD/arrows move, mouse looks, Shift runs, Esc frees the pointer, "
         "F1 HUD, F12 screenshot, Q quits (docs/controls.md)",

@@ -14,6 +14,7 @@ import numpy as np
 
 from engine.render.frame import FrameScene
 from engine.render.graph import RenderPass
+from engine.render.quality import Quality
 from engine.resources import Resources
 
 
@@ -30,6 +31,7 @@ class FrameStats:
 class Backend(Protocol):
     name: str
     stats: FrameStats
+    quality: Quality  # resolved for this renderer (filtering, cube sizes)
 
     def begin_frame(self, scene: FrameScene, resources: Resources) -> None: ...
 

@@ -22,10 +22,22 @@ face seen by mirrors far apart gets a window for each instead of one box
 spanning the face. Windows may overlap: every window of a layer is cleared
 before any is drawn, and the overlap is just drawn twice, the same.
 
+A mirror corrected against a parallax box samples, for the reflected ray
+from ``P``, the direction from ``C`` to where the ray leaves the box. Those
+rays are the cone's (from ``E'`` through the rectangle), so the points they
+leave by lie, on each face of the box, in the cone's shadow on that face's
+plane: the convex polygon of its edges' hits (when every edge reaches the
+plane going forward), clipped to the face. The directions from ``C`` to a
+convex polygon off ``C``'s plane are the cone spanned by its corners, so
+each box face the cone reaches gives the capture one more cone: the box of
+its edges' hits on that face, widened by the filtering margin
+(:func:`box_face_cones`).
+
 Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
 kept for later frames must hold every direction, because the camera moves.
-Bumped mirrors and parallax-corrected ones sample other directions and keep
-whole faces.
+Bumped mirrors and depth-corrected ones (the march reads every direction
+from the capture point to the box) sample other directions and keep whole
+faces.
 """
 
 from __future__ import annotations
@@ -60,7 +72,7 @@ def cone_eligible(m: MirrorTable) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones."""
     always = np.array([u == "always" for u in m.update], bool)
     flat = m.bump[:, 0] <= 0
-    return always & flat & ~m.box_enabled & np.isin(m.kind, CUBE_KINDS)
+    return always & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
 
 
 def sampled_windows(
@@ -124,8 +136,96 @@ def sampled_windows(
     dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
     ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
     ahead = (dist > 0) & ok[new_m]
-    dirs, valid = clipped_cone(m, new_m[ahead], new_e[ahead], new_p[ahead])
-    return ok, merge_windows(new_m[ahead], pair_face_rects(dirs, valid), per_window)
+    pair_m, pair_e = new_m[ahead], new_e[ahead]
+    dirs, valid = clipped_cone(m, pair_m, pair_e, new_p[ahead])
+    boxed = m.box_enabled[pair_m]
+    if not boxed.any():
+        return ok, merge_windows(pair_m, pair_face_rects(dirs, valid), per_window)
+    # A parallax-corrected mirror's viewer: one cone per face of the box it reaches.
+    gen, gen_valid = box_face_cones(m, pair_m[boxed], pair_e[boxed], dirs[boxed], valid[boxed])
+    rects = np.concatenate([
+        pair_face_rects(dirs[~boxed], valid[~boxed]),
+        pair_face_rects(gen.reshape(-1, 4, 3), gen_valid.reshape(-1, 4)),
+    ])  # fmt: skip
+    owners = np.concatenate([pair_m[~boxed], np.repeat(pair_m[boxed], 6)])
+    return ok, merge_windows(owners, rects, per_window)
+
+
+def box_face_cones(
+    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, dirs: np.ndarray,
+    valid: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(P,6,4,3) per viewer of a parallax-corrected mirror and face of its box, four
+    directions from the capture point spanning what it samples there; (P,6,4)
+    which are real (none: the viewer's rays never leave by that face).
+
+    ``dirs``/``valid``: the viewer's cone from :func:`clipped_cone`, rays from
+    the mirrored eye. Per box face (in the box's frame, outward normal ``s e_a``),
+    a ray reaches the face's plane going forward when ``s d_a > 0``; a ray
+    through the mirror (inside the box) that does leaves there, if at all,
+    beyond the mirror. The part of the cone going that way is spanned by the
+    edges that do and by the directions parallel to the plane where the cone
+    crosses ``d_a = 0`` (between any edge that does and any that does not).
+    Its hits on the plane are the convex polygon of the first ones' hits,
+    stretched to infinity along the second ones: the bounding box of that,
+    clipped to the face, holds every point a ray leaves by there. Nothing
+    leaves where no edge goes that way. The rectangle is then widened by the
+    filtering margin, angularly, around the capture point.
+    """
+    n = len(pair_mirror)
+    c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
+    dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
+    apex = pair_eye - 2.0 * dist[:, None] * nrm
+    rot = m.box_rotation[pair_mirror]  # (P,3,3): the box's axes as columns
+    half = m.box_half[pair_mirror]
+    lp = np.einsum("pj,pja->pa", apex - m.box_center[pair_mirror], rot)  # box frame
+    ld = np.einsum("pkj,pja->pka", dirs, rot)  # (P,K,3)
+    gen = np.zeros((n, 6, 4, 3), np.float32)
+    gen_valid = np.zeros((n, 6, 4), bool)
+    big = np.float32(np.inf)
+    for f, (a, s) in enumerate((ax, sign) for ax in range(3) for sign in (1.0, -1.0)):
+        b, e = (x for x in range(3) if x != a)
+        sa = s * ld[..., a]  # (P,K)
+        toward = (sa > 1e-6) & valid
+        away = valid & ~toward
+        some = toward.any(axis=1)
+        t = (s * half[:, a, None] - lp[:, a, None]) / np.where(toward, ld[..., a], 1.0)
+        hit = lp[:, None, :] + t[..., None] * ld  # (P,K,3) on the face's plane
+        pair = toward[:, :, None] & away[:, None, :]  # (P,K,K): where the cone crosses d_a = 0
+        bounds = []
+        for k in (b, e):
+            par = ld[:, :, None, k] * -sa[:, None, :] + ld[:, None, :, k] * sa[:, :, None]
+            lo = np.where(toward, hit[..., k], big).min(axis=1)
+            hi = np.where(toward, hit[..., k], -big).max(axis=1)
+            lo = np.where((pair & (par < -1e-9)).any(axis=(1, 2)), -big, lo)
+            hi = np.where((pair & (par > 1e-9)).any(axis=(1, 2)), big, hi)
+            bounds += [np.maximum(lo, -half[:, k]), np.minimum(hi, half[:, k])]
+        lo_b, hi_b, lo_e, hi_e = bounds
+        real = some & (lo_b <= hi_b) & (lo_e <= hi_e)
+        corners = np.zeros((n, 4, 3), np.float32)
+        corners[:, :, a] = (s * half[:, a])[:, None]
+        corners[:, :, b] = np.stack([lo_b, hi_b, hi_b, lo_b], 1)
+        corners[:, :, e] = np.stack([lo_e, lo_e, hi_e, hi_e], 1)
+        corners = np.where(real[:, None, None], corners, 0.0)
+        world = np.einsum("pka,pja->pkj", corners, rot)
+        gen[:, f] = world + (m.box_center[pair_mirror] - c)[:, None, :]
+        gen_valid[:, f] = real[:, None]
+    res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
+    return _widen(gen, gen_valid, MARGIN_TEXELS * 2.0 / res[:, None]), gen_valid
+
+
+def _widen(gen: np.ndarray, valid: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """Unit directions (P,F,K,3) turned ``2 * angle`` (P,F) further from their
+    cone's mean: the cone then holds every direction within ``angle`` of it."""
+    unit = gen / np.maximum(np.linalg.norm(gen, axis=-1, keepdims=True), 1e-12)
+    axis = np.where(valid[..., None], unit, 0.0).sum(axis=2)
+    axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+    cos_phi = np.clip(np.einsum("pfkj,pfj->pfk", unit, axis), -1.0, 1.0)
+    side = unit - cos_phi[..., None] * axis[:, :, None, :]
+    side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
+    phi = np.minimum(np.arccos(cos_phi) + 2.0 * angle[..., None], np.pi / 2 - 1e-3)
+    out = np.cos(phi)[..., None] * axis[:, :, None, :] + np.sin(phi)[..., None] * side
+    return out.astype(np.float32)
 
 
 def clipped_cone(

@@ -9,6 +9,7 @@ import numpy as np
 from engine.render.backend import FrameStats
 from engine.render.frame import FrameScene, ScenePassData
 from engine.render.graph import RenderPass
+from engine.render.quality import choose as choose_quality
 from engine.resources import Resources
 
 
@@ -38,8 +39,9 @@ class PassRecord:
 class NullBackend:
     name = "null"
 
-    def __init__(self, size: tuple[int, int] = (320, 180)) -> None:
+    def __init__(self, size: tuple[int, int] = (320, 180), quality: str = "auto") -> None:
         self.size = size
+        self.quality = choose_quality(quality, "")  # no renderer: auto is high
         self.frames: list[list[PassRecord]] = []
         self.stats = FrameStats()
         self.parity_swaps = 0

@@ -8,7 +8,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from game.commands.common import size
+from engine.render.quality import CHOICES as QUALITY_CHOICES
+from game.commands.common import size, vec3
 
 
 def _int_list(text: str) -> tuple[int, ...]:
@@ -33,8 +34,8 @@ def register(subs) -> None:
         "pass plus a synchronous read-back of the frame; methods are interleaved frame by frame.",
     )
     p.add_argument("--mirrors", type=_int_list, default=None, help="mirror counts (0,1,2,4,8)")
-    p.add_argument("--method", type=_name_list, default=("naive", "default"),
-                   help="render methods, interleaved (naive,default)")  # fmt: skip
+    p.add_argument("--method", type=_name_list, default=None,
+                   help="render methods, interleaved (naive,default; default alone with --level)")  # fmt: skip
     p.add_argument("--frames", type=int, default=200, help="timed frames (200)")
     p.add_argument("--warmup", type=int, default=30, help="untimed frames first (30)")
     p.add_argument("--size", type=size, default=(1280, 720), help="main view WxH (1280x720)")
@@ -53,6 +54,13 @@ def register(subs) -> None:
                    help="Python-CPU target: null backend, 1000 objects, 8 mirrors")  # fmt: skip
     p.add_argument("--profile", action="store_true",
                    help="cProfile the timed frames; top functions to stderr")  # fmt: skip
+    p.add_argument("--level", action="append", default=[], metavar="LEVEL",
+                   help="time a level file (repeatable), interleaved with the others; "
+                   "with --mirrors the bench room runs in the same frames")  # fmt: skip
+    p.add_argument("--eye", type=vec3, help="the levels' camera X,Y,Z (default: the player's eyes)")
+    p.add_argument("--target", type=vec3, help="the point the levels' camera looks at X,Y,Z")
+    p.add_argument("--quality", type=_name_list, default=("auto",),
+                   help=f"quality presets, each run interleaved ({','.join(QUALITY_CHOICES)}; auto)")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -64,10 +72,15 @@ def run(args: argparse.Namespace) -> int:
         if not args.plot.lower().endswith(".png"):
             raise FunhouseError(f"{args.plot}: the plot must be a .png file")
         check_plotting()
-    mirrors = args.mirrors or ((8,) if args.cpu else (0, 1, 2, 4, 8))
+    if args.level:  # the bench room too only when --mirrors asks for it
+        mirrors = args.mirrors or ()
+        methods = args.method or ("default",)
+    else:
+        mirrors = args.mirrors or ((8,) if args.cpu else (0, 1, 2, 4, 8))
+        methods = args.method or ("naive", "default")
     opts = BenchOptions(
         mirrors=mirrors,
-        methods=args.method,
+        methods=methods,
         frames=args.frames,
         warmup=args.warmup,
         size=args.size,
@@ -79,6 +92,10 @@ def run(args: argparse.Namespace) -> int:
         finish=args.finish,
         cpu=args.cpu,
         profile=args.profile,
+        levels=tuple(args.level),
+        eye=args.eye,
+        target=args.target,
+        quality=args.quality,
     )
     results = run_bench(opts)
     if args.plot is not None:

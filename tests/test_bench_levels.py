@@ -1,0 +1,89 @@
+"""``funhouse bench --level``: the bench protocol on the levels people play."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from bench.level_table import table
+from engine.paths import levels_dir
+from game.cli import main
+
+ONE_MIRROR = levels_dir() / "examples" / "one_mirror.json"
+TINY = ["--frames", "2", "--warmup", "1", "--size", "64x36"]
+
+
+@pytest.fixture(scope="module")
+def gl_available():
+    from engine.errors import GLUnavailableError
+    from engine.gl.context import headless_context
+
+    try:
+        headless_context().release()
+    except GLUnavailableError as exc:  # pragma: no cover - CI has llvmpipe
+        pytest.skip(str(exc))
+
+
+def _lines(capsys) -> list[dict]:
+    return [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+
+
+def test_a_level_gets_one_line_with_the_contract_fields(gl_available, capsys):
+    assert main(["bench", "--level", str(ONE_MIRROR), *TINY]) == 0
+    (line,) = _lines(capsys)
+    for key in ("level", "ms_median", "ms_p10", "ms_p90", "renderer", "quality", "method"):
+        assert key in line, key
+    assert line["level"] == str(ONE_MIRROR) and line["method"] == "default"
+    assert line["mirrors"] == 1
+    assert line["ms_p10"] <= line["ms_median"] <= line["ms_p90"]
+    assert line["quality"].startswith("auto: ")
+
+
+def test_levels_and_the_bench_room_run_in_the_same_frames_at_each_quality(gl_available, capsys):
+    args = ["bench", "--level", str(ONE_MIRROR), "--mirrors", "0", "--quality", "low,high"]
+    assert main([*args, *TINY]) == 0
+    lines = _lines(capsys)
+    got = sorted((x.get("level", ""), x["quality"]) for x in lines)
+    assert got == [("", "high"), ("", "low"), (str(ONE_MIRROR), "high"), (str(ONE_MIRROR), "low")]
+    low = next(x for x in lines if x.get("level") and x["quality"] == "low")
+    high = next(x for x in lines if x.get("level") and x["quality"] == "high")
+    # low renders the cubes at half their authored size (a quarter of the texels)
+    # and without mip chains; high keeps them
+    assert low["mip_memory_bytes"] == 0 < high["mip_memory_bytes"]
+    base = high["gpu_memory_bytes"] - high["mip_memory_bytes"]
+    assert low["gpu_memory_bytes"] * 4 == base
+
+
+def test_the_levels_camera_can_be_placed(gl_available, capsys):
+    args = ["bench", "--level", str(ONE_MIRROR), "--eye", "0,1.7,3", "--target", "0,1.7,-3"]
+    assert main([*args, *TINY]) == 0
+    assert len(_lines(capsys)) == 1
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--level", "nope.json"], "nope.json"),
+        (["--level", str(ONE_MIRROR), "--eye", "0,1,0"], "--eye and --target go together"),
+        (["--level", str(ONE_MIRROR), "--quality", "ultra"], "unknown --quality 'ultra'"),
+        (["--level", str(ONE_MIRROR), "--cpu"], "--cpu times the bench room only"),
+    ],
+)
+def test_bad_bench_input_is_one_line(args, message, capsys):
+    assert main(["bench", *args, *TINY]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_the_level_table_compares_each_level_with_the_bench_room_of_its_quality():
+    rows = [
+        {"method": "default", "mirrors": 8, "quality": "low", "ms_median": 20.0},
+        {"level": "a.json", "mirrors": 3, "quality": "low", "method": "default",
+         "ms_median": 10.0, "ms_p10": 9.0, "ms_p90": 11.0},
+        {"level": "b.json", "mirrors": 5, "quality": "low", "method": "default",
+         "ms_median": 30.0, "ms_p10": 28.0, "ms_p90": 33.0},
+    ]  # fmt: skip
+    text = table(rows)
+    assert "| a.json | 3 | low | 10.0 | 9.0 | 11.0 | 0.50 | yes |" in text
+    assert "| b.json | 5 | low | 30.0 | 28.0 | 33.0 | 1.50 | no |" in text
