@@ -101,7 +101,12 @@ def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_backend
     # without mips the cube is minified unfiltered and the checks alias into noise.
     room = {**ROOM, "texture": "builtin:checker", "max": [3, 2.8, 12]}
     m = {**mirror(parallax=parallax), "resolution": 1024}
-    level = {**LIGHT, "room": room, "mirrors": [m], "player": {"position": [0, 0, 11], "model": None}}
+    level = {
+        **LIGHT,
+        "room": room,
+        "mirrors": [m],
+        "player": {"position": [0, 0, 11], "model": None},
+    }
     view = {"eye": (0.0, 1.5, 10.0), "target": (0.0, 1.4, -3.0), "fov": 20.0}
     mask = mirror_mask(tmp_path, gl_backend, level, **view)
     img = shot(tmp_path, gl_backend, level, **view)
@@ -115,7 +120,13 @@ def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_backend
     finally:
         e.close()
     truth = big.reshape(SIZE[1], 4, SIZE[0], 4, 3).mean(axis=(1, 3))
-    inner = mask & np.roll(mask, 2, 0) & np.roll(mask, -2, 0) & np.roll(mask, 2, 1) & np.roll(mask, -2, 1)
+    inner = (
+        mask
+        & np.roll(mask, 2, 0)
+        & np.roll(mask, -2, 0)
+        & np.roll(mask, 2, 1)
+        & np.roll(mask, -2, 1)
+    )
     assert inner.sum() > 200
     err = np.abs(img - truth)[inner].mean()
     noise = np.abs(img - truth)[inner].std()

@@ -233,3 +233,11 @@ def live_objects() -> dict[str, int]:
         check = _fn(is_, _U, restype=ctypes.c_ubyte)
         out[kind] = sum(check(n) for n in range(1, name.value))
     return out
+
+
+def write_layers(tex: int, w: int, h: int, layers: int, fmt: int, typ: int, data: bytes) -> None:
+    """Upload all layers of level 0 of a layered texture (tests and tools only)."""
+    buf = ctypes.create_string_buffer(data, len(data))
+    _fn("glTextureSubImage3D", _U, _I, _I, _I, _I, _I, _I, _I, _U, _U, _P)(
+        tex, 0, 0, 0, 0, w, h, layers, fmt, typ, ctypes.cast(buf, _P)
+    )
