@@ -95,30 +95,45 @@ def test_the_players_reflection_is_as_tall_as_in_the_planar_mirror(tmp_path, gl_
     assert abs((r_bottom - r_top) - height) > 0.05 * height  # the box gets it wrong
 
 
+MIPS_QUALITY = "high"  # the preset with cube mip chains (auto on llvmpipe has none)
+
+
 @pytest.mark.parametrize("parallax", ["room", "depth"])
-def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_backend, parallax):
-    # Fine checks on the walls, a 1024 px cube, the mirror seen small from afar:
-    # without mips the cube is minified unfiltered and the checks alias into noise.
+def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_context, parallax):
+    # Fine checks on the walls, a 1024 px cube, a wide mirror seen small from
+    # afar: each screen pixel covers ~4 cube texels, so without mips the cube
+    # is minified unfiltered and the checks alias into noise (measured at
+    # "medium": error ~9, noise ~10). ``update: auto`` captures the whole cube
+    # (an ``always`` room mirror is captured in windows and reads level 0).
+    from engine.gl.backend import GLBackend
+
+    gl_context.error  # noqa: B018 - clears what a previous test left (as gl_backend does)
+    backend = GLBackend(gl_context, quality=MIPS_QUALITY)
+    assert backend.quality.cube_mips == (MIPS_QUALITY == "high")
     room = {**ROOM, "texture": "builtin:checker", "max": [3, 2.8, 12]}
-    m = {**mirror(parallax=parallax), "resolution": 1024}
+    m = {**mirror(parallax=parallax), "resolution": 1024, "size": [4.4, 2.4], "update": "auto"}
     level = {
         **LIGHT,
         "room": room,
         "mirrors": [m],
         "player": {"position": [0, 0, 11], "model": None},
     }
-    view = {"eye": (0.0, 1.5, 10.0), "target": (0.0, 1.4, -3.0), "fov": 20.0}
-    mask = mirror_mask(tmp_path, gl_backend, level, **view)
-    img = shot(tmp_path, gl_backend, level, **view)
-    # The truth: the planar mirror, supersampled 4x4 and averaged down.
-    planar = {**level, "mirrors": [{**m, "reflection": "planar", "parallax": "none"}]}
-    e = engine_for(tmp_path, planar, gl_backend, size=(SIZE[0] * 4, SIZE[1] * 4))
+    view = {"eye": (0.0, 1.5, 10.0), "target": (0.0, 1.4, -3.0), "fov": 45.0}
     try:
-        e.set_view(view["eye"], view["target"], view["fov"])
-        e.step()
-        big = gl_backend.read_frame()[..., :3].astype(float)
+        mask = mirror_mask(tmp_path, backend, level, **view)
+        img = shot(tmp_path, backend, level, **view)
+        # The truth: the planar mirror, supersampled 4x4 and averaged down.
+        planar = {**level, "mirrors": [{**m, "reflection": "planar", "parallax": "none"}]}
+        e = engine_for(tmp_path, planar, backend, size=(SIZE[0] * 4, SIZE[1] * 4))
+        try:
+            e.set_view(view["eye"], view["target"], view["fov"])
+            e.step()
+            big = backend.read_frame()[..., :3].astype(float)
+        finally:
+            e.close()
     finally:
-        e.close()
+        backend.release()
+    assert gl_context.error == "GL_NO_ERROR"
     truth = big.reshape(SIZE[1], 4, SIZE[0], 4, 3).mean(axis=(1, 3))
     inner = (
         mask
@@ -127,12 +142,12 @@ def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_backend
         & np.roll(mask, 2, 1)
         & np.roll(mask, -2, 1)
     )
-    assert inner.sum() > 200
+    assert inner.sum() > 1000
     err = np.abs(img - truth)[inner].mean()
     noise = np.abs(img - truth)[inner].std()
-    if err > 12:
+    if err > 5:
         save_failure(f"depth-mips-{parallax}", img=img, truth=truth)
-    assert err <= 12 and noise <= 14, (err, noise)  # aliasing: errors of half the checks' contrast
+    assert err <= 5 and noise <= 6, (err, noise)  # with mips: ~2.3 and ~2.5
 
 
 def test_recursive_depth_mirrors_settle_and_stay_bounded(tmp_path, gl_backend):
