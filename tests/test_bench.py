@@ -378,15 +378,17 @@ def test_bench_gl_line_has_the_contract_fields(capsys):
     except GLUnavailableError as exc:  # pragma: no cover
         pytest.skip(str(exc))
     args = ["bench", "--mirrors", "1", "--method", "default", "--frames", "2", "--warmup", "1",
-            "--size", "64x36", "--cube", "16", "--passes"]  # fmt: skip
+            "--size", "64x36", "--cube", "16", "--passes", "--quality", "medium,high"]  # fmt: skip
     assert main(args) == 0
-    (line,) = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    medium, line = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    assert (medium["quality"], line["quality"]) == ("medium", "high")
+    assert medium["gpu_memory_bytes"] == 2 * 6 * 16 * 16 * 8 and medium["mip_memory_bytes"] == 0
     for key in ("method", "mirrors", "ms_median", "ms_p10", "ms_p90", "scene_passes",
                 "draw_calls", "faces", "cpu_ms_median", "renderer", "gpu_memory_bytes",
                 "frames", "update"):  # fmt: skip
         assert key in line, key
     assert 1 <= line["faces"] <= 5 and line["scene_passes"] == 2  # faces: what the camera sees
-    mips = (8 * 8 + 4 * 4 + 2 * 2 + 1) * 4  # the colour's mip chain below 16 x 16
+    mips = (8 * 8 + 4 * 4 + 2 * 2 + 1) * 4  # high: the colour's mip chain below 16 x 16
     assert line["gpu_memory_bytes"] == 2 * 6 * (16 * 16 * 8 + mips)  # rec0 + rec1, RGBA8 + depth
     assert line["mip_memory_bytes"] == 2 * 6 * mips
     assert line["distance_memory_bytes"] == 0  # depth parallax reads the capture's depth buffer

@@ -131,6 +131,7 @@ def build_bench_room(
     cube: int = 256,
     update: str = "always",
     extra_boxes: int = 0,
+    parallax: str = "none",
 ) -> BenchRoom:
     """Spawn the bench room with mirrors 0..``mirrors``-1 into esper's current world.
 
@@ -139,7 +140,8 @@ def build_bench_room(
     boxes about +Y (so ``auto`` mirrors have something to re-capture).
     ``cube`` is each mirror's cubemap size and ``update`` its update policy.
     ``extra_boxes`` adds small grey boxes under the ceiling (not part of the
-    spec's scene: the ``--cpu`` target's 1000 objects).
+    spec's scene: the ``--cpu`` target's 1000 objects). ``parallax`` is the
+    mirrors' mode (none, room or depth: against the room's box).
     """
     if not 0 <= mirrors <= MAX_MIRRORS:
         raise ValueError(f"the bench room has 0..{MAX_MIRRORS} mirrors, not {mirrors}")
@@ -189,6 +191,7 @@ def build_bench_room(
                     size=MIRROR_SIZE,
                     reflection="recursive",
                     resolution=cube,
+                    parallax_mode=parallax,
                     update=update,
                     tint=F32([1, 1, 1]),
                     reflectance=1.0,

@@ -45,6 +45,7 @@ from engine.errors import FunhouseError
 from engine.render.quality import CHOICES as QUALITY_CHOICES
 
 METHODS = ("naive", "default")
+PARALLAX_MODES = ("none", "room", "depth")  # the bench room's mirrors, against its box
 CPU_OBJECTS = 1000  # drawable objects of the --cpu scene (bench room + extra boxes)
 CPU_TARGET_MS = 1.0
 
@@ -69,6 +70,7 @@ class BenchOptions:
     eye: tuple[float, float, float] | None = None  # the levels' camera (default: player's eyes)
     target: tuple[float, float, float] | None = None
     quality: tuple[str, ...] = ("auto",)  # every configuration runs at each of these
+    parallax: tuple[str, ...] = ("none",)  # the bench room's mirrors, each mode a configuration
 
     def check(self) -> None:
         if not self.mirrors and not self.levels:
@@ -89,6 +91,12 @@ class BenchOptions:
         if unknown or not self.methods:
             raise FunhouseError(
                 f"unknown --method {unknown[0] if unknown else ''!r} (use naive, default)"
+            )
+        bad_p = [p for p in self.parallax if p not in PARALLAX_MODES]
+        if bad_p or not self.parallax or len(set(self.parallax)) != len(self.parallax):
+            raise FunhouseError(
+                f"--parallax takes distinct modes of {', '.join(PARALLAX_MODES)}"
+                + (f", not {bad_p[0]!r}" if bad_p else "")
             )
         if len(set(self.methods)) != len(self.methods):
             raise FunhouseError("--method lists a method twice")
@@ -183,7 +191,14 @@ def _grouped_median(frames: list[dict[str, float]]) -> dict[str, float]:
     return out
 
 
-def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes: int = 0) -> _Run:
+def _new_run(
+    method: str,
+    mirrors: int,
+    opts: BenchOptions,
+    backend,
+    extra_boxes: int = 0,
+    parallax: str = "none",
+) -> _Run:
     probe = FrameProbe(backend)
     engine = Engine(probe, size=opts.size, method=method)
     room = build_bench_room(
@@ -193,9 +208,10 @@ def _new_run(method: str, mirrors: int, opts: BenchOptions, backend, extra_boxes
         cube=opts.cube,
         update=opts.update,
         extra_boxes=extra_boxes,
+        parallax=parallax,
     )
     ident = {"method": method, "mirrors": mirrors, "update": opts.update,
-             "moving": opts.moving, "sway": opts.sway}  # fmt: skip
+             "moving": opts.moving, "sway": opts.sway, "parallax": parallax}  # fmt: skip
     return _Run(method, engine, probe, backend, room=room, sway=opts.sway, ident=ident)
 
 
@@ -358,7 +374,10 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
     renderer = ctx.info.get("GL_RENDERER", "?")
     results = []
     plan: list[Callable[[object], _Run]] = [
-        partial(_new_run, method, mirrors, opts) for mirrors in opts.mirrors for method in opts.methods
+        partial(_new_run, method, mirrors, opts, parallax=parallax)
+        for mirrors in opts.mirrors
+        for parallax in opts.parallax
+        for method in opts.methods
     ]
     plan += [partial(_new_level_run, path, method, opts) for path in opts.levels
              for method in opts.methods]  # fmt: skip
@@ -398,7 +417,8 @@ def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
     results = []
     for mirrors in opts.mirrors:
         extra = CPU_OBJECTS - 73
-        runs = [_new_run(m, mirrors, opts, NullBackend(opts.size), extra) for m in opts.methods]
+        runs = [_new_run(m, mirrors, opts, NullBackend(opts.size), extra, parallax=p)
+                for p in opts.parallax for m in opts.methods]  # fmt: skip
         try:
             objects = scene_counts(runs[0].engine.resources, runs[0].engine.world)[1]
             _interleaved(runs, opts.warmup, lambda r: _cpu_frame(r, False))
@@ -412,6 +432,7 @@ def run_cpu(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
                 line = {
                     "method": run.method,
                     "mirrors": mirrors,
+                    "parallax": run.ident["parallax"],
                     "update": opts.update,
                     "moving": opts.moving,
                     "sway": opts.sway,

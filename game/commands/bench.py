@@ -61,6 +61,9 @@ def register(subs) -> None:
     p.add_argument("--target", type=vec3, help="the point the levels' camera looks at X,Y,Z")
     p.add_argument("--quality", type=_name_list, default=("auto",),
                    help=f"quality presets, each run interleaved ({','.join(QUALITY_CHOICES)}; auto)")  # fmt: skip
+    p.add_argument("--parallax", type=_name_list, default=("none",),
+                   help="the bench room mirrors' parallax modes, each run interleaved "
+                   "(none,room,depth: against the room's box; none)")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -96,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         eye=args.eye,
         target=args.target,
         quality=args.quality,
+        parallax=args.parallax,
     )
     results = run_bench(opts)
     if args.plot is not None:
