@@ -67,16 +67,30 @@ class Engine:
         self.spawned = build_level(loaded, self.resources)
 
     def reload(self, loaded: LoadedLevel) -> None:
-        """Load a new version of the level, keeping where the player stands and looks."""
+        """Load a new version of the level, keeping where the player stands and looks.
+
+        A version that fails to build brings the last one back before the error
+        goes up: a hot reload must never leave a half-built world running.
+        """
         self.world.activate()
         keep = None
         for _, (p, t) in esper.get_components(Player, Transform):
             keep = (t.position.copy(), p.yaw, p.pitch)
         self.resources.cache.clear()
-        self.load(loaded)
-        if keep is not None:
-            for _, (p, t) in esper.get_components(Player, Transform):
-                t.position[:], p.yaw, p.pitch = keep
+        old = self.level
+        try:
+            self.load(loaded)
+        except Exception:
+            if old is None:
+                raise
+            self.resources.cache.clear()
+            self.load(old)  # it was built before: it builds again
+            raise
+        finally:
+            self.world.activate()
+            if keep is not None:
+                for _, (p, t) in esper.get_components(Player, Transform):
+                    t.position[:], p.yaw, p.pitch = keep
 
     def step(self, dt: float = STEP) -> None:
         """One frame: input, movement, animation, render."""

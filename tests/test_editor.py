@@ -240,3 +240,186 @@ def test_game_keys_drive_the_toggles_and_the_editor(engine, level_copy):
     assert keys.on_key("delete", False, False) == "deleted mirror 1"
     assert keys.on_key("s", False, False) is None  # plain S walks back; only Ctrl+S saves
     assert len(load_level(level_copy).level.mirrors) == 6
+
+
+# -- issue 14: saving keeps the author's text, undo, autosave, outside edits ---------------
+SHIPPED = sorted(
+    [SHOWCASE, *levels_dir().glob("examples/*.json"), *levels_dir().glob("figures/*.json")]
+)
+
+
+@pytest.mark.parametrize("shipped", SHIPPED, ids=lambda p: p.name)
+def test_saving_a_shipped_level_without_edits_is_byte_identical(shipped, tmp_path):
+    path = tmp_path / shipped.name
+    shutil.copy(shipped, path)
+    before = path.read_bytes()
+    engine = open_level(path)
+    try:
+        Editor(engine).save()
+    finally:
+        engine.close()
+    assert path.read_bytes() == before
+
+
+def test_an_edit_changes_only_what_was_edited(tmp_path):
+    path = tmp_path / "hand.json"
+    text = (
+        '{"format": 1, "name": "hand",\n'
+        '  "entities": [ {"mesh": "builtin:box", "position": [0, 0.5, -3], "scale": 0.5,'
+        ' "color": [1.0, 0.5, 0]} ],\n'
+        '  "mirrors": [\n'
+        '    {"name": "a", "position": [1.0, 1, -2], "size": [1, 1.0]},\n'
+        '    {"name": "b", "position": [-1, 1, -2], "size": [1, 1], "tint": [1.0, 1.0, 1.0]}\n'
+        "  ]\n}\n"
+    )
+    path.write_text(text)
+    engine = open_level(path)
+    try:
+        editor = Editor(engine)
+        editor.select_next()  # a
+        editor.move(up=0.5)
+        editor.save()
+        assert path.read_text() == text.replace(
+            '"position": [1.0, 1, -2]', '"position": [1, 1.5, -2]'
+        )
+        editor.select_next()  # b
+        editor.delete()
+        editor.place()
+        editor.save()
+        saved = path.read_text()
+        assert saved.startswith(text.split('"mirrors"')[0])  # entities as written: 0.5, 1.0
+        assert '{"name": "b"' not in saved and '"name": "mirror 1"' in saved
+        assert load_level(path).level.mirrors[1].name == "mirror 1"
+    finally:
+        engine.close()
+
+
+def test_every_edit_undoes_and_redoes(engine, level_copy):
+    original = level_copy.read_text()
+    editor = Editor(engine)
+    face_player(engine, 0.0)
+    edits = [
+        editor.place, lambda: editor.move(forward=0.3), lambda: editor.turn(15),
+        lambda: editor.resize(1.1), editor.cycle_kind, editor.delete,
+    ]  # fmt: skip
+    texts = []
+    for edit in edits:
+        edit()
+        texts.append(editor.text())
+    editor.select_next()
+    editor.delete()  # an original mirror (west)
+    texts.append(editor.text())
+    assert len(set(texts)) == len(texts)  # each edit changed the file to be
+    for expected in reversed([original, *texts[:-1]]):
+        assert editor.undo().startswith("undone")
+        assert editor.text() == expected
+    assert editor.undo() == "nothing to undo" and not editor.unsaved
+    for expected in texts:
+        assert editor.redo().startswith("redone")
+        assert editor.text() == expected
+    assert editor.redo() == "nothing to redo"
+    editor.save()
+    assert level_copy.read_text() == texts[-1]
+    editor.undo()  # undo after a save: the west mirror comes back, unsaved
+    assert editor.unsaved and "west" in by_name(engine)
+    editor.save()
+    assert json.loads(level_copy.read_text())["mirrors"][0] == json.loads(original)["mirrors"][0]
+
+
+def test_an_edit_resets_redo(engine):
+    editor = Editor(engine)
+    editor.place()
+    editor.undo()
+    editor.place()
+    assert editor.redo() == "nothing to redo"
+
+
+def test_autosave_is_written_after_an_edit_and_removed_by_saving(engine, level_copy):
+    from game.editor import AUTOSAVE_S, autosave_path
+
+    editor = Editor(engine)
+    autosave = autosave_path(level_copy)
+    editor.tick(10.0)
+    assert not autosave.exists()  # nothing edited
+    editor.place()
+    editor.tick(AUTOSAVE_S / 2)
+    assert not autosave.exists()
+    editor.tick(AUTOSAVE_S)
+    assert autosave.is_file() and not list(level_copy.parent.glob("*.tmp"))
+    assert json.loads(autosave.read_text())["mirrors"][-1]["name"] == "mirror 1"
+    again = open_level(level_copy)
+    try:
+        offered = Editor(again)
+        assert offered.offer == autosave.name and "Ctrl+R restores" in offered.status()
+        assert offered.restore().startswith("restored")
+        assert "mirror 1" in by_name(again) and offered.unsaved
+    finally:
+        again.close()
+    editor.save()
+    assert not autosave.exists()
+    assert Editor(engine).offer is None
+
+
+def test_discarding_the_autosave_removes_it(engine, level_copy):
+    from game.editor import autosave_path
+
+    editor = Editor(engine)
+    editor.place()
+    assert editor.quit_hold().startswith("unsaved edits (kept in .showcase.autosave.json)")
+    again = open_level(level_copy)
+    try:
+        offered = Editor(again)
+        assert offered.discard() == "discarded .showcase.autosave.json"
+        assert not autosave_path(level_copy).exists() and "autosave" not in offered.status()
+    finally:
+        again.close()
+
+
+def test_saving_refuses_a_file_changed_on_disk_and_offers_save_as(engine, level_copy):
+    editor = Editor(engine)
+    editor.place()
+    outside = level_copy.read_text().replace('"Funhouse', '"Changed', 1)
+    assert outside != level_copy.read_text()
+    level_copy.write_text(outside)
+    with pytest.raises(FunhouseError, match="changed on disk since it was loaded: not saved"):
+        editor.save()
+    assert level_copy.read_text() == outside
+    assert "saves yours as showcase-2.json" in editor.reload_hold()
+    assert editor.save_as().startswith(f"saved {level_copy.parent / 'showcase-2.json'}")
+    assert len(load_level(level_copy.parent / "showcase-2.json").level.mirrors) == 6
+    assert level_copy.read_text() == outside and editor.unsaved
+
+
+def test_saving_a_symlinked_level_writes_its_target(tmp_path):
+    real = tmp_path / "real"
+    real.mkdir()
+    target = real / "showcase.json"
+    shutil.copy(SHOWCASE, target)
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    engine = open_level(link)
+    try:
+        editor = Editor(engine)
+        editor.place()
+        editor.save()
+    finally:
+        engine.close()
+    assert link.is_symlink() and link.resolve() == target
+    assert len(load_level(target).level.mirrors) == 6
+    assert (real / "showcase.json.bak").is_file()
+
+
+def test_a_failed_write_leaves_the_old_file_and_no_temporary_files(engine, level_copy, monkeypatch):
+    before = level_copy.read_bytes()
+    editor = Editor(engine)
+    editor.place()
+
+    def full_disk(*args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr("engine.level.save.os.replace", full_disk)
+    with pytest.raises(FunhouseError, match="cannot save: No space left on device"):
+        editor.save()
+    assert level_copy.read_bytes() == before
+    assert not [p for p in level_copy.parent.iterdir() if p.name.endswith(".tmp")]
+    assert editor.unsaved

@@ -52,7 +52,7 @@ def test_level_edit_reloads_and_a_broken_edit_keeps_the_last_good(tmp_path, gl_b
     data["entities"][0]["color"] = [0, 1, 0]
     path.write_text(json.dumps(data))
     bump_mtime(path)
-    assert hot.poll(force=True) == "level.json reloaded"
+    assert hot.poll(force=True) == "level reloaded: level.json"
     assert tuple(centre(e)) == (0, 255, 0)
 
     data["entities"][0]["colour"] = [0, 0, 1]  # a typo
@@ -170,3 +170,86 @@ def test_an_edit_that_breaks_only_the_scenes_variant_is_reported_at_reload(
     assert changed and "lighting.glsl:" in error and "oops" in error
     assert np.abs(centre(engine).astype(int) - before).max() <= 1  # the plain program draws it
     engine.close()
+
+
+# -- hostile edits while playing (issue 14, item 21) --------------------------------
+HOSTILE_EDITS = {
+    "a lone surrogate name": '{"format": 1, "name": "\\ud800", "mirrors": '
+    '[{"name": "\\udfff", "position": [0, 1, -2], "size": [1, 1]}]}',
+    "a 10 MB key": '{"format": 1, "' + "k" * 10_000_000 + '": 1}',
+    "huge numbers": '{"format": 1, "player": {"speed": 1e39}, "entities": '
+    '[{"mesh": "builtin:box", "position": [0, 0, 0], "scale": 1e-300}]}',
+}
+
+
+@pytest.mark.parametrize("edit", list(HOSTILE_EDITS))
+def test_a_hostile_level_edit_keeps_the_last_good_level(tmp_path, edit):
+    from engine.render.null_backend import NullBackend
+
+    path = write_level(tmp_path, LEVEL)
+    e = Engine(NullBackend(), size=(32, 18))
+    e.load(load_level(path))
+    hot = HotReload(e)
+    path.write_text(HOSTILE_EDITS[edit], encoding="utf-8", errors="surrogatepass")
+    bump_mtime(path)
+    message = hot.poll(force=True)
+    assert message.startswith("level not reloaded, the last good one keeps running: ")
+    assert len(message) < 400 and "\n" not in message and message.isprintable()
+    assert hot.level_problems and all(len(line) < 400 for line in hot.level_problems)
+    assert e.level.level.entities[0].color == (1, 0, 0)  # the good level runs on
+    e.step()
+    e.close()
+
+
+def test_a_level_that_fails_to_build_brings_the_last_good_one_back(tmp_path, monkeypatch):
+    from engine.level import builder
+    from engine.render.null_backend import NullBackend
+
+    path = write_level(tmp_path, LEVEL)
+    e = Engine(NullBackend(), size=(32, 18))
+    e.load(load_level(path))
+    hot = HotReload(e)
+    data = json.loads(path.read_text())
+    data["ambient"] = 0.5
+    path.write_text(json.dumps(data))
+    bump_mtime(path)
+    real = builder.build_level
+
+    def broken(loaded, resources):
+        if loaded.level.ambient == 0.5:
+            raise RuntimeError("out of something")
+        return real(loaded, resources)
+
+    monkeypatch.setattr("engine.app.build_level", broken)
+    message = hot.poll(force=True)
+    assert "last good one keeps running" in message and "RuntimeError: out of something" in message
+    assert e.level.level.ambient == 1.0
+    e.step()  # the world is whole
+    assert e.render.report.pass_names
+    e.close()
+
+
+def test_a_shader_edit_dropping_a_bound_input_keeps_the_last_good_programs(gl_context, shader_copy):
+    backend = GLBackend(gl_context)
+    backend.programs = ProgramSet(gl_context, folder=shader_copy)
+    backend.programs.load_all()
+    good = dict(backend.programs.programs)
+    vert = shader_copy / "scene.vert"
+    text = vert.read_text()
+    assert "in ivec2 in_inst;" in text
+    vert.write_text(text.replace("in ivec2 in_inst;", "const ivec2 in_inst = ivec2(0);"))
+    bump_mtime(vert)
+    changed, error = backend.reload_shaders()  # it compiles; the engine binds in_inst
+    assert not changed and "scene.vert: no vertex input 'in_inst'" in error
+    assert backend.programs.programs == good
+    backend.release()
+
+
+def test_the_window_polls_through_hot_reload():
+    """One watcher: the window has no file polling of its own."""
+    import inspect
+
+    from engine.platform import window
+
+    source = inspect.getsource(window.GameWindow)
+    assert "HotReload(" in source and "load_level(" not in source and "st_mtime" not in source

@@ -240,6 +240,11 @@ def release(gw, symbol: int) -> None:
     gw.window.dispatch_events()
 
 
+def joined(lines: list[str]) -> str:
+    """Wrapped HUD lines as one text again (continuation indents dropped)."""
+    return "".join(line.strip() for line in lines)
+
+
 def show(gw, dt: float = STEP) -> np.ndarray:
     """One window frame; what the window shows (read before the flip)."""
     assert gw.frame(dt)
@@ -518,7 +523,7 @@ def test_an_edited_level_is_reloaded_and_a_broken_one_reported(display, tmp_path
         gw.frame(1.0)
         assert gw.level_error and "ambient" in gw.level_error[0]
         assert gw.engine.level.level.mirrors[0].reflection == "planar"  # the old level runs on
-        assert gw.hud_errors()[0].startswith("level: ")
+        assert gw.hud_errors()[0].startswith("level:")  # wrapped to the window's width
     finally:
         gw.close()
     assert gw.gl_error_at_close == "GL_NO_ERROR"
@@ -539,7 +544,9 @@ def test_a_broken_shader_edit_keeps_the_last_good_program(display, tmp_path):
         frag.write_text(frag.read_text().replace("f_color = texture", "f_color = nope"))
         os.utime(frag, (time.time() + 5, time.time() + 5))
         assert gw.frame(1.0)  # still draws, with the old programs
-        assert gw.hud_errors()[0].startswith("shader: ") and "overlay.frag" in gw.hud_errors()[0]
+        errors = gw.hud_errors()
+        assert errors[0].startswith("shader:") and "overlay.frag" in joined(errors)
+        assert all(gw.hud.fits(line) for line in errors)  # wrapped, not cut at the edge
         assert gw.ctx.error == "GL_NO_ERROR"
     finally:
         gw.close()
@@ -550,3 +557,138 @@ def test_showcase_window_closes_cleanly(showcase):
     showcase.close()
     assert showcase.gl_error == "GL_NO_ERROR" and showcase.gl_error_at_close == "GL_NO_ERROR"
     showcase.close()  # twice is fine
+
+
+# -- hot reload and the editor's safety (issue 14) ----------------------------------------
+def _touch_later(path: Path, seconds: float) -> None:
+    os.utime(path, (time.time() + seconds, time.time() + seconds))
+
+
+def _mirror_names(gw) -> list[str]:
+    from game import controls
+
+    return [controls.mirror_name(e) for e, _, _ in controls.mirrors(gw.engine)]
+
+
+def test_hostile_level_edits_while_playing_keep_the_level(display, tmp_path):
+    from tests.test_hotreload import HOSTILE_EDITS
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level)
+    try:
+        gw.hud_visible = True
+        show(gw)
+        for n, (what, text) in enumerate(HOSTILE_EDITS.items(), 1):
+            level.write_text(text, encoding="utf-8", errors="surrogatepass")
+            _touch_later(level, 5 * n)
+            show(gw, 1.0)  # polls, then draws the HUD with the error
+            assert gw.running and gw.level_error, what
+            assert "not reloaded" in gw.message, what
+            assert _mirror_names(gw) == ["north"], what  # the last good level runs on
+            assert all(gw.hud.fits(line) for line in gw.hud_errors()), what
+        assert gw.ctx.error == "GL_NO_ERROR"
+    finally:
+        gw.close()
+
+
+def test_quitting_with_unsaved_edits_asks_and_the_autosave_is_offered_next_time(
+    display, tmp_path, capsys
+):
+    from game.editor import GameKeys, autosave_path
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    original = level.read_bytes()
+    autosave = autosave_path(level)
+    assert autosave.name == ".one_mirror.autosave.json"
+    gw = open_window(level, GameKeys)
+    try:
+        key = gw.keys
+        press(gw, key.N)
+        press(gw, key.Q)
+        assert gw.running and "unsaved edits" in gw.message and "quit again" in gw.message
+        assert autosave.is_file() and level.read_bytes() == original
+        press(gw, key.W)  # another key: the next Q asks again
+        release(gw, key.W)
+        press(gw, key.Q)
+        assert gw.running
+        gw.window.dispatch_event("on_close")  # the close button, a second time: quits
+        gw.window.dispatch_events()
+        assert not gw.running
+    finally:
+        gw.close()
+    assert json.loads(autosave.read_text())["mirrors"][1]["name"] == "mirror 1"
+
+    gw = open_window(level, GameKeys)
+    try:
+        gw.hud_visible = True
+        show(gw)
+        assert any("Ctrl+R restores" in line for line in gw.hud.text), gw.hud.text
+        assert _mirror_names(gw) == ["north"]
+        press(gw, gw.keys.R, gw.keys.MOD_CTRL)
+        assert "restored" in gw.message and _mirror_names(gw) == ["north", "mirror 1"]
+        assert gw.hooks.editor.unsaved
+        press(gw, gw.keys.S, gw.keys.MOD_CTRL)
+        assert gw.message.startswith("saved") and not autosave.exists()
+        assert [m["name"] for m in json.loads(level.read_text())["mirrors"]] == [
+            "north", "mirror 1"
+        ]  # fmt: skip
+        press(gw, gw.keys.Q)  # nothing unsaved: quits at once
+        assert not gw.running
+    finally:
+        gw.close()
+
+
+def test_an_outside_edit_waits_while_the_editor_holds_unsaved_edits(display, tmp_path):
+    from game.editor import GameKeys
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level, GameKeys)
+    try:
+        key = gw.keys
+        press(gw, key.N)
+        outside = json.loads(level.read_text())
+        outside["mirrors"][0]["reflection"] = "planar"
+        level.write_text(json.dumps(outside))
+        _touch_later(level, 5)
+        gw.frame(1.0)
+        assert "changed on disk" in gw.message and "F5 reloads" in gw.message
+        assert _mirror_names(gw) == ["north", "mirror 1"]  # not reloaded over the edits
+        press(gw, key.S, key.MOD_CTRL)
+        assert "changed on disk since it was loaded: not saved" in gw.message
+        assert json.loads(level.read_text()) == outside  # the outside edit is kept
+        press(gw, key.S, key.MOD_CTRL | key.MOD_SHIFT)
+        copy = tmp_path / "one_mirror-2.json"
+        assert gw.message.startswith(f"saved {copy}")
+        assert [m["name"] for m in json.loads(copy.read_text())["mirrors"]] == ["north", "mirror 1"]
+        press(gw, key.F5)
+        assert "level reloaded" in gw.message
+        assert gw.engine.level.level.mirrors[0].reflection == "planar"
+        assert _mirror_names(gw) == ["north"]
+    finally:
+        gw.close()
+
+
+def test_undo_and_redo_keys_in_the_window(display, tmp_path):
+    from game.editor import GameKeys
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level, GameKeys)
+    try:
+        key = gw.keys
+        press(gw, key.N)
+        press(gw, key.EQUAL)
+        press(gw, key.Z, key.MOD_CTRL)
+        press(gw, key.Z, key.MOD_CTRL)
+        assert _mirror_names(gw) == ["north"] and not gw.hooks.editor.unsaved
+        press(gw, key.Z, key.MOD_CTRL | key.MOD_SHIFT)
+        assert _mirror_names(gw) == ["north", "mirror 1"]
+        press(gw, key.Y, key.MOD_CTRL)
+        assert "mirror 1: dynamic 1.32x2.20" in gw.hooks.editor.status()
+        show(gw)
+        assert gw.ctx.error == "GL_NO_ERROR"
+    finally:
+        gw.close()

@@ -13,7 +13,7 @@ from pathlib import Path
 import moderngl
 
 from engine.errors import ShaderError
-from engine.gl.shaders import ShaderSource, explain, load_source
+from engine.gl.shaders import ShaderSource, _rel, explain, load_source
 from engine.paths import shaders_dir
 
 MIRROR_SOURCES = range(5)  # frame.SOURCE_*: what a mirror samples (one program each)
@@ -30,6 +30,15 @@ PROGRAMS: dict[str, tuple[str, str, dict[str, int]]] = {
 }
 
 
+# vertex file -> the inputs the GL backend's vertex arrays bind by name: an edit
+# that compiles but drops one (or leaves it unused, so the compiler drops it)
+# would fail when the arrays are made, mid-frame; it is a broken edit instead
+BOUND_INPUTS: dict[str, tuple[str, ...]] = {
+    "scene.vert": ("in_pos", "in_inst"),
+    "mirror.vert": ("in_corner", "in_inst"),
+}
+
+
 def build(
     ctx: moderngl.Context, vert: str, frag: str, folder: Path, defines: dict | None = None
 ) -> tuple[moderngl.Program, list[ShaderSource]]:
@@ -41,6 +50,13 @@ def build(
         prog = ctx.program(**{k: v.text for k, v in stages.items()})
     except moderngl.Error as exc:
         raise ShaderError(explain(str(exc), stages)) from None
+    missing = [name for name in BOUND_INPUTS.get(vert, ()) if name not in prog]
+    if missing:
+        prog.release()
+        where = _rel(stages["vertex_shader"].files[0]) if stages["vertex_shader"].files else vert
+        raise ShaderError(
+            f"{where}: no vertex input {missing[0]!r} (the engine binds it: declare and use it)"
+        )
     return prog, list(stages.values())
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
 from typing import Any, Literal
@@ -41,6 +41,9 @@ class LoadedLevel:
     level: Level
     path: Path
     base_dir: Path
+    # the file's text as read (a leading BOM kept): saves splice edits into it and
+    # compare it with the file to tell an outside edit from our own save
+    text: str | None = field(default=None, compare=False, repr=False)
 
 
 class _Fail(Exception):
@@ -90,7 +93,7 @@ def _read_text(path: Path, file: str) -> str:
             reason = _too_large(exc.size)
         raise _Fail([Problem(file, "", reason)]) from None
     try:
-        return data.decode("utf-8-sig")
+        return data.decode("utf-8")  # a BOM stays: saving writes the file back as it was
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
         column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
@@ -257,8 +260,8 @@ def load_level(path: str | Path, check_files: bool = True) -> LoadedLevel:
     try:
         p = Path(path)
         text = _read_text(p, file)
-        level = _parse(text, file)
-        loaded = LoadedLevel(level, p, p.resolve().parent)
+        level = _parse(text.removeprefix("\ufeff"), file)
+        loaded = LoadedLevel(level, p, p.resolve().parent, text)
         if check_files:
             problems = _check_assets(loaded, file)
             if problems:

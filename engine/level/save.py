@@ -2,7 +2,8 @@
 
 A crash or a full disk mid-save must never leave a half-written level: the
 new text goes to a temporary file in the same folder, is flushed to disk, and
-only then replaces the old file in one ``os.replace``.
+only then replaces the old file in one ``os.replace``. A level that is a
+symbolic link is written where the link points (the link stays a link).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any
 
 from engine.errors import FunhouseError
 from engine.level.schema import Level
+from engine.text import shown
 
 
 def level_text(level: Level) -> str:
@@ -24,25 +26,25 @@ def level_text(level: Level) -> str:
     data = level.model_dump(mode="json", by_alias=True, exclude_unset=True)
     if "$schema" in data:  # editors look for it first
         data = {"$schema": data.pop("$schema"), **data}
-    return _dump(data, 0) + "\n"
+    return dump_json(data, 0) + "\n"
 
 
-def _dump(value: Any, depth: int) -> str:
+def dump_json(value: Any, depth: int) -> str:
     """JSON with 2-space indents, short lists of scalars (vectors, colours) on one line."""
     pad, inner = "  " * depth, "  " * (depth + 1)
     if isinstance(value, dict):
         if not value:
             return "{}"
-        items = [f"{inner}{json.dumps(k)}: {_dump(v, depth + 1)}" for k, v in value.items()]
+        items = [f"{inner}{json.dumps(k)}: {dump_json(v, depth + 1)}" for k, v in value.items()]
         return "{\n" + ",\n".join(items) + "\n" + pad + "}"
     if isinstance(value, list):
         if all(not isinstance(v, (dict, list)) for v in value):
-            flat = "[" + ", ".join(_dump(v, depth + 1) for v in value) + "]"
+            flat = "[" + ", ".join(dump_json(v, depth + 1) for v in value) + "]"
             if len(flat) <= 80:
                 return flat
         if not value:
             return "[]"
-        items = [inner + _dump(v, depth + 1) for v in value]
+        items = [inner + dump_json(v, depth + 1) for v in value]
         return "[\n" + ",\n".join(items) + "\n" + pad + "]"
     if isinstance(value, float) and value.is_integer() and abs(value) < 1e15:
         return str(int(value))  # 4 rather than 4.0: files stay as authors write them
@@ -81,15 +83,26 @@ def save_level(level: Level, path: str | Path) -> None:
 
     Raises :class:`FunhouseError` (one line) when the file cannot be written.
     """
-    path = Path(path)
-    data = level_text(level).encode("utf-8")
+    save_text(level_text(level), path)
+
+
+def save_text(text: str, path: str | Path, backup: bool = True) -> None:
+    """Write ``text`` atomically (through a symbolic link, to its target); with
+    ``backup`` an existing file is kept as ``NAME.json.bak`` beside it.
+
+    Raises :class:`FunhouseError` (one line) when the file cannot be written;
+    the old file is then as it was and no temporary file is left.
+    """
+    named = Path(path)
+    data = text.encode("utf-8")
     temps: list[Path] = []
     try:
+        path = named.resolve() if named.is_symlink() else named
         existed = path.is_file()
         new = _temp_name(path, "new")
         temps.append(new)
         _write_synced(new, data, path if existed else None)
-        if existed:
+        if existed and backup:
             bak_tmp = _temp_name(path, "bak")
             temps.append(bak_tmp)
             _write_synced(bak_tmp, path.read_bytes(), path)
@@ -97,8 +110,9 @@ def save_level(level: Level, path: str | Path) -> None:
         os.replace(new, path)
         temps.clear()
         _sync_dir(path.parent)
-    except OSError as exc:
-        raise FunhouseError(f"{path}: cannot save: {exc.strerror or exc}") from None
+    except (OSError, RuntimeError) as exc:  # RuntimeError: a symlink loop
+        reason = getattr(exc, "strerror", None) or exc
+        raise FunhouseError(f"{shown(str(named), None)}: cannot save: {reason}") from None
     finally:
         for temp in temps:
             with contextlib.suppress(OSError):

@@ -183,3 +183,27 @@ def project_outline(corners: np.ndarray, view_proj: np.ndarray, size: tuple[int,
     ndc = clip[:, :2] / clip[:, 3:4]
     w, h = size
     return np.stack([(ndc[:, 0] * 0.5 + 0.5) * w, (0.5 - ndc[:, 1] * 0.5) * h], axis=1)
+
+
+def wrap(text: str, fits: Callable[[str], bool], indent: str = "  ") -> list[str]:
+    """``text`` as HUD lines that each ``fits``: broken at spaces, a word too long
+    for a line cut where it must be; continuation lines indented."""
+    lines: list[str] = []
+    line = ""
+    for word in text.split(" "):
+        trial = f"{line} {word}" if line else word
+        if fits(trial) or not line.strip():
+            line = trial
+        else:
+            lines.append(line)
+            line = indent + word
+        while not fits(line) and len(line) > len(indent) + 1:  # one word wider than the HUD
+            lo, hi = len(indent) + 1, len(line) - 1  # the longest head that fits: in lo..hi
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                lo, hi = (mid, hi) if fits(line[:mid]) else (lo, mid - 1)
+            lines.append(line[:lo])
+            line = indent + line[lo:]
+    if line.strip() or not lines:
+        lines.append(line)
+    return lines

@@ -27,22 +27,27 @@ from PIL import Image
 
 from engine.app import STEP, Engine
 from engine.components import Mirror, Player
-from engine.errors import DisplayUnavailableError, FunhouseError, GLUnavailableError, LevelError
+from engine.errors import DisplayUnavailableError, FunhouseError, GLUnavailableError
+from engine.hotreload import POLL_S, HotReload
 from engine.level.loader import LoadedLevel, load_level
-from engine.level.save import level_text
 from engine.math3d import rotation_ypr
-from engine.platform.hud import Hud, PassTimes, pass_lines, project_outline
+from engine.platform.hud import Hud, PassTimes, pass_lines, project_outline, wrap
 
 NO_DISPLAY = (
     "no display: `funhouse play` needs a window; "
     "use `funhouse render LEVEL -o shot.png` to render headless"
 )
-POLL_S = 0.5  # how often shader and level files are checked for edits
 HUD_REFRESH_S = 0.25  # how often the HUD's numbers change (the image is rebuilt then)
-MESSAGE_S = 4.0  # how long a status message stays on the HUD
+MESSAGE_S = 4.0  # how long a status message stays on the HUD, in seconds (not frames)
+MAX_ERROR_LINES = 12  # HUD lines the errors may take once wrapped
 METER_S = 1.0  # the frame rate shown is over the frames of about this last second
 MAX_FRAME_S = 0.5  # the most real time one frame may simulate (see FixedStep)
 SCALES = (0.25, 1.0)  # the least and most --scale: the render size over the window's
+# keys that do not count as "another key" after a refused quit (modifiers alone)
+SILENT_KEYS = frozenset(
+    ("lshift", "rshift", "lctrl", "rctrl", "lalt", "ralt", "lmeta", "rmeta", "lwindows",
+     "rwindows", "lcommand", "rcommand", "capslock", "numlock")
+)  # fmt: skip
 
 
 class WindowHooks(Protocol):
@@ -55,6 +60,13 @@ class WindowHooks(Protocol):
 
     def outlines(self) -> list[np.ndarray]:
         """Closed polygons in world space (N, 3) to outline, e.g. the selected mirror."""
+
+    # Optional (looked up with getattr): what the game holds that quitting or a
+    # reload would lose.
+    # quit_hold() -> str | None: why quitting now loses work (asked once; None: quit)
+    # reload_hold() -> str | None: why an edited file must wait for F5 (None: reload)
+    # tick(dt) -> None: once a frame (the editor's autosave)
+    # on_quit() -> None: the window is about to close
 
 
 HooksFactory = Callable[[Engine], WindowHooks]
@@ -211,12 +223,12 @@ class GameWindow:
         self.captured = False
         self.closed = False
         self.message, self._message_until = "", 0.0
-        self.level_error: list[str] = []
+        self._quit_armed = False  # a quit was asked for and refused once (unsaved work)
+        self._shader_error_said: str | None = None  # the last shader error printed
         self.screenshot_dir = Path.cwd()
         self.last_screenshot: Path | None = None
         self._want_screenshot = False
-        self._poll_in = POLL_S
-        self._level_mtime = _mtime(level.path)
+        self.hot = HotReload(self.engine, POLL_S, apply=self.reload, hold=self._reload_hold)
         self.window.push_handlers(self)
         if capture_mouse:
             self.capture(True)
@@ -224,9 +236,18 @@ class GameWindow:
     # -- engine ------------------------------------------------------------------
     def _start(self, level: LoadedLevel) -> Engine:
         engine = Engine(self.backend, size=self.render_size())
-        engine.load(level)
-        self.hooks = self.hooks_factory(engine) if self.hooks_factory else None
+        try:
+            engine.load(level)
+            self.hooks = self.hooks_factory(engine) if self.hooks_factory else None
+        except BaseException:
+            engine.close()
+            raise
         return engine
+
+    @property
+    def level_error(self) -> list[str]:
+        """The problems of the last broken level edit (the running level is the last good one)."""
+        return self.hot.level_problems
 
     def framebuffer_size(self) -> tuple[int, int]:
         w, h = self.window.get_framebuffer_size()
@@ -239,14 +260,26 @@ class GameWindow:
         return max(int(round(w * self.scale)), 1), max(int(round(h * self.scale)), 1)
 
     def reload(self, loaded: LoadedLevel) -> None:
-        """Swap in a new version of the level; the player keeps where they stand."""
-        old = self.engine
+        """Swap in a new version of the level; the player keeps where they stand.
+
+        The new engine is built before the old one goes: one that fails to build
+        leaves the last good level (and the game's hooks on it) running.
+        """
+        old, old_hooks = self.engine, self.hooks
         pose = _player_pose(old)
+        try:
+            engine = self._start(loaded)
+        except BaseException:
+            self.hooks = old_hooks
+            old.world.activate()
+            raise
         old.close()
-        self.engine = self._start(loaded)
+        self.engine = engine
+        engine.world.activate()
         if pose is not None:
             _set_player_pose(self.engine, *pose)
-        self._level_mtime = _mtime(loaded.path)
+        if hasattr(self, "hot"):
+            self.hot.engine = engine
 
     # -- the frame ---------------------------------------------------------------
     def frame(self, dt: float) -> bool:
@@ -268,6 +301,7 @@ class GameWindow:
         self._profile(self.hud_visible)
         engine.render.render_frame()
         self._collect_pass_times(dt)
+        self._say_shader_error()
         if self._want_screenshot:
             self._write_screenshot()
         if engine.size != self.render_size():  # rendered for the size before a resize
@@ -367,11 +401,16 @@ class GameWindow:
         return lines
 
     def hud_errors(self) -> list[str]:
+        """Shader and level errors, wrapped to the HUD's width (a path is long)."""
         errors = []
         if self.backend.programs.error:
             errors.append(f"shader: {self.backend.programs.error}")
         errors += [f"level: {line}" for line in self.level_error]
-        return errors
+        lines = [row for text in errors for part in text.splitlines() for row in wrap(
+            part[:2000], self.hud.fits)]  # fmt: skip
+        if len(lines) > MAX_ERROR_LINES:
+            lines = lines[: MAX_ERROR_LINES - 1] + [f"(+{len(lines) - MAX_ERROR_LINES + 1} lines)"]
+        return lines
 
     def _overlay(self) -> np.ndarray | None:
         """The HUD at the window's own resolution (sharp whatever ``scale`` is)."""
@@ -400,30 +439,42 @@ class GameWindow:
         self.say(f"screenshot: {path}")
 
     def _poll(self, dt: float) -> None:
-        """Pick up edited shader files and level files (a broken edit keeps the old one)."""
-        self._poll_in -= dt
-        if self._poll_in > 0:
-            return
-        self._poll_in = POLL_S
-        if self.backend.programs.reload_if_changed():
-            self.say("shaders reloaded")
-        level = self.engine.level
-        if level is None or _mtime(level.path) == self._level_mtime:
-            return
-        self._level_mtime = _mtime(level.path)
+        """Pick up edited shader files and level files (engine/hotreload.py: a
+        broken edit keeps the old one); shader errors go to the console too."""
+        message = self.hot.poll(dt)
+        if message:
+            self.say(message)
+            self._shader_error_said = self.backend.programs.error
+        tick = getattr(self.hooks, "tick", None)
+        if tick is not None:
+            self.engine.world.activate()
+            said = self._hook_call(tick, dt)
+            if said:
+                self.say(said)
+
+    def _say_shader_error(self) -> None:
+        """A shader error that came up while drawing (a variant built for a new
+        scene setup) is printed once, as a reload's is."""
+        error = self.backend.programs.error
+        if error and error != self._shader_error_said:
+            print(f"shader: {error}", flush=True)
+        self._shader_error_said = error
+
+    def _reload_hold(self) -> str | None:
+        hold = getattr(self.hooks, "reload_hold", None)
+        return hold() if hold is not None else None
+
+    def _hook_call(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """A hook's answer; its FunhouseError becomes a status message (the rest of
+        its lines go to the console), never a crash of the window."""
         try:
-            loaded = load_level(level.path)
-        except LevelError as exc:
-            lines = [str(p) for p in exc.problems]
-            self.level_error = lines[:3] + ([f"(+{len(lines) - 3} more)"] if len(lines) > 3 else [])
-            return
+            return fn(*args)
         except FunhouseError as exc:
-            self.level_error = [str(exc)]
-            return
-        self.level_error = []
-        if level_text(loaded.level) != level_text(level.level):  # not just our own save
-            self.reload(loaded)
-            self.say(f"level reloaded: {loaded.path.name}")
+            text, *rest = str(exc).splitlines() or [type(exc).__name__]
+            for line in rest:
+                print(line, flush=True)
+            self.say(text)
+            return None
 
     # -- input -------------------------------------------------------------------
     def key_name(self, symbol: int) -> str:
@@ -435,6 +486,20 @@ class GameWindow:
         self.window.set_exclusive_mouse(on)
 
     def quit(self) -> None:
+        """Q, Esc Esc or the close button: once more when the game holds unsaved
+        work (the game says what and where its autosave is)."""
+        hold = getattr(self.hooks, "quit_hold", None)
+        if not self._quit_armed and hold is not None:
+            self.engine.world.activate()
+            reason = self._hook_call(hold)
+            if reason:
+                self._quit_armed = True
+                self.say(reason)
+                return
+        on_quit = getattr(self.hooks, "on_quit", None)
+        if on_quit is not None:
+            self.engine.world.activate()
+            self._hook_call(on_quit)
         self.running = False
 
     def on_key_press(self, symbol: int, modifiers: int) -> bool:
@@ -442,6 +507,9 @@ class GameWindow:
         name = self.key_name(symbol)
         ctrl = bool(modifiers & (k.MOD_CTRL | k.MOD_COMMAND))
         shift = bool(modifiers & k.MOD_SHIFT)
+        quitting = (name == "escape" and not self.captured) or (name == "q" and not ctrl)
+        if not quitting and name not in SILENT_KEYS:
+            self._quit_armed = False  # "press again to quit" means again, not later
         if name == "escape":
             if self.captured:
                 self.capture(False)
@@ -450,6 +518,8 @@ class GameWindow:
                 self.quit()
         elif name == "q" and not ctrl:
             self.quit()
+        elif name == "f5":
+            self.say(self.hot.accept() or "nothing to reload (the level file has not changed)")
         elif name == "f1":
             self.hud_visible = not self.hud_visible
         elif name == "f12":
@@ -459,12 +529,7 @@ class GameWindow:
                 self.engine.input.press(name)
             if self.hooks is not None:
                 self.engine.world.activate()
-                try:
-                    text = self.hooks.on_key(name, ctrl, shift)
-                except FunhouseError as exc:  # e.g. a save that fails validation
-                    text, *rest = str(exc).splitlines() or [type(exc).__name__]
-                    for line in rest:
-                        print(line, flush=True)
+                text = self._hook_call(self.hooks.on_key, name, ctrl, shift)  # e.g. a failed save
                 if text:
                     self.say(text)
         return True  # handled: pyglet's default closes the window on Esc
@@ -509,13 +574,6 @@ class GameWindow:
     def on_close(self) -> bool:
         self.quit()
         return True
-
-
-def _mtime(path: Path) -> float | None:
-    try:
-        return path.stat().st_mtime
-    except OSError:
-        return None
 
 
 def _player_pose(engine: Engine) -> tuple[np.ndarray, float, float] | None:
