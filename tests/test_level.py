@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 
 from engine.errors import FunhouseError, LevelError, Problem
+from engine.gpu_memory import cube_pool_bytes
 from engine.level import Level, LoadedLevel, check_assets, load_level, save_level
 from engine.level.jsonschema import SCHEMA_ID, level_json_schema
 from engine.level.schema import (
@@ -21,7 +22,7 @@ from engine.level.schema import (
     EntitySpec,
     MirrorSpec,
     RoomColors,
-    cubemap_bytes,
+    mirrors_gpu_bytes,
 )
 from engine.paths import levels_dir
 
@@ -461,18 +462,18 @@ def test_parallax_room_without_room(tmp_path: Path) -> None:
 
 
 def test_cubemap_budget(tmp_path: Path) -> None:
-    per = 2048 * 2048 * 6 * 8
-    assert cubemap_bytes(MirrorSpec.model_validate(mirror(resolution=2048))) == per
+    per = cube_pool_bytes(2048, 1, mips=True)  # a pool of one 2048 px mirror, mips and all
+    assert mirrors_gpu_bytes([MirrorSpec.model_validate(mirror(resolution=2048))]) == per
     recursive = MirrorSpec.model_validate(mirror(resolution=2048, reflection="recursive"))
-    assert cubemap_bytes(recursive) == 2048 * 2048 * 6 * 12
-    for kind in ("static", "planar"):
-        assert cubemap_bytes(MirrorSpec.model_validate(mirror(reflection=kind))) == 0
-    n = CUBEMAP_BUDGET_BYTES // per + 1  # 6
+    assert mirrors_gpu_bytes([recursive]) == 2 * per  # front and back
+    assert mirrors_gpu_bytes([MirrorSpec.model_validate(mirror(reflection="static"))]) == 0
+    n = CUBEMAP_BUDGET_BYTES // per + 1
     data = {"format": 1, "mirrors": [mirror(resolution=2048) for _ in range(n)]}
     p = only(write(tmp_path, data))
     assert p.path == "mirrors"
+    total = cube_pool_bytes(2048, n, mips=True)
     assert p.message.startswith(
-        f"the cubemaps need {n * per // 2**20} MiB of GPU memory, over the 1024 MiB"
+        f"the mirrors need {total / 2**20:.0f} MiB of GPU memory, over the 1024 MiB"
     )
     data = {"format": 1, "mirrors": [mirror(resolution=2048, reflection="static")] * MAX_MIRRORS}
     load_level(write(tmp_path, data))  # static mirrors need no cubemap of their own

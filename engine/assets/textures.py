@@ -106,3 +106,18 @@ def load_image(path: Path | str, roots: Sequence[Path] | None = None) -> ImageDa
         reason = "not an image or unreadable" if isinstance(exc, OSError) else str(exc)
         raise AssetError(f"{shown(str(path))}: cannot read image ({shown(reason)})") from None
     return ImageData(path.name, np.ascontiguousarray(pixels))
+
+
+def image_size(path: Path | str, roots: Sequence[Path] | None = None) -> tuple[int, int] | None:
+    """(width, height) from an image file's header, without decoding it (the
+    level check sums what decoding would take before anything is decoded);
+    None when it is not a readable PNG or JPEG (:func:`load_image` says why)."""
+    try:
+        real = confine(Path(path), roots, "image") if roots is not None else Path(path)
+        data = read_regular(real, MAX_IMAGE_BYTES)
+        if image_format(data) is None:
+            return None
+        with Image.open(io.BytesIO(data), formats=IMAGE_FORMATS) as im:
+            return im.width, im.height
+    except Exception:  # reported with its reason when the file is loaded
+        return None

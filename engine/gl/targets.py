@@ -11,11 +11,9 @@ from __future__ import annotations
 import moderngl
 
 from engine.gl import rawgl as gl
+from engine.gpu_memory import cube_mip_bytes, cube_pool_bytes, mip_levels, planar_pool_bytes
 
-
-def mip_levels(size: int) -> int:
-    """Levels of a full mip chain down to 1x1."""
-    return max(int(size).bit_length(), 1)
+__all__ = ["FrameTarget", "LayeredPool", "mip_levels"]
 
 
 class LayeredPool:
@@ -52,13 +50,15 @@ class LayeredPool:
     @property
     def mip_bytes(self) -> int:
         """The colour's levels above 0 (what the mip chain adds)."""
-        return sum(self.level_size(k) ** 2 for k in range(1, self.levels)) * self.layers * 4
+        return cube_mip_bytes(self.size[0], self.layers, self.levels > 1) if self.cube else 0
 
     @property
     def bytes(self) -> int:
-        w, h = self.size
-        # RGBA8 + 24-bit depth (stored in 32 bits), plus the colour's mip chain
-        return w * h * self.layers * (4 + 4) + self.mip_bytes
+        """RGBA8 + 24-bit depth (stored in 32 bits), plus the colour's mip chain:
+        engine/gpu_memory.py's rule, which the level check counts."""
+        if self.cube:
+            return cube_pool_bytes(self.size[0], self.count, self.levels > 1)
+        return planar_pool_bytes(self.size, self.count)
 
     def layer_fbo(self, layer: int) -> int:
         if layer not in self._layer_fbos:

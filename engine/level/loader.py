@@ -215,15 +215,69 @@ def _check_assets(loaded: LoadedLevel, file: str) -> list[Problem]:
                 Problem(file, json_path, f"cannot load {shown(repr(ref))}: {_describe(exc)}")
             )
 
-    if level.room is not None:
+    refused = _texture_budget(loaded, file, roots)
+    problems += refused
+    skip_textures = bool(refused)  # decoding them is what takes minutes
+    if level.room is not None and not skip_textures:
         check("room.texture", level.room.texture, "texture")
     if level.sky is not None:
         check("sky.cubemap", level.sky.cubemap, "sky")
     check("player.model", level.player.model, "mesh")
     for i, entity in enumerate(level.entities):
         check(f"entities[{i}].mesh", entity.mesh, "mesh")
-        check(f"entities[{i}].texture", entity.texture, "texture")
+        if not skip_textures:
+            check(f"entities[{i}].texture", entity.texture, "texture")
     return [Problem(p.file, p.path, _clean(p.message)) for p in problems]
+
+
+def _texture_budget(loaded: LoadedLevel, file: str, roots: list[Path]) -> list[Problem]:
+    """Texture layers and decoded bytes against engine/gpu_memory.py's limits,
+    from the files' headers, before any image is decoded."""
+    from engine.assets.resolve import resolve_ref
+    from engine.assets.textures import image_size
+    from engine.gpu_memory import (
+        MAX_TEXTURE_LAYERS,
+        TEXTURE_SIZE,
+        TEXTURE_SOURCE_BUDGET_BYTES,
+    )
+
+    level = loaded.level
+    refs = {e.texture for e in level.entities if e.texture is not None}
+    if level.room is not None and level.room.texture is not None:
+        refs.add(level.room.texture)
+    if len(refs) > MAX_TEXTURE_LAYERS:
+        return [
+            Problem(
+                file,
+                "entities",
+                f"{len(refs)} distinct textures, at most {MAX_TEXTURE_LAYERS} (the GPU's "
+                "texture array layers): share textures between entities",
+            )
+        ]
+    total = 0
+    for ref in sorted(refs):
+        try:
+            resolved = resolve_ref(ref, loaded.base_dir, roots, kind="texture")
+        except AssetError:
+            continue  # reported where it is named
+        if isinstance(resolved, str):
+            total += TEXTURE_SIZE * TEXTURE_SIZE * 4
+            continue
+        size = image_size(resolved, [loaded.base_dir, *roots])
+        if size is not None:
+            total += size[0] * size[1] * 4
+    if total > TEXTURE_SOURCE_BUDGET_BYTES:
+        mib = TEXTURE_SOURCE_BUDGET_BYTES // 2**20
+        return [
+            Problem(
+                file,
+                "entities",
+                f"the textures take {total / 2**20:.0f} MiB decoded, over the {mib} MiB "
+                "budget: use smaller images (each is resampled to "
+                f"{TEXTURE_SIZE}x{TEXTURE_SIZE} anyway)",
+            )
+        ]
+    return []
 
 
 def _try_load(loader: Callable[[Path], object], path: Path) -> str | None:

@@ -32,6 +32,7 @@ from pydantic import (
 )
 from pydantic_core import PydanticCustomError
 
+from engine.gpu_memory import MIRROR_BUDGET_BYTES, mirror_bytes
 from engine.text import shown
 
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -46,8 +47,8 @@ MAX_ENTITIES = 10_000
 """Most entities in one level."""
 MAX_LIGHTS = 16
 """Most lights in one level (the shaders' light array size)."""
-CUBEMAP_BUDGET_BYTES = 1024**3
-"""GPU memory all mirrors' cubemaps may need together (1 GiB); see :func:`cubemap_bytes`."""
+CUBEMAP_BUDGET_BYTES = MIRROR_BUDGET_BYTES
+"""GPU memory all mirrors' pools may take together; counted by engine/gpu_memory.py's rule."""
 MAX_MAGNITUDE = 100_000.0
 """Largest magnitude of any number in a level (metres, degrees, per second...): far inside
 float32, whose products and sums the renderer and the simulation take of them."""
@@ -349,18 +350,11 @@ class MirrorSpec(_Model):
     """Damps each bounce: multiplies the reflected colour."""
 
 
-def cubemap_bytes(mirror: MirrorSpec) -> int:
-    """GPU memory a mirror's cubemaps need.
-
-    ``res*res*6*(4 colour + 4 depth)`` bytes; recursive mirrors keep two colour
-    cubemaps; static (samples the sky) and planar (no cubemap) need none.
-    """
-    face = mirror.resolution * mirror.resolution * 6
-    if mirror.reflection == "dynamic":
-        return face * (4 + 4)
-    if mirror.reflection == "recursive":
-        return face * (2 * 4 + 4)
-    return 0
+def mirrors_gpu_bytes(mirrors: list[MirrorSpec]) -> int:
+    """GPU memory the mirrors' pools take, as the GL backend allocates them
+    (engine/gpu_memory.py: a pool at its largest mirror's size, mips, planar at
+    PLANAR_BUDGET_SIZE); static mirrors sample the sky and need none."""
+    return mirror_bytes((m.reflection, m.resolution) for m in mirrors)
 
 
 def _limit(name: str, limit: int) -> Any:
@@ -435,14 +429,15 @@ class Level(_Model):
                         "has no captured depths); use 'room'",
                     )
                 )
-        total = sum(cubemap_bytes(m) for m in self.mirrors)
+        total = mirrors_gpu_bytes(self.mirrors)
         if total > CUBEMAP_BUDGET_BYTES:
             items.append(
                 (
                     "mirrors",
-                    f"the cubemaps need {_mib(total)} of GPU memory, over the "
-                    f"{_mib(CUBEMAP_BUDGET_BYTES)} budget (lower the resolutions or use "
-                    "fewer dynamic/recursive mirrors)",
+                    f"the mirrors need {_mib(total)} of GPU memory, over the "
+                    f"{_mib(CUBEMAP_BUDGET_BYTES)} budget (a pool is allocated at its largest "
+                    "mirror's resolution: lower the resolutions or use fewer "
+                    "dynamic/recursive/planar mirrors)",
                 )
             )
         if items:

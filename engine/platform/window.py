@@ -32,6 +32,7 @@ from engine.hotreload import POLL_S, HotReload
 from engine.level.loader import LoadedLevel, load_level
 from engine.math3d import rotation_ypr
 from engine.platform.hud import Hud, PassTimes, pass_lines, project_outline, wrap
+from engine.text import shown
 
 NO_DISPLAY = (
     "no display: `funhouse play` needs a window; "
@@ -225,6 +226,7 @@ class GameWindow:
         self.message, self._message_until = "", 0.0
         self._quit_armed = False  # a quit was asked for and refused once (unsaved work)
         self._shader_error_said: str | None = None  # the last shader error printed
+        self._render_error: str | None = None  # why the last frame could not be drawn
         self.screenshot_dir = Path.cwd()
         self.last_screenshot: Path | None = None
         self._want_screenshot = False
@@ -299,7 +301,11 @@ class GameWindow:
             return False
         engine.world.activate()
         self._profile(self.hud_visible)
-        engine.render.render_frame()
+        try:
+            engine.render.render_frame()
+        except Exception as exc:  # e.g. a GPU allocation (moderngl.Error): never a crash
+            return self._render_failed(exc)
+        self._render_error = None
         self._collect_pass_times(dt)
         self._say_shader_error()
         if self._want_screenshot:
@@ -391,6 +397,13 @@ class GameWindow:
             f"  draws {stats.draw_calls}",
             *self.pass_lines(),
         ]
+        budget = engine.render.budget_report
+        if budget is not None:
+            median, worst = budget.staleness
+            lines.append(
+                f"capture budget: {budget.faces} faces, ~{budget.spent_ms:.1f} ms; faces seen are "
+                f"{median:.0f} frames old (worst {worst})"
+            )
         if self.hooks is not None:
             lines += self.hooks.hud_lines()
         if not self.captured:
@@ -451,6 +464,18 @@ class GameWindow:
             said = self._hook_call(tick, dt)
             if said:
                 self.say(said)
+
+    def _render_failed(self, exc: BaseException) -> bool:
+        """A frame the GPU could not draw (out of memory, an incomplete
+        framebuffer): said once, in one line; nothing is lost and the next
+        frame tries again (an undo can take back what asked too much)."""
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        text = f"{type(exc).__name__}: {shown(text, 200)}" if text else type(exc).__name__
+        line = f"cannot draw the frame: {text} (Ctrl+Z undoes the last edit)"
+        if line != self._render_error:
+            self._render_error = line
+            self.say(line)
+        return False
 
     def _say_shader_error(self) -> None:
         """A shader error that came up while drawing (a variant built for a new

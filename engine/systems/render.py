@@ -9,6 +9,7 @@ import esper
 import numpy as np
 
 from engine.components import Camera, Environment, Light, Player, RoomBounds, Transform
+from engine.gpu_memory import pool_resolution
 from engine.math3d import look_at, perspective, rotation_ypr, view_from_rotation
 from engine.render.backend import Backend
 from engine.render.frame import KIND_CODES, FrameScene, LightTable
@@ -112,7 +113,7 @@ class RenderSystem(esper.Processor):
         res = {}
         for pool, kind in (("dynamic", "dynamic"), ("recursive", "recursive")):
             sel = mt.kind == KIND_CODES[kind]
-            res[pool] = int(mt.resolution[sel].max()) if sel.any() else 16
+            res[pool] = pool_resolution(mt.resolution[sel])  # the rule the level check counts
         cap = self.pools.capacity
         self._reallocated_pools(mt, res, cap)
         return FrameScene(
