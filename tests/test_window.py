@@ -692,3 +692,72 @@ def test_undo_and_redo_keys_in_the_window(display, tmp_path):
         assert gw.ctx.error == "GL_NO_ERROR"
     finally:
         gw.close()
+
+
+def test_shift_tab_as_the_x_server_sends_it_selects_back(display, tmp_path):
+    """Shift+Tab through the X server's own keymap (ISO_Left_Tab), not pyglet's constant."""
+    from pyglet.libs.x11 import xlib
+
+    from game.editor import GameKeys
+
+    gw = open_window(SHOWCASE, GameKeys)
+    try:
+        win = gw.window
+        tab = xlib.XKeysymToKeycode(win._x_display, 0xFF09)  # XK_Tab's keycode
+
+        def x_key(kind: int, state: int) -> None:
+            ev = xlib.XEvent()
+            ev.type = kind
+            ev.xkey.display, ev.xkey.window = win._x_display, win._window
+            ev.xkey.keycode, ev.xkey.state = tab, state
+            win.dispatch_platform_event(ev)
+            win.dispatch_events()
+
+        x_key(xlib.KeyPress, xlib.ShiftMask)
+        x_key(xlib.KeyRelease, xlib.ShiftMask)
+        assert gw.message.startswith("sky window"), gw.message  # back from none: the last
+        x_key(xlib.KeyPress, 0)
+        x_key(xlib.KeyRelease, 0)
+        assert gw.message == "selection cleared"
+    finally:
+        gw.close()
+
+
+def test_status_messages_last_seconds_not_frames(display, monkeypatch):
+    from engine.platform import window as window_module
+
+    gw = open_window(ONE_MIRROR)
+    try:
+        now = [1000.0]
+        monkeypatch.setattr(window_module.time, "monotonic", lambda: now[0])
+        gw.say("hello")
+        for _ in range(50):
+            gw.frame(STEP)
+        assert "hello" in gw.hud_lines()  # 50 frames: still there
+        now[0] += window_module.MESSAGE_S + 0.01
+        assert "hello" not in gw.hud_lines()
+    finally:
+        gw.close()
+
+
+def test_a_frame_the_gpu_cannot_draw_is_one_line_and_the_edits_stay(display, tmp_path, capsys):
+    from game.editor import GameKeys
+
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    gw = open_window(level, GameKeys)
+    try:
+        press(gw, gw.keys.N)
+
+        def incomplete(*args, **kwargs):
+            raise RuntimeError("layered framebuffer incomplete (status 0x8cd6)")
+
+        real = gw.engine.render.render_frame
+        gw.engine.render.render_frame = incomplete
+        assert gw.frame(STEP) is False and gw.running
+        assert gw.message.startswith("cannot draw the frame: RuntimeError: layered framebuffer")
+        assert capsys.readouterr().out.count("cannot draw the frame") == 1
+        gw.engine.render.render_frame = real
+        assert gw.hooks.editor.unsaved and _mirror_names(gw) == ["north", "mirror 1"]
+    finally:
+        gw.close()

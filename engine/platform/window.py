@@ -503,7 +503,24 @@ class GameWindow:
 
     # -- input -------------------------------------------------------------------
     def key_name(self, symbol: int) -> str:
+        """The key's name as engine.input names keys. A keysym pyglet has no
+        name for arrives as a user key (the keycode): X11 sends Shift+Tab as
+        ISO_Left_Tab, so such a key is named by the keycode's unshifted keysym."""
+        if symbol >> 32:
+            symbol = self._base_keysym(symbol >> 32) or symbol
         return self.keys.symbol_string(symbol).lower()
+
+    def _base_keysym(self, keycode: int) -> int | None:
+        display = getattr(self.window, "_x_display", None)
+        if display is None:
+            return None
+        try:
+            from pyglet.libs.x11 import xlib
+
+            base = int(xlib.XKeycodeToKeysym(display, keycode, 0))
+        except Exception:  # not X11, or no such keycode
+            return None
+        return base if self.keys.symbol_string(base) != str(base) and base else None
 
     def capture(self, on: bool) -> None:
         """Capture the pointer for mouse look (or give it back)."""
