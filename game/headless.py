@@ -9,18 +9,31 @@ from PIL import Image
 from engine.app import Engine
 from engine.level.loader import load_level
 
+RECURSIVE_FRAMES = 10
+"""Frames rendered by default when a level has recursive mirrors: each frame adds one
+bounce (a recursive mirror reads the others' images of the frame before), so a
+nested mirror is black until this many frames have filled it in."""
+
+
+def default_frames(level) -> int:
+    """1, or RECURSIVE_FRAMES for a level with recursive mirrors."""
+    return RECURSIVE_FRAMES if any(m.reflection == "recursive" for m in level.mirrors) else 1
+
 
 def render_level(
     level: str | Path,
     size: tuple[int, int] = (1280, 720),
-    frames: int = 1,
+    frames: int | None = None,
     eye=None,
     target=None,
     fov: float | None = None,
     method: str = "default",
 ) -> Image.Image:
-    """Simulate ``frames`` fixed 1/60 s steps and return the last frame."""
+    """Simulate ``frames`` fixed 1/60 s steps (None: :func:`default_frames`) and
+    return the last frame."""
     loaded = load_level(level)  # validate before any GL work
+    if frames is None:
+        frames = default_frames(loaded.level)
     from engine.gl.backend import GLBackend
 
     backend = GLBackend()

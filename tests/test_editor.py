@@ -423,3 +423,15 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary_files(engine, level
     assert level_copy.read_bytes() == before
     assert not [p for p in level_copy.parent.iterdir() if p.name.endswith(".tmp")]
     assert editor.unsaved
+
+
+def test_render_defaults_to_enough_frames_for_recursive_mirrors(capsys):
+    from game.cli import main
+    from game.headless import RECURSIVE_FRAMES, default_frames
+
+    pair = load_level(levels_dir() / "examples" / "recursive_pair.json").level
+    assert default_frames(pair) == RECURSIVE_FRAMES > 1
+    assert default_frames(load_level(levels_dir() / "examples" / "one_mirror.json").level) == 1
+    with pytest.raises(SystemExit):
+        main(["render", "--help"])
+    assert "recursive mirrors" in " ".join(capsys.readouterr().out.split())

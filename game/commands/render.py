@@ -17,7 +17,9 @@ def register(subs) -> None:
     p.add_argument("level")
     p.add_argument("-o", "--output", required=True, help="PNG file to write")
     p.add_argument("--size", type=size, default=(1280, 720), help="WIDTHxHEIGHT (1280x720)")
-    p.add_argument("--frames", type=int, default=1, help="frames simulated at 1/60 s (1)")
+    p.add_argument("--frames", type=int, default=None,
+                   help="frames simulated at 1/60 s (default 1, or 10 when the level has "
+                   "recursive mirrors: each frame adds one bounce, so nested mirrors fill in)")  # fmt: skip
     p.add_argument("--eye", type=vec3, help="camera position X,Y,Z (default: the player's eyes)")
     p.add_argument("--target", type=vec3, help="point the camera looks at X,Y,Z")
     p.add_argument("--fov", type=float, default=None, help="vertical field of view, degrees")
@@ -26,7 +28,7 @@ def register(subs) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    if args.frames < 1:
+    if args.frames is not None and args.frames < 1:
         raise FunhouseError(f"--frames must be at least 1, got {args.frames}")
     if (args.eye is None) != (args.target is None):
         raise FunhouseError("--eye and --target go together")
