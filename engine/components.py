@@ -12,6 +12,8 @@ from typing import Literal
 
 import numpy as np
 
+from engine.level.schema import DEFAULT_CAPTURE_BUDGET_MS
+
 
 def _vec(*v: float) -> np.ndarray:
     return np.array(v, dtype=np.float32)
@@ -169,6 +171,7 @@ class Environment:
     clear_color: np.ndarray = field(default_factory=lambda: _vec(0.05, 0.05, 0.08))
     time: float = 0.0
     base_dir: str = "."
+    capture_budget_ms: float = DEFAULT_CAPTURE_BUDGET_MS  # a frame's, for "budget" mirrors
 
 
 @dataclass

@@ -42,9 +42,11 @@ import numpy as np
 from engine.app import Engine
 from engine.bench.room import MAX_MIRRORS, build_bench_room, scene_counts
 from engine.errors import FunhouseError
+from engine.level.schema import MAX_CAPTURE_BUDGET_MS, MIN_CAPTURE_BUDGET_MS
 from engine.render.quality import CHOICES as QUALITY_CHOICES
 
 METHODS = ("naive", "default")
+UPDATES = ("always", "auto", "budget")
 PARALLAX_MODES = ("none", "room", "depth")  # the bench room's mirrors, against its box
 CPU_OBJECTS = 1000  # drawable objects of the --cpu scene (bench room + extra boxes)
 CPU_TARGET_MS = 1.0
@@ -71,6 +73,7 @@ class BenchOptions:
     target: tuple[float, float, float] | None = None
     quality: tuple[str, ...] = ("auto",)  # every configuration runs at each of these
     parallax: tuple[str, ...] = ("none",)  # the bench room's mirrors, each mode a configuration
+    budget_ms: float | None = None  # with update "budget": the room's capture_budget_ms
 
     def check(self) -> None:
         if not self.mirrors and not self.levels:
@@ -106,8 +109,17 @@ class BenchOptions:
             raise FunhouseError(f"--warmup must be 0 or more, got {self.warmup}")
         if not 1 <= self.cube <= 4096:
             raise FunhouseError(f"--cube must be between 1 and 4096, got {self.cube}")
-        if self.update not in ("always", "auto"):
-            raise FunhouseError(f"--update must be always or auto, got {self.update!r}")
+        if self.update not in UPDATES:
+            raise FunhouseError(f"--update must be {', '.join(UPDATES)}, got {self.update!r}")
+        if self.budget_ms is not None and self.update != "budget":
+            raise FunhouseError("--budget-ms goes with --update budget")
+        if self.budget_ms is not None and not (
+            MIN_CAPTURE_BUDGET_MS <= self.budget_ms <= MAX_CAPTURE_BUDGET_MS
+        ):
+            raise FunhouseError(
+                f"--budget-ms must be between {MIN_CAPTURE_BUDGET_MS:g} and "
+                f"{MAX_CAPTURE_BUDGET_MS:g}, got {self.budget_ms:g}"
+            )
 
 
 class FrameProbe:
@@ -153,6 +165,7 @@ class _Run:
     probe: FrameProbe
     backend: object
     samples: dict[str, list[float]] = field(default_factory=dict)
+    stale: list[int] = field(default_factory=list)  # budget mirrors' face ages, every frame
     pass_gpu: list[dict[str, float]] = field(default_factory=list)
     pass_submit: list[dict[str, float]] = field(default_factory=list)
     pass_sync: list[dict[str, float]] = field(default_factory=list)
@@ -212,6 +225,13 @@ def _new_run(
     )
     ident = {"method": method, "mirrors": mirrors, "update": opts.update,
              "moving": opts.moving, "sway": opts.sway, "parallax": parallax}  # fmt: skip
+    if opts.budget_ms is not None:
+        import esper
+
+        from engine.components import Environment
+
+        esper.component_for_entity(room.environment, Environment).capture_budget_ms = opts.budget_ms
+        ident["budget_ms"] = opts.budget_ms
     return _Run(method, engine, probe, backend, room=room, sway=opts.sway, ident=ident)
 
 
@@ -277,6 +297,10 @@ def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) ->
             thread_cpu_ms=(c1 - c0) * 1e3,
             process_cpu_ms=(p1 - p0) * 1e3,
         )
+        budget = run.engine.render.budget_report
+        if budget is not None:  # frames since each face of a seen budget mirror was drawn
+            run.stale.extend(budget.ages.tolist())
+            run.add(budget_spent_ms=budget.spent_ms, budget_faces=float(budget.faces))
 
 
 def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
@@ -331,7 +355,11 @@ def _summary(run: _Run, opts: BenchOptions, renderer: str) -> dict:
         "instances": stats.instances,
         "captured": len(report.captured),
     }
-    for key in ("cpu_ms", "submit_ms", "sync_ms", "thread_cpu_ms", "process_cpu_ms"):
+    if run.stale:  # the capture budget: how old the faces people see are, in frames
+        out["staleness_median"] = float(np.median(run.stale))
+        out["staleness_worst"] = int(max(run.stale))
+    for key in ("cpu_ms", "submit_ms", "sync_ms", "thread_cpu_ms", "process_cpu_ms",
+                "budget_spent_ms", "budget_faces"):  # fmt: skip
         if key in s:
             out[f"{key}_median"] = round(float(np.median(s[key])), 3)
     out.update(

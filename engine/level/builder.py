@@ -79,7 +79,9 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
     sky = lv.sky.cubemap if lv.sky else None
     if sky is not None and not sky.startswith("builtin:"):
         sky = str((loaded.base_dir / sky).resolve())
-    esper.create_entity(c.Environment(ambient=lv.ambient, sky=sky, base_dir=str(loaded.base_dir)))
+    env = c.Environment(lv.ambient, sky, base_dir=str(loaded.base_dir))
+    env.capture_budget_ms = lv.capture_budget_ms
+    esper.create_entity(env)
     for light in lv.lights:
         vec = (
             normalize(F32(light.direction)) if light.kind == "directional" else F32(light.position)

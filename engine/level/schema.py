@@ -52,6 +52,10 @@ CUBEMAP_BUDGET_BYTES = MIRROR_BUDGET_BYTES
 MAX_MAGNITUDE = 100_000.0
 """Largest magnitude of any number in a level (metres, degrees, per second...): far inside
 float32, whose products and sums the renderer and the simulation take of them."""
+MIN_CAPTURE_BUDGET_MS, MAX_CAPTURE_BUDGET_MS = 0.1, 1000.0
+"""Bounds of ``capture_budget_ms``."""
+DEFAULT_CAPTURE_BUDGET_MS = 4.0
+"""``capture_budget_ms`` when a level does not say."""
 MIN_POSITIVE = 0.0001
 """Smallest value of a length, size, scale or other positive quantity (and of a room's or
 box's extent): smaller ones round to 0 in float32 products (a singular matrix)."""
@@ -343,8 +347,10 @@ class MirrorSpec(_Model):
     """Box the reflection is corrected against; ``room`` is the level's room;
     ``depth`` marches the capture's depths, falling back to the room."""
     bump: Bump | None = None
-    update: Literal["always", "once", "auto"] = "always"
-    """Re-render every frame, once at load, or only when what it sees has changed."""
+    update: Literal["always", "once", "auto", "budget"] = "always"
+    """Re-render every frame, once at load, only when what it sees has changed, or
+    face by face within the level's ``capture_budget_ms``, chosen by what each
+    face is worth."""
     tint: Color = (1.0, 1.0, 1.0)
     reflectance: UnitFloat = 0.9
     """Damps each bounce: multiplies the reflected colour."""
@@ -408,6 +414,11 @@ class Level(_Model):
     mirrors: Annotated[list[MirrorSpec], _limit("mirrors", MAX_MIRRORS)] = Field(
         default_factory=list
     )
+    capture_budget_ms: Annotated[
+        float, Strict(), AllowInfNan(False), Field(ge=MIN_CAPTURE_BUDGET_MS, le=MAX_CAPTURE_BUDGET_MS)
+    ] = DEFAULT_CAPTURE_BUDGET_MS
+    """Capture work (estimated GPU milliseconds) each frame may spend on the
+    cube faces of ``update: "budget"`` mirrors."""
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Level:

@@ -136,19 +136,30 @@ def sampled_windows(
     dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
     ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
     ahead = (dist > 0) & ok[new_m]
-    pair_m, pair_e = new_m[ahead], new_e[ahead]
-    dirs, valid = clipped_cone(m, pair_m, pair_e, new_p[ahead])
-    boxed = m.box_enabled[pair_m]
+    owners, rects = viewer_face_rects(m, new_m[ahead], new_e[ahead], new_p[ahead])
+    return ok, merge_windows(owners, rects, per_window)
+
+
+def viewer_face_rects(
+    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """What each viewer (a mirror row, an eye in front of it, its four planes)
+    samples of that mirror's cube: ``(owners (Q,), rects (Q,6,4))``, windows
+    per cube face as :func:`pair_face_rects` gives them. A viewer of a
+    parallax-corrected mirror gives one row per face of the box
+    (:func:`box_face_cones`), the others one row each."""
+    dirs, valid = clipped_cone(m, pair_mirror, pair_eye, planes)
+    boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
-        return ok, merge_windows(pair_m, pair_face_rects(dirs, valid), per_window)
-    # A parallax-corrected mirror's viewer: one cone per face of the box it reaches.
-    gen, gen_valid = box_face_cones(m, pair_m[boxed], pair_e[boxed], dirs[boxed], valid[boxed])
+        return pair_mirror, pair_face_rects(dirs, valid)
+    gen, gen_valid = box_face_cones(
+        m, pair_mirror[boxed], pair_eye[boxed], dirs[boxed], valid[boxed]
+    )
     rects = np.concatenate([
         pair_face_rects(dirs[~boxed], valid[~boxed]),
         pair_face_rects(gen.reshape(-1, 4, 3), gen_valid.reshape(-1, 4)),
     ])  # fmt: skip
-    owners = np.concatenate([pair_m[~boxed], np.repeat(pair_m[boxed], 6)])
-    return ok, merge_windows(owners, rects, per_window)
+    return np.concatenate([pair_mirror[~boxed], np.repeat(pair_mirror[boxed], 6)]), rects
 
 
 def box_face_cones(

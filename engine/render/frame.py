@@ -190,9 +190,21 @@ class ScenePassData:
 class SwapData:
     """Flip front and back of the recursive pool.
 
-    ``carry`` lists slots not captured this frame: their image is copied (on
-    the GPU) into the buffer that becomes front, so it survives the flip.
+    ``carry`` lists cube layers (``6 * slot + face``) not captured this frame:
+    their image is copied (on the GPU) into the buffer that becomes front, so
+    it survives the flip (whole mirrors not captured, and the faces the capture
+    budget left out).
     """
 
     new_front: str  # "rec0" | "rec1"
     carry: list[int] = field(default_factory=list)
+
+
+@dataclass
+class CommitData:
+    """Copy cube layers (``6 * slot + face``) from one recursive buffer to the
+    other: the faces a capture budget rendered into back, into front."""
+
+    src: str  # "rec0" | "rec1"
+    dst: str
+    layers: list[int] = field(default_factory=list)

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.render.backend import FrameStats
-from engine.render.frame import FrameScene, ScenePassData
+from engine.render.frame import FrameScene, ScenePassData, SwapData
 from engine.render.graph import RenderPass
 from engine.render.quality import choose as choose_quality
 from engine.resources import Resources
@@ -84,7 +84,7 @@ class NullBackend:
             n_draws = len(inst) if data.per_object_draws else int(len(data.draws.commands) > 0)
             self.stats.draw_calls += n_draws + (1 if len(data.draws.mirrors) else 0)
             self.stats.instances += len(inst)
-        else:
+        elif isinstance(data, SwapData):
             self.parity_swaps += 1
         self.frames[-1].append(rec)
 

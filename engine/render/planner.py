@@ -37,6 +37,7 @@ from engine.render.frame import (
     SOURCE_DYNAMIC,
     SOURCE_PLANAR,
     SOURCE_SKY,
+    CommitData,
     FrameScene,
     ScenePassData,
     SwapData,
@@ -118,10 +119,13 @@ class Planner:
         capture: np.ndarray,
         visible: np.ndarray,
         front: str = "rec0",
+        face_mask: np.ndarray | None = None,
     ) -> RenderGraph:
         """``capture``: mirrors re-rendered this frame; ``visible``: mirrors the
         main view shows, directly or through other mirrors; ``front``: the
-        recursive buffer holding last frame's images."""
+        recursive buffer holding last frame's images; ``face_mask`` (M,6): the
+        only faces of the captured mirrors to render (the capture budget's
+        choice; the others keep their last image)."""
         naive = self.method == "naive"
         m = scene.mirrors
         back = "rec1" if front == "rec0" else "rec0"
@@ -132,16 +136,25 @@ class Planner:
             r for i in np.flatnonzero(kind == REC) for r in self._res(m, i, "front", naive)
         )
         faces = needed_faces(m) if len(m) and not naive else np.ones((len(m), 6), bool)
+        if face_mask is not None:
+            faces = faces & face_mask
+            capture = capture & faces.any(axis=1)
+        # A recursive mirror on the capture budget renders a few faces a frame:
+        # they are committed (copied) from back to front after the capture, and
+        # its buffers are not flipped, so front always holds all its faces.
+        budgeted = np.array([u == "budget" for u in m.update], bool) & (kind == REC)
+        committed, flipped = capture & budgeted, capture & (kind == REC) & ~budgeted
+        commits = tuple(f"commit:{m.names[i]}" for i in np.flatnonzero(committed))
 
         # What each mirror samples, and the resource that stands for it.
-        rec_now = np.where(capture, POOL_SOURCE[back], POOL_SOURCE[front])
+        rec_now = np.where(flipped, POOL_SOURCE[back], POOL_SOURCE[front])
         final = np.select(
             [kind == DYN, kind == REC, kind == PLANAR], [SOURCE_DYNAMIC, rec_now, SOURCE_PLANAR],
             SOURCE_SKY,
         )  # fmt: skip
 
         def reads(rows, source) -> list[str]:
-            return self._reads(scene, rows, source, front, naive)
+            return self._reads(scene, rows, source, front, naive) + list(commits)
 
         everyone = range(len(m))
         clusters = None if naive else scene.clusters  # the report's method draws whole meshes
@@ -220,20 +233,40 @@ class Planner:
             )
         )
 
-        rec_rows = np.flatnonzero(kind == REC)
-        captured = [i for i in rec_rows if capture[i]]
-        if captured:
-            carry = [int(m.slot[i]) for i in rec_rows if not capture[i] and m.slot[i] >= 0]
+        self._add_commit_and_swap(graph, m, faces, committed, flipped, front, naive)
+        return graph
+
+    def _add_commit_and_swap(self, graph, m, faces, committed, flipped, front, naive) -> None:
+        """After the recursive capture: the budget mirrors' faces copied from
+        back to front (``commit:recursive``), then, if any other recursive
+        mirror was captured, the flip of front and back (``swap:recursive``),
+        carrying every layer of the mirrors not flipped into the new front."""
+        back = "rec1" if front == "rec0" else "rec0"
+        res = self._res
+        rows = np.flatnonzero(committed)
+        commits = tuple(f"commit:{m.names[i]}" for i in rows)
+        if len(rows):
+            layers = [6 * int(m.slot[i]) + f for i in rows for f in np.flatnonzero(faces[i])]
+            graph.add(
+                RenderPass(
+                    "commit:recursive", "commit",
+                    tuple(r for i in rows for r in res(m, i, "back", naive)), commits,
+                    CommitData(src=back, dst=front, layers=layers),
+                )  # fmt: skip
+            )
+        flip = np.flatnonzero(flipped)
+        if len(flip):
+            carry = [6 * int(m.slot[i]) + f for i in np.flatnonzero(m.kind == REC)
+                     if m.slot[i] >= 0 and not flipped[i] for f in range(6)]  # fmt: skip
             graph.add(
                 RenderPass(
                     "swap:recursive",
                     "swap",
-                    tuple(r for i in captured for r in self._res(m, i, "back", naive)),
-                    tuple(r for i in captured for r in self._res(m, i, "front", naive)),
+                    tuple(r for i in flip for r in res(m, i, "back", naive)) + commits,
+                    tuple(r for i in flip for r in res(m, i, "front", naive)),
                     SwapData(new_front=back, carry=carry),
                 )
             )
-        return graph
 
     def _capture_passes(self, scene, pool, k, rows, faces, src, cones, front) -> list[RenderPass]:
         """The capture pass of one cube pool (or, naive, one pass per face)."""
@@ -400,9 +433,13 @@ class Planner:
 
 
 def _mirror_key(m) -> bytes:
-    """Everything about the mirrors a capture's plan depends on, as bytes."""
+    """Everything about the mirrors a capture's plan depends on, as bytes.
+
+    Not a bump's phase (``bump[:, 3]``, animated every frame): the mirror shader
+    reads it from the mirror table, which is packed afresh each frame, and no
+    pass's views or draws depend on it."""
     arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.kind, m.slot, m.resolution,
-              m.bump, m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity,
+              m.bump[:, :3], m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity,
               m.depth)  # fmt: skip
     text = "|".join(m.update) + "|" + "|".join(m.names)
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()

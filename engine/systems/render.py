@@ -10,18 +10,42 @@ import numpy as np
 
 from engine.components import Camera, Environment, Light, Player, RoomBounds, Transform
 from engine.gpu_memory import pool_resolution
-from engine.math3d import look_at, perspective, rotation_ypr, view_from_rotation
+from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, view_from_rotation
 from engine.render.backend import Backend
+from engine.render.budget import (
+    MS_PER_MPIXEL,
+    CaptureBudget,
+    bounces_to_settle,
+    camera_face_share,
+    screen_coverage,
+)
 from engine.render.frame import KIND_CODES, FrameScene, LightTable
 from engine.render.graph import RenderPass
 from engine.render.planner import Camera as ViewCamera
 from engine.render.planner import Planner
 from engine.render.pools import SlotPools
+from engine.render.quality import is_software
 from engine.render.tables import ObjectTables, mirror_table
-from engine.render.visibility import mirror_sees, mirrors_in_view, mirrors_needed
+from engine.render.visibility import mirror_sees, mirrors_in_view, mirrors_needed, needed_faces
 from engine.resources import Resources
 
 CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
+
+
+@dataclass
+class BudgetReport:
+    """What the capture budget did in the last frame (HUD and bench)."""
+
+    spent_ms: float  # the estimated cost of the faces chosen
+    faces: int  # faces chosen
+    ages: np.ndarray  # frames since each face of a seen budget mirror was rendered
+
+    @property
+    def staleness(self) -> tuple[float, int]:
+        """(median, worst) frames since the seen faces were rendered."""
+        if not len(self.ages):
+            return 0.0, 0
+        return float(np.median(self.ages)), int(self.ages.max())
 
 
 @dataclass
@@ -64,6 +88,9 @@ class RenderSystem(esper.Processor):
         self._look_at: tuple[bytes, np.ndarray | None] = (b"", None)  # see main_camera
         self._clusters: tuple[list | None, list] = (None, [])  # (mesh list, their clusters)
         self.enabled = True
+        kind = "software" if is_software(backend.quality.renderer) else "gpu"
+        self.budget = CaptureBudget(MS_PER_MPIXEL[kind])
+        self.budget_report: BudgetReport | None = None  # the last frame's, with budget mirrors
 
     # -- camera -----------------------------------------------------------
     def main_camera(self) -> ViewCamera:
@@ -163,8 +190,8 @@ class RenderSystem(esper.Processor):
         if not len(m):
             return cap
         changed_spheres = scene.objects.sphere[self._changed_objects]
-        state = np.hstack(
-            [m.center, m.normal, m.half_size, m.bump, m.tint, m.box_center, m.box_half]
+        state = np.hstack(  # not the bump's phase (animated): it changes no capture
+            [m.center, m.normal, m.half_size, m.bump[:, :3], m.tint, m.box_center, m.box_half]
         )
         sees = mirror_sees(m)
         f = self.frame
@@ -195,10 +222,45 @@ class RenderSystem(esper.Processor):
                 cap[i] = e not in self._captured_once
             elif mode == "auto":
                 cap[i] = needed[i] and until[i] >= f
-            else:
+            else:  # always; budget: a candidate, its faces chosen in _budget_faces
                 cap[i] = needed[i]
         self._forget_dead(set(m.entity.tolist()))
         return cap
+
+    def _budget_faces(
+        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, direct: np.ndarray
+    ) -> np.ndarray | None:
+        """(M,6) the faces to render of the mirrors captured this frame: all of
+        them but for ``update: "budget"`` mirrors, whose faces the capture
+        budget chooses (engine/render/budget.py). None without budget mirrors."""
+        m = scene.mirrors
+        budgeted = np.array([u == "budget" for u in m.update], bool) & capture
+        if not budgeted.any():
+            self.budget_report = None
+            return None
+        env = next((e for _, e in esper.get_component(Environment)), Environment())
+        sees = mirror_sees(m)
+        view_proj = camera.proj @ camera.view
+        coverage = screen_coverage(m, camera.proj, camera.eye, direct, sees)
+        share = camera_face_share(
+            m, np.flatnonzero(direct & budgeted), camera.eye, frustum_planes(view_proj)[0]
+        )
+        until = np.array([self._dirty_until.get(int(e), -1) for e in m.entity], np.int64)
+        faces = needed_faces(m)
+        is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])
+        # A mirror showing a live cube settles one bounce per render of its face.
+        bounces = np.where((sees & is_cube[None, :]).any(axis=1), bounces_to_settle(m.tint[:, 3]), 1)
+        chosen = self.budget.choose(
+            m, self.frame, budgeted, faces, until >= self.frame, coverage, share,
+            env.capture_budget_ms, bounces,
+        )  # fmt: skip
+        shown = budgeted & (coverage > 0)
+        ages = np.minimum(self.budget.ages(m.entity, self.frame), self.frame + 1)
+        seen = ages[shown][faces[shown]]
+        self.budget_report = BudgetReport(self.budget.spent_ms, int(chosen.sum()), seen)
+        mask = np.ones((len(m), 6), bool)
+        mask[budgeted] = chosen[budgeted]
+        return mask
 
     def _forget_dead(self, alive: set[int]) -> None:
         for d in (self._dirty_until, self._last_mirror_state):
@@ -219,7 +281,8 @@ class RenderSystem(esper.Processor):
         direct = mirrors_in_view(m, camera.proj @ camera.view, camera.eye)
         needed = mirrors_needed(m, direct)
         capture = self.capture_mask(scene, needed)
-        graph = self.planner.plan(scene, camera, capture, needed, self.front)
+        face_mask = self._budget_faces(scene, camera, capture, direct)
+        graph = self.planner.plan(scene, camera, capture, needed, self.front, face_mask)
         passes = graph.compile()
         self.backend.begin_frame(scene, self.resources)
         for p in passes:

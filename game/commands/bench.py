@@ -8,6 +8,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from engine.bench.runner import UPDATES
+from engine.level.schema import DEFAULT_CAPTURE_BUDGET_MS
 from engine.render.quality import CHOICES as QUALITY_CHOICES
 from game.commands.common import size, vec3
 
@@ -40,8 +42,11 @@ def register(subs) -> None:
     p.add_argument("--warmup", type=int, default=30, help="untimed frames first (30)")
     p.add_argument("--size", type=size, default=(1280, 720), help="main view WxH (1280x720)")
     p.add_argument("--cube", type=int, default=256, help="cube face size (256)")
-    p.add_argument("--update", choices=("always", "auto"), default="always",
+    p.add_argument("--update", choices=UPDATES, default="always",
                    help="the mirrors' update policy (always)")  # fmt: skip
+    p.add_argument("--budget-ms", type=float, default=None,
+                   help="with --update budget: the capture budget per frame, estimated ms "
+                   f"(the level default, {DEFAULT_CAPTURE_BUDGET_MS:g})")  # fmt: skip
     p.add_argument("--moving", action="store_true", help="spin the 64 boxes about +Y")
     p.add_argument("--sway", action="store_true",
                    help="turn the camera a little every frame (nothing it sees can be reused)")  # fmt: skip
@@ -99,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
         eye=args.eye,
         target=args.target,
         quality=args.quality,
+        budget_ms=args.budget_ms,
         parallax=args.parallax,
     )
     results = run_bench(opts)
