@@ -397,7 +397,7 @@ def test_bench_gl_line_has_the_contract_fields(capsys):
 
 @pytest.mark.parametrize(
     "args",
-    [["--mirrors", "9"], ["--method", "fast"], ["--frames", "0"], ["--mirrors", "a"],
+    [["--mirrors", "33"], ["--method", "fast"], ["--frames", "0"], ["--mirrors", "a"],
      ["--plot", "x.txt"]],
 )  # fmt: skip
 def test_bench_bad_input_is_one_line(args, capsys):

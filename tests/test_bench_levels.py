@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
 from bench.level_table import table
@@ -87,3 +88,37 @@ def test_the_level_table_compares_each_level_with_the_bench_room_of_its_quality(
     text = table(rows)
     assert "| a.json | 3 | low | 10.0 | 9.0 | 11.0 | 0.50 | yes |" in text
     assert "| b.json | 5 | low | 30.0 | 28.0 | 33.0 | 1.50 | no |" in text
+
+
+def test_progress_is_drawn_on_a_terminal_and_silent_otherwise():
+    import io
+
+    from engine.bench.progress import Progress
+
+    class Tty(io.StringIO):
+        def isatty(self) -> bool:
+            return True
+
+    tty, pipe = Tty(), io.StringIO()
+    for stream in (tty, pipe):
+        with Progress(4, "bench", stream) as bar:
+            for _ in range(4):
+                bar.step()
+    assert "bench [" in tty.getvalue() and "100%" in tty.getvalue()
+    assert pipe.getvalue() == ""
+
+
+def test_the_bench_room_takes_up_to_32_mirrors_and_plots_time_and_memory(gl_available, tmp_path,
+                                                                          capsys):  # fmt: skip
+    pytest.importorskip("matplotlib")
+    from engine.bench.room import MAX_MIRRORS, mirror_corners
+
+    assert MAX_MIRRORS == 32
+    corners = np.stack([mirror_corners(i) for i in range(MAX_MIRRORS)])
+    assert (np.abs(corners[..., [0, 2]]) < 6).all() and (corners[..., 1] < 4).all()  # inside
+    plot = tmp_path / "bench.png"
+    args = ["bench", "--mirrors", "0,32", "--method", "default", "--cube", "16", "--plot", str(plot)]
+    assert main([*args, *TINY]) == 0
+    lines = _lines(capsys)
+    assert [x["mirrors"] for x in lines] == [0, 32] and lines[1]["gpu_memory_bytes"] > 0
+    assert plot.stat().st_size > 10_000

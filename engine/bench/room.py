@@ -3,7 +3,8 @@
 One generated room mesh (144 checkerboard floor tiles with their own vertices,
 one quad per wall and the ceiling, vertex colours, normals inward), 64 boxes,
 8 spheres, one directional light, a fixed camera and mirrors 0..M-1 of the
-spec's table (recursive cubemaps, re-rendered every frame). Static total:
+spec's table (recursive cubemaps, re-rendered every frame), and past eight a
+band of smaller mirrors under the ceiling (:func:`mirror_placement`). Static total:
 8746 triangles in 73 objects, plus 2 triangles per mirror.
 """
 
@@ -46,8 +47,14 @@ MIRRORS = (  # centre, front normal
     ((3.5, 1.6, 5.4), (0.0, 0.0, -1.0)),
     ((0.0, 2.4, 0.0), (np.sin(np.radians(30.0)), 0.0, np.cos(np.radians(30.0)))),
 )
-MAX_MIRRORS = len(MIRRORS)
 MIRROR_SIZE = (2.0, 3.0)
+# Past the table's eight (for --mirrors 16 or 32), mirrors stand in a band
+# under the ceiling: six per wall, in the order back (-Z), right (+X), front
+# (+Z), left (-X), each EXTRA_SIZE, EXTRA_DEPTH from the centre, at height
+# EXTRA_Y, centred at -5, -3, ..., 5 along its wall, facing into the room.
+EXTRA_PER_WALL, EXTRA_WALLS = 6, ((0.0, 0.0, 1.0), (-1.0, 0.0, 0.0), (0.0, 0.0, -1.0), (1.0, 0.0, 0.0))
+EXTRA_SIZE, EXTRA_DEPTH, EXTRA_Y = (1.6, 0.8), 5.85, 3.5
+MAX_MIRRORS = len(MIRRORS) + EXTRA_PER_WALL * len(EXTRA_WALLS)
 LIGHT_DIR = (0.4, 1.0, 0.3)
 EYE, FOV_Y, NEAR, FAR = (0.0, 1.7, 5.0), 60.0, 0.1, 100.0
 STATIC_TRIANGLES, STATIC_OBJECTS = 8746, 73
@@ -114,12 +121,24 @@ def mirror_frame(normal) -> np.ndarray:
     return np.stack([t, F32([0, 1, 0]), n], axis=1).astype(F32)
 
 
+def mirror_placement(i: int) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
+    """Centre, front normal and size of mirror ``i``: the table's, then the band's."""
+    if i < len(MIRRORS):
+        centre, normal = MIRRORS[i]
+        return F32(centre), F32(normal), MIRROR_SIZE
+    wall, j = divmod(i - len(MIRRORS), EXTRA_PER_WALL)
+    normal = F32(EXTRA_WALLS[wall])
+    along = F32([normal[2], 0.0, -normal[0]])  # the wall's own +T (mirror_frame)
+    centre = -EXTRA_DEPTH * normal + (2.0 * j - 5.0) * along + F32([0, EXTRA_Y, 0])
+    return centre.astype(F32), normal, EXTRA_SIZE
+
+
 def mirror_corners(i: int) -> np.ndarray:
-    """(4, 3) corners C +- 1.0*T +- 1.5*Y of mirror ``i`` (for checks)."""
-    centre, normal = MIRRORS[i]
+    """(4, 3) corners C +- (w/2)*T +- (h/2)*Y of mirror ``i`` (for checks)."""
+    centre, normal, size = mirror_placement(i)
     r = mirror_frame(normal)
     t, up = r[:, 0], r[:, 1]
-    hw, hh = MIRROR_SIZE[0] / 2, MIRROR_SIZE[1] / 2
+    hw, hh = size[0] / 2, size[1] / 2
     return np.stack([F32(centre) + sx * hw * t + sy * hh * up for sx, sy in
                      ((-1, -1), (1, -1), (1, 1), (-1, 1))])  # fmt: skip
 
@@ -182,13 +201,13 @@ def build_bench_room(
             )
         )
     for i in range(mirrors):
-        centre, normal = MIRRORS[i]
+        centre, normal, size = mirror_placement(i)
         out.mirrors.append(
             esper.create_entity(
                 c.Name(f"mirror{i}"),
-                c.Transform(F32(centre), mirror_frame(normal), F32([1, 1, 1])),
+                c.Transform(centre, mirror_frame(normal), F32([1, 1, 1])),
                 c.Mirror(
-                    size=MIRROR_SIZE,
+                    size=size,
                     reflection="recursive",
                     resolution=cube,
                     parallax_mode=parallax,

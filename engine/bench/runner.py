@@ -40,6 +40,7 @@ from functools import partial
 import numpy as np
 
 from engine.app import Engine
+from engine.bench.progress import Progress
 from engine.bench.room import MAX_MIRRORS, build_bench_room, scene_counts
 from engine.errors import FunhouseError
 from engine.level.schema import MAX_CAPTURE_BUDGET_MS, MIN_CAPTURE_BUDGET_MS
@@ -266,10 +267,14 @@ def sway_camera(run: _Run) -> None:
     cam.target = cam.position + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)])
 
 
-def _interleaved(runs: list[_Run], count: int, frame: Callable[[_Run], None]) -> None:
+def _interleaved(
+    runs: list[_Run], count: int, frame: Callable[[_Run], None], bar: Progress | None = None
+) -> None:
     for i in range(count):
         for run in runs if i % 2 == 0 else runs[::-1]:
             frame(run)
+            if bar is not None:
+                bar.step()
 
 
 def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) -> None:
@@ -307,20 +312,20 @@ def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
     _frame(run, record, run.backend.ctx.finish if finish else run.backend.read_frame)
 
 
-def _measure_passes(runs: list[_Run], frames: int) -> None:
+def _measure_passes(runs: list[_Run], frames: int, bar: Progress | None = None) -> None:
     """Untimed frames with timer queries, then with a finish after every pass."""
     for run in runs:
         run.backend.profile = True
         run.probe.time_passes = True
     # Queries are collected one frame late: frame k's times appear after frame k + 1.
-    _interleaved(runs, 1, lambda r: _gl_frame(r, False, False))
+    _interleaved(runs, 1, lambda r: _gl_frame(r, False, False), bar)
 
     def profiled(run: _Run) -> None:
         _gl_frame(run, False, False)
         run.pass_gpu.append(dict(run.backend.last_pass_ms))
         run.pass_submit.append({k: v * 1e3 for k, v in run.probe.pass_wall.items()})
 
-    _interleaved(runs, frames, profiled)
+    _interleaved(runs, frames, profiled, bar)
     for run in runs:
         run.backend.profile = False
         run.probe.sync_passes = True
@@ -329,7 +334,7 @@ def _measure_passes(runs: list[_Run], frames: int) -> None:
         _gl_frame(run, False, False)
         run.pass_sync.append({k: v * 1e3 for k, v in run.probe.pass_wall.items()})
 
-    _interleaved(runs, frames, synced)
+    _interleaved(runs, frames, synced, bar)
     for run in runs:
         run.probe.time_passes = run.probe.sync_passes = False
 
@@ -415,12 +420,14 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
         # over minutes, so t(8) / t(0) measured minutes apart would say little.
         for quality in opts.quality:
             runs += [make(GLBackend(ctx, quality=quality)) for make in plan]
-        _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False))
-        for run in runs:
-            run.profiler = cProfile.Profile() if opts.profile else None
-        _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True))
-        if opts.passes:
-            _measure_passes(runs, opts.pass_frames)
+        per_run = opts.warmup + opts.frames + (2 * opts.pass_frames + 1 if opts.passes else 0)
+        with Progress(per_run * len(runs), "bench") as bar:
+            _interleaved(runs, opts.warmup, lambda r: _gl_frame(r, opts.finish, False), bar)
+            for run in runs:
+                run.profiler = cProfile.Profile() if opts.profile else None
+            _interleaved(runs, opts.frames, lambda r: _gl_frame(r, opts.finish, True), bar)
+            if opts.passes:
+                _measure_passes(runs, opts.pass_frames, bar)
         for run in runs:
             line = _summary(run, opts, renderer)
             results.append(line)
@@ -509,58 +516,3 @@ def run_bench(opts: BenchOptions, emit: Callable[[dict], None] | None = None) ->
     for path in opts.levels:  # a bad level is one line, before any GL work
         load_level(path)
     return run_gl(opts, emit)
-
-
-def check_plotting() -> None:
-    try:
-        import matplotlib  # noqa: F401
-    except ImportError:
-        raise FunhouseError(
-            "--plot needs matplotlib (pip install 'funhouse[plot]' or pip install matplotlib)"
-        ) from None
-
-
-def plot_results(results: list[dict], path: str, title: str | None = None) -> None:
-    """ms/frame (median, p10..p90 bars) against the mirror count, one line per method."""
-    check_plotting()
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
-    room = [r for r in results if "level" not in r]
-    keys = sorted({(r["method"], r.get("update", "always")) for r in room})
-    for method, update in keys:
-        rows = sorted(
-            (r for r in room if r["method"] == method and r.get("update", "always") == update),
-            key=lambda r: r["mirrors"],
-        )
-        x = [r["mirrors"] for r in rows]
-        y = np.array([r["ms_median"] for r in rows])
-        err = np.array([[m - r["ms_p10"], r["ms_p90"] - m] for r, m in zip(rows, y)]).T
-        label = method if len(keys) == len({k[0] for k in keys}) else f"{method} ({update})"
-        ax.errorbar(x, y, yerr=err, marker="o", capsize=3, label=label)
-    for r in results:  # a level has one mirror count: a line across the plot
-        if "level" in r:
-            name = r["level"].replace("\\", "/").rsplit("/", 1)[-1]
-            ax.axhline(r["ms_median"], ls="--", lw=1, color="grey")
-            ax.annotate(f"{name} ({r['method']}, {r['quality']})", (0, r["ms_median"]),
-                        fontsize=7, va="bottom", color="dimgrey")  # fmt: skip
-    ax.set_xlabel("mirrors M")
-    ax.set_ylabel("ms / frame (median, p10-p90)")
-    ax.set_xticks(sorted({r["mirrors"] for r in room}))
-    ax.set_ylim(bottom=0)
-    ax.grid(alpha=0.3)
-    ax.legend()
-    if title is None and results:
-        r = results[0]
-        title = f"bench room, {r.get('size', '')}, cube {r.get('cube', '')}, {r['renderer']}"
-    ax.set_title(title or "bench room", fontsize=9)
-    fig.tight_layout()
-    try:
-        fig.savefig(path)
-    except OSError as exc:
-        raise FunhouseError(f"{path}: cannot write: {exc.strerror or exc}") from None
-    finally:
-        plt.close(fig)

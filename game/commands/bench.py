@@ -73,7 +73,8 @@ def register(subs) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from engine.bench.runner import BenchOptions, check_plotting, plot_results, run_bench
+    from engine.bench.plot import check_plotting, plot_results
+    from engine.bench.runner import BenchOptions, run_bench
     from engine.errors import FunhouseError
 
     if args.plot is not None:
