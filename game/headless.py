@@ -28,6 +28,7 @@ def render_level(
     target=None,
     fov: float | None = None,
     method: str = "default",
+    quality: str = "auto",
 ) -> Image.Image:
     """Simulate ``frames`` fixed 1/60 s steps (None: :func:`default_frames`) and
     return the last frame."""
@@ -36,7 +37,7 @@ def render_level(
         frames = default_frames(loaded.level)
     from engine.gl.backend import GLBackend
 
-    backend = GLBackend()
+    backend = GLBackend(quality=quality)
     engine = Engine(backend, size=size, method=method)
     try:
         engine.load(loaded)

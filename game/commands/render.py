@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from engine.errors import FunhouseError
+from engine.render.quality import CHOICES as QUALITY_CHOICES
 from engine.text import shown
 from game.commands.common import size, vec3
 
@@ -24,6 +25,9 @@ def register(subs) -> None:
     p.add_argument("--target", type=vec3, help="point the camera looks at X,Y,Z")
     p.add_argument("--fov", type=float, default=None, help="vertical field of view, degrees")
     p.add_argument("--method", choices=("default", "naive"), default="default")
+    p.add_argument("--quality", choices=QUALITY_CHOICES, default="auto",
+                   help="texture filtering and cube sizes (auto: high on a GPU, medium on a "
+                   "software renderer)")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -45,7 +49,8 @@ def run(args: argparse.Namespace) -> int:
     from game.headless import render_level
 
     image = render_level(
-        args.level, args.size, args.frames, args.eye, args.target, args.fov, args.method
+        args.level, args.size, args.frames, args.eye, args.target, args.fov, args.method,
+        args.quality,
     )
     try:
         image.save(out)

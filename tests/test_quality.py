@@ -1,0 +1,57 @@
+"""Quality presets: auto's choice per renderer, and what each preset changes on screen."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from engine.paths import levels_dir
+from engine.render.quality import PRESETS, choose, is_software
+from game.cli import main
+
+SHOWCASE = levels_dir() / "showcase.json"
+
+
+@pytest.mark.parametrize(
+    "renderer, software",
+    [("llvmpipe (LLVM 15.0.6, 256 bits)", True), ("softpipe", True),
+     ("SwiftShader Device (Subzero)", True), ("NVIDIA GeForce RTX 4090/PCIe/SSE2", False),
+     ("AMD Radeon RX 7900 XTX (radeonsi, navi31, LLVM 15.0.7, DRM 3.54)", False)],
+)  # fmt: skip
+def test_auto_is_medium_on_a_software_rasteriser_and_high_on_a_gpu(renderer, software):
+    assert is_software(renderer) is software
+    q = choose("auto", renderer)
+    assert q.name == ("medium" if software else "high")
+    assert q.label.startswith(f"auto: {q.name} (") and "LLVM" not in q.label
+    assert choose("low", renderer).label == "low"
+
+
+def test_no_preset_below_high_pays_for_what_a_cpu_cannot_afford():
+    for name, q in PRESETS.items():
+        if name != "high":
+            assert q.anisotropy == 1.0 and not q.cube_mips
+    assert PRESETS["high"].anisotropy > 1.0 and PRESETS["high"].cube_mips
+
+
+def test_low_halves_the_cube_sizes_but_never_below_the_schemas_least():
+    sizes = PRESETS["low"].cube_sizes(np.array([256, 48, 16], np.int32))
+    assert sizes.tolist() == [128, 24, 16]
+    same = np.array([256], np.int32)
+    assert PRESETS["medium"].cube_sizes(same) is same
+
+
+def test_unknown_quality_is_refused():
+    with pytest.raises(ValueError, match="unknown quality 'ultra'"):
+        choose("ultra", "llvmpipe")
+
+
+def test_render_quality_changes_what_the_mirrors_show(tmp_path, gl_context):
+    shots = {}
+    for q in ("low", "high"):
+        out = tmp_path / f"{q}.png"
+        args = ["render", str(SHOWCASE), "-o", str(out), "--size", "320x180", "--quality", q]
+        assert main(args) == 0
+        shots[q] = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    diff = np.abs(shots["low"] - shots["high"]).max(axis=-1)
+    assert 0.002 < (diff > 8).mean() < 0.2  # the mirrors (half-size cubes), not the room
