@@ -3,17 +3,18 @@
 A box room with grid-textured, differently coloured walls and one flat mirror
 on the -z wall is rendered from several viewpoints with the mirror as
 ``planar`` (the exact mirrored camera: ground truth), ``dynamic`` with
-``parallax: room`` and ``dynamic`` with ``parallax: none``; everything else
-is the same. The PSNR of the mirror's pixels (the projected quad less what
+``parallax: depth``, ``parallax: room`` and ``parallax: none``; everything
+else is the same. The PSNR of the mirror's pixels (the projected quad less what
 objects hide of it, eroded so edge pixels do not count) against planar is
 printed as a table. Then objects
 are added, nearer to the mirror and more of them: the room box no longer
-describes what the cube sees, and the error grows.
+describes what the cube sees, and only depth follows them; last the player
+stands in front of the mirror, seen from their own eyes.
 
     python bench/accuracy.py                      # table on stdout
     python bench/accuracy.py --docs docs          # also docs/accuracy.md + docs/img/
-    python bench/accuracy.py --size 640x360 --cube 256
-    python bench/accuracy.py --sweep 128,256,512,1024,2048   # empty box per cube size
+    python bench/accuracy.py --size 640x360 --cube 256 --quality high
+    python bench/accuracy.py --sweep 256,512,1024,2048   # empty box per cube size (high)
 
 Importable: :func:`measure` returns the rows, :func:`accuracy_level` the level.
 """
@@ -34,15 +35,18 @@ if str(ROOT) not in sys.path:  # run as a script from anywhere
     sys.path.insert(0, str(ROOT))
 
 from engine.level.loader import LoadedLevel, parse_level  # noqa: E402
+from engine.render.quality import CHOICES as QUALITY_CHOICES  # noqa: E402
 from game.figures import gl_backend, mirror_mask, render_frames, view_proj  # noqa: E402
 
 ROOM_MIN, ROOM_MAX = (-3.0, 0.0, -3.0), (3.0, 2.8, 3.0)
 MIRROR = {"name": "mirror", "position": [0, 1.4, -2.98], "size": [2.4, 1.8]}
 METHODS = (
     ("planar", {"reflection": "planar"}),
+    ("depth", {"reflection": "dynamic", "parallax": "depth"}),
     ("room", {"reflection": "dynamic", "parallax": "room"}),
     ("none", {"reflection": "dynamic", "parallax": "none"}),
 )
+CUBE_METHODS = ("depth", "room", "none")  # what is compared with planar, column order
 
 # Viewpoints: name, eye, target, vertical fov (all see the whole mirror).
 # fmt: off
@@ -53,6 +57,25 @@ VIEWS = (
     ("high",    (-2.3, 2.4, 2.4),  (0.0, 1.3, -3.0), 50.0),
 )
 # fmt: on
+# The player 2.5 m in front of the mirror, seen from their own eyes (their body,
+# hidden in their own view, shows only in the mirror), looking 6 degrees down.
+PLAYER_PITCH = -6.0
+PLAYER = {"position": [0.0, 0.0, -0.48], "yaw": 0.0, "pitch": PLAYER_PITCH, "eye_height": 1.7}
+PLAYER_EYE = (0.0, 1.7, -0.48)
+_LOOK = np.radians(PLAYER_PITCH)
+PLAYER_TARGET = (0.0, 1.7 + 2.5 * float(np.sin(_LOOK)), -0.48 - 2.5 * float(np.cos(_LOOK)))
+PLAYER_VIEWS = (("eyes", PLAYER_EYE, PLAYER_TARGET, 60.0),)
+
+
+@dataclass(frozen=True)
+class Scene:
+    """Objects in the accuracy room, and the player (with their own view) or not."""
+
+    key: str
+    label: str
+    objects: list
+    player: dict | None = None  # the player's spec, seen from their eyes; else no body
+    views: tuple | None = None  # this scene's viewpoints, instead of measure()'s
 
 
 def _obj(mesh, pos, color, scale=1.0, rot=0.0):
@@ -65,19 +88,19 @@ RED, GREEN, BLUE, ORANGE, WHITE, PURPLE = (
     (0.95, 0.6, 0.2), (0.9, 0.9, 0.9), (0.6, 0.25, 0.8),
 )  # fmt: skip
 
-# Scenes: the empty box, one ball ever nearer to the mirror, then more objects.
-SCENES: tuple[tuple[str, str, list], ...] = (
-    ("empty", "empty box", []),
-    ("ball_5.0m", "ball 5.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 2.0), RED)]),
-    ("ball_3.0m", "ball 3.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 0.0), RED)]),
-    ("ball_1.5m", "ball 1.5 m from the mirror", [_obj("sphere", (0.3, 0.5, -1.5), RED)]),
-    ("ball_0.7m", "ball 0.7 m from the mirror", [_obj("sphere", (0.3, 0.5, -2.3), RED)]),
-    ("3_objects", "3 objects, 1.5-4 m away", [
+# Scenes: the empty box, one ball ever nearer to the mirror, more objects, the player.
+SCENES: tuple[Scene, ...] = (
+    Scene("empty", "empty box", []),
+    Scene("ball_5.0m", "ball 5.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 2.0), RED)]),
+    Scene("ball_3.0m", "ball 3.0 m from the mirror", [_obj("sphere", (0.3, 0.5, 0.0), RED)]),
+    Scene("ball_1.5m", "ball 1.5 m from the mirror", [_obj("sphere", (0.3, 0.5, -1.5), RED)]),
+    Scene("ball_0.7m", "ball 0.7 m from the mirror", [_obj("sphere", (0.3, 0.5, -2.3), RED)]),
+    Scene("3_objects", "3 objects, 1.5-4 m away", [
         _obj("sphere", (-1.2, 0.5, 1.0), RED),
         _obj("box", (1.2, 0.5, 0.0), ORANGE, 1.0, 25),
         _obj("cylinder", (0.0, 1.0, -1.5), BLUE, [0.5, 2.0, 0.5]),
     ]),
-    ("6_objects", "6 objects, 0.6-5 m away", [
+    Scene("6_objects", "6 objects, 0.6-5 m away", [
         _obj("sphere", (-1.2, 0.5, 1.0), RED),
         _obj("box", (1.2, 0.5, 0.0), ORANGE, 1.0, 25),
         _obj("cylinder", (0.0, 1.0, -1.5), BLUE, [0.5, 2.0, 0.5]),
@@ -85,11 +108,17 @@ SCENES: tuple[tuple[str, str, list], ...] = (
         _obj("box", (1.6, 0.3, -2.3), WHITE, 0.6, 40),
         _obj("sphere", (-0.8, 1.6, -2.3), PURPLE, 0.5),
     ]),
+    Scene("player", "player 2.5 m in front of the mirror", [], PLAYER, PLAYER_VIEWS),
+    Scene("player_ball", "player and a ball", [_obj("sphere", (1.0, 0.5, -1.3), RED)],
+          PLAYER, PLAYER_VIEWS),
 )  # fmt: skip
 
 
-def accuracy_level(method: str, objects: list | None = None, cube: int = 512) -> LoadedLevel:
-    """The accuracy room with its mirror as ``method`` (planar, room or none).
+def accuracy_level(
+    method: str, objects: list | None = None, cube: int = 512, player: dict | None = None
+) -> LoadedLevel:
+    """The accuracy room with its mirror as ``method`` (planar, depth, room or none);
+    ``player``: their spec (with the default body), else a bodiless player behind the eye.
 
     ``black``: a mirror that reflects nothing (static, reflectance 0), for masks.
     """
@@ -103,7 +132,7 @@ def accuracy_level(method: str, objects: list | None = None, cube: int = 512) ->
         "room": {"min": list(ROOM_MIN), "max": list(ROOM_MAX), "texture": "builtin:grid"},
         "ambient": 0.5,
         "lights": [{"kind": "point", "position": [0.5, 2.6, 0.5], "intensity": 0.9, "range": 12}],
-        "player": {"position": [0, 0, 2.5], "model": None},
+        "player": dict(player) if player else {"position": [0, 0, 2.5], "model": None},
         "entities": objects or [],
         "mirrors": [mirror],
     }
@@ -132,6 +161,10 @@ class Row:
     pixels: int
     images: dict[str, np.ndarray] = field(default_factory=dict, repr=False)
     mask: np.ndarray | None = field(default=None, repr=False)
+    psnr_depth: float = float("nan")
+
+    def psnr(self, method: str) -> float:
+        return {"depth": self.psnr_depth, "room": self.psnr_room, "none": self.psnr_none}[method]
 
 
 def measure(
@@ -141,19 +174,27 @@ def measure(
     views=VIEWS,
     keep_images: bool = False,
     backend=None,
+    quality: str = "auto",
 ) -> list[Row]:
-    """Render every scene x view x method; PSNR of room and none against planar."""
+    """Render every scene x view x method; PSNR of depth, room and none against planar.
+
+    A scene with its own views (the player's eyes) is seen from those instead.
+    """
     if backend is None:
-        with gl_backend() as b:
+        with gl_backend(quality) as b:
             return measure(size, cube, scenes, views, keep_images, b)
+    del quality  # the backend's
     rows = []
-    for key, _, objects in scenes:
-        levels = {m: accuracy_level(m, objects, cube) for m, _ in METHODS}
+    for sc in scenes:
+        key, objects, player = sc.key, sc.objects, sc.player
+        levels = {m: accuracy_level(m, objects, cube, player) for m, _ in METHODS}
         # The mirror drawn black: which of its pixels no object hides.
-        levels["black"] = accuracy_level("black", objects, cube)
+        levels["black"] = accuracy_level("black", objects, cube, player)
         mirror = levels["planar"].level.mirrors[0]
-        for vname, eye, target, fov in views:
+        for vname, eye, target, fov in sc.views or views:
             quad = mirror_mask(mirror, view_proj(eye, target, fov, size), size, erode=0)
+            if player:  # their own eyes (the same camera as eye -> target)
+                eye = None
             black = render_frames(backend, levels["black"], eye, target, fov, size, 1)[-1]
             mask = erode(quad & (black.max(axis=2) == 0), 2)
             img = {
@@ -169,27 +210,34 @@ def measure(
                     int(mask.sum()),
                     img if keep_images else {},
                     mask if keep_images else None,
+                    psnr(img["depth"], img["planar"], mask),
                 )
             )  # fmt: skip
     return rows
 
 
+def _cell(values: list[float]) -> str:
+    return " / ".join(f"{v:4.1f}" for v in values)
+
+
 def table(rows: list[Row], markdown: bool = False) -> str:
-    """PSNR (dB) per scene and view: ``room / none`` in each cell."""
+    """PSNR (dB) per scene and view: ``depth / room / none`` in each cell (a view
+    the scene is not seen from: ``-``; the player's rows have their own)."""
     views = list(dict.fromkeys(r.view for r in rows))
     scenes = list(dict.fromkeys(r.scene for r in rows))
-    label = {k: text for k, text, _ in SCENES}
+    label = {sc.key: sc.label for sc in SCENES}
     cell = {(r.scene, r.view): r for r in rows}
-    head = ["scene", *[f"{v} room / none" for v in views], "mean room / none"]
+    tag = " / ".join(CUBE_METHODS)
+    head = ["scene", *[f"{v} {tag}" for v in views], f"mean {tag}"]
     lines = []
     for s in scenes:
-        rs = [cell[(s, v)] for v in views]
-        mean_room = np.mean([r.psnr_room for r in rs])
-        mean_none = np.mean([r.psnr_none for r in rs])
+        rs = [cell.get((s, v)) for v in views]
+        seen = [r for r in rs if r is not None]
+        means = [float(np.mean([r.psnr(m) for r in seen])) for m in CUBE_METHODS]
         lines.append(
             [label.get(s, s)]
-            + [f"{r.psnr_room:5.1f} / {r.psnr_none:4.1f}" for r in rs]
-            + [f"{mean_room:5.1f} / {mean_none:4.1f}"]
+            + [_cell([r.psnr(m) for m in CUBE_METHODS]) if r else "-" for r in rs]
+            + [_cell(means)]
         )
     if markdown:
         out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -219,12 +267,12 @@ def heat_map(a: np.ndarray, b: np.ndarray, mask: np.ndarray, full: float = 64.0)
 
 
 def strip(row: Row, with_heat: bool = True) -> Image.Image:
-    """Mirror crops: planar | room | none (| |room - planar| | |none - planar|)."""
+    """Mirror crops: planar | depth | room | none (| the error of each against planar)."""
     box = crop_box(row.mask)
     img = row.images
-    tiles = [Image.fromarray(img[m]).crop(box) for m in ("planar", "room", "none")]
+    tiles = [Image.fromarray(img[m]).crop(box) for m in ("planar", *CUBE_METHODS)]
     if with_heat:
-        tiles += [heat_map(img[m], img["planar"], row.mask).crop(box) for m in ("room", "none")]
+        tiles += [heat_map(img[m], img["planar"], row.mask).crop(box) for m in CUBE_METHODS]
     gap = 4
     w, h = tiles[0].size
     out = Image.new("RGB", (len(tiles) * w + (len(tiles) - 1) * gap, h), "white")
@@ -234,13 +282,13 @@ def strip(row: Row, with_heat: bool = True) -> Image.Image:
 
 
 def sweep_table(sweep: dict[int, list[Row]], markdown: bool = False) -> str:
-    """Empty-box PSNR of ``parallax: room`` per cube resolution and view."""
+    """Empty-box PSNR of ``parallax: depth / room`` per cube resolution and view."""
     views = [r.view for r in next(iter(sweep.values()))]
-    head = ["cube", *views, "mean"]
+    head = ["cube", *[f"{v} depth / room" for v in views], "mean depth / room"]
     lines = [
         [str(c)]
-        + [f"{r.psnr_room:.1f}" for r in rs]
-        + [f"{np.mean([r.psnr_room for r in rs]):.1f}"]
+        + [f"{r.psnr_depth:.1f} / {r.psnr_room:.1f}" for r in rs]
+        + [f"{np.mean([r.psnr_depth for r in rs]):.1f} / {np.mean([r.psnr_room for r in rs]):.1f}"]
         for c, rs in sweep.items()
     ]
     if markdown:
@@ -250,7 +298,13 @@ def sweep_table(sweep: dict[int, list[Row]], markdown: bool = False) -> str:
 
 
 def write_docs(
-    rows: list[Row], docs: Path, command: str, size, cube: int, sweep: dict | None = None
+    rows: list[Row],
+    docs: Path,
+    command: str,
+    size,
+    cube: int,
+    sweep: dict | None = None,
+    qualities: tuple[str, str] = ("", ""),
 ) -> None:
     img_dir = docs / "img"
     img_dir.mkdir(parents=True, exist_ok=True)
@@ -364,25 +418,37 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--cube", type=int, default=512, help="cube face resolution (512)")
     p.add_argument("--scenes", help="comma-separated scene keys (default: all)")
     p.add_argument("--docs", type=Path, help="write DOCS/accuracy.md and DOCS/img/accuracy_*.png")
-    p.add_argument("--sweep", help="also measure the empty box at these cube sizes (128,256,...)")
+    p.add_argument("--sweep", help="also measure the empty box at these cube sizes (256,512,...)")
+    p.add_argument("--quality", choices=QUALITY_CHOICES, default="auto",
+                   help="the table's quality preset (auto: medium on llvmpipe, no cube mips)")  # fmt: skip
+    p.add_argument("--sweep-quality", choices=QUALITY_CHOICES, default="high",
+                   help="the sweep's quality preset (high: cube mip chains)")  # fmt: skip
     args = p.parse_args(argv)
     scenes = SCENES
     if args.scenes:
         keep = args.scenes.split(",")
-        scenes = tuple(s for s in SCENES if s[0] in keep)
-    rows = measure(args.size, args.cube, scenes, keep_images=args.docs is not None)
+        scenes = tuple(s for s in SCENES if s.key in keep)
+    with gl_backend(args.quality) as backend:
+        quality = backend.quality.label
+        rows = measure(args.size, args.cube, scenes, keep_images=args.docs is not None,
+                       backend=backend)  # fmt: skip
+    print(f"quality {quality}")
     print(table(rows))
     sweep = {}
+    sweep_quality = ""
     if args.sweep:
-        with gl_backend() as backend:
+        with gl_backend(args.sweep_quality) as backend:
+            sweep_quality = backend.quality.label
             for c in (int(v) for v in args.sweep.split(",")):
                 keep = args.docs is not None and c == 2048
                 sweep[c] = measure(args.size, c, SCENES[:1], keep_images=keep, backend=backend)
         print()
+        print(f"sweep quality {sweep_quality}")
         print(sweep_table(sweep))
     if args.docs is not None:
         command = "python bench/accuracy.py " + " ".join(argv if argv is not None else sys.argv[1:])
-        write_docs(rows, args.docs, command.strip(), args.size, args.cube, sweep)
+        write_docs(rows, args.docs, command.strip(), args.size, args.cube, sweep,
+                   (quality, sweep_quality))  # fmt: skip
         print(f"wrote {args.docs / 'accuracy.md'}")
     return 0
 

@@ -130,11 +130,11 @@ def mirror_mask(mirror, vp: np.ndarray, size: tuple[int, int], erode: int = 2) -
 
 # -- rendering ---------------------------------------------------------------
 @contextmanager
-def gl_backend():
-    """One OpenGL backend for many renders; released at the end."""
+def gl_backend(quality: str = "auto"):
+    """One OpenGL backend for many renders (at ``quality``); released at the end."""
     from engine.gl.backend import GLBackend
 
-    backend = GLBackend()
+    backend = GLBackend(quality=quality)
     try:
         yield backend
     finally:
@@ -164,7 +164,9 @@ def render_frames(
 ) -> list[np.ndarray]:
     """Render ``frames`` fixed steps from one camera; the last frame, or all if ``every``.
 
-    ``edit`` may change the loaded level (e.g. lower cube resolutions in tests).
+    ``eye`` None: from the player's own eyes (their body hidden there, as in play;
+    a fixed camera is nobody's view, so it sees the body). ``edit`` may change the
+    loaded level (e.g. lower cube resolutions in tests).
     """
     loaded = level if isinstance(level, LoadedLevel) else load_level(level)
     if edit is not None:
@@ -175,7 +177,8 @@ def render_frames(
     try:
         engine.load(loaded)
         engine.set_fov(fov)
-        engine.set_view(eye, target, fov)
+        if eye is not None:
+            engine.set_view(eye, target, fov)
         for i in range(frames):
             engine.step()
             if every or i == frames - 1:

@@ -105,6 +105,10 @@ void main() {
                              v_box_axes[1], v_box_axes[2]);
     vec3 box = v_world + r * t_box - v_capture.xyz;
     dir = depth_direction(DEPTH_CUBE, layer, v_world, r, v_capture.xyz, t_box);
+#if MIRROR_LOD0
+    f_color = vec4(textureLod(COLOR_CUBE, vec4(dir, layer), 0.0).rgb * v_tint, 1.0);
+    return;
+#else
     // The level of detail from the pixel's footprint: the derivatives of the
     // marched direction, except across a silhouette (where it jumps), whose
     // pixels take the box direction's (smooth) footprint instead.
@@ -114,6 +118,7 @@ void main() {
     if (dot(gy, gy) > 4.0 * dot(by, by) + 1e-12) gy = by;
     f_color = vec4(textureGrad(COLOR_CUBE, vec4(u, layer), gx, gy).rgb * v_tint, 1.0);
     return;
+#endif
 #elif MIRROR_PARALLAX
     if (v_capture.w > 0.5) {
         dir = parallax_direction(v_world, r, v_capture.xyz, v_box_center, v_box_half,

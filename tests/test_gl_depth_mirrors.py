@@ -150,7 +150,14 @@ def test_a_far_checkerboard_through_a_mirror_does_not_alias(tmp_path, gl_context
     assert err <= 5 and noise <= 6, (err, noise)  # with mips: ~2.3 and ~2.5
 
 
-def test_recursive_depth_mirrors_settle_and_stay_bounded(tmp_path, gl_backend):
+@pytest.mark.parametrize("quality", ["medium", "high"])
+def test_recursive_depth_mirrors_settle_and_stay_bounded(tmp_path, gl_context, quality):
+    # medium: a depth mirror seen inside the other's capture uses the box
+    # (Quality.capture_march); high: it marches the other's depths too.
+    from engine.gl.backend import GLBackend
+
+    gl_backend = GLBackend(gl_context, quality=quality)
+    assert gl_backend.quality.capture_march == (quality == "high")
     a = {**mirror("recursive"), "name": "a"}
     b = {**mirror("recursive"), "name": "b", "position": [0, 1.4, 2.98], "rotation": [180, 0, 0]}
     level = {**LIGHT, "room": ROOM, "entities": [BALL], "mirrors": [a, b],
@@ -164,6 +171,7 @@ def test_recursive_depth_mirrors_settle_and_stay_bounded(tmp_path, gl_backend):
             frames.append(gl_backend.read_frame()[..., :3].astype(float))
     finally:
         e.close()
+        gl_backend.release()
     change = [np.abs(frames[k + 1] - frames[k]).max() for k in range(len(frames) - 1)]
     assert max(change[:4]) > 10  # bounces arrive over the first frames...
     assert max(change[-3:]) <= 2, change  # ...then the image stops changing

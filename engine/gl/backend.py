@@ -115,7 +115,10 @@ class GLBackend:
         flat mirror's pixels neither run the bump, box or march code nor read
         their inputs (llvmpipe pays for all of it). ``lod0``: a mirror captured in
         windows (engine/render/cones.py) reads only level 0 of its cube: its
-        coarser levels average in texels outside the windows, which nobody drew."""
+        coarser levels average in texels outside the windows, which nobody drew;
+        so does every mirror where the cubes have no mips (the quality), sparing
+        the depth variant its footprint arithmetic."""
+        lod0 = int(lod0 or not self.quality.cube_mips)
         key = (source, bump, parallax, lod0)
         vao = self._mirror_vaos.get(key)
         if vao is None:
@@ -375,6 +378,8 @@ class GLBackend:
         if len(mirrors):
             m, rows = scene.mirrors, mirrors[:, 0]
             live = np.isin(mirrors[:, 2], LIVE_SOURCES)
+            if data.target.kind == "cubes" and not self.quality.capture_march:
+                live = np.zeros_like(live)  # depth mirrors inside a capture: the box only
             parallax = m.box_enabled[rows] * (1 + (m.depth[rows] & live))
             group = group + 6 * cone_eligible(m)[rows] + 3 * (m.bump[rows, 0] > 0) + parallax
         order = np.argsort(group, kind="stable")

@@ -10,7 +10,10 @@ the level's textures made a frame about 5 times slower than no anisotropy
 textured pixel; a GPU's texture units do that for next to nothing. The same
 holds for the cubes' mip chains: rebuilt after every capture, they cost
 llvmpipe about half of the showcase's frame (glGenerateMipmap runs a blit per
-layer and level on the CPU), so only ``high`` keeps them.
+layer and level on the CPU), so only ``high`` keeps them. Likewise the march
+of depth-parallax mirrors seen inside another mirror's capture: on llvmpipe it
+made the bench room's 8 recursive depth mirrors ~1.45 times as slow as ``room``
+(docs/performance.md); below ``high`` those bounces use the box.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ class Quality:
     trilinear: bool  # blend two mip levels (else the nearest level, bilinear within it)
     cube_scale: float  # fraction of each mirror's authored cube resolution
     cube_mips: bool  # a mip chain on every cube, rebuilt after each capture
+    capture_march: bool = True  # depth mirrors march inside captures too (else: the box)
     requested: str = ""  # what was asked for: a preset's name or "auto"
     renderer: str = ""  # the GL_RENDERER the choice was made for
 
@@ -49,11 +53,15 @@ class Quality:
         return np.maximum(scaled, MIN_CUBE_RESOLUTION).astype(np.int32)
 
 
+# fmt: off
 PRESETS: dict[str, Quality] = {
-    "low": Quality("low", anisotropy=1.0, trilinear=False, cube_scale=0.5, cube_mips=False),
-    "medium": Quality("medium", anisotropy=1.0, trilinear=True, cube_scale=1.0, cube_mips=False),
+    "low": Quality("low", anisotropy=1.0, trilinear=False, cube_scale=0.5, cube_mips=False,
+                   capture_march=False),
+    "medium": Quality("medium", anisotropy=1.0, trilinear=True, cube_scale=1.0, cube_mips=False,
+                      capture_march=False),
     "high": Quality("high", anisotropy=8.0, trilinear=True, cube_scale=1.0, cube_mips=True),
 }
+# fmt: on
 CHOICES = ("auto", *PRESETS)
 
 # GL_RENDERER substrings of rasterisers that run on the CPU (lower case).
