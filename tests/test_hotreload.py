@@ -104,7 +104,9 @@ def test_error_in_a_program_variant_names_the_file_line(gl_context, shader_copy)
 def test_error_in_an_included_file_names_that_file(gl_context, shader_copy):
     inc = shader_copy / "parallax.glsl"
     text = inc.read_text()
-    inc.write_text(text.replace("vec3 dir = hit - capture;", "vec3 dir = hit - capture_point;"))
+    old = "vec3 dir = p + d * t - capture;"
+    assert old in text
+    inc.write_text(text.replace(old, "vec3 dir = p + d * t - capture_point;"))
     line = next(i for i, s in enumerate(inc.read_text().splitlines(), 1) if "capture_point" in s)
     with pytest.raises(ShaderError, match=rf"parallax.glsl:{line}:"):
         ProgramSet(gl_context, folder=shader_copy).load_all()

@@ -656,7 +656,7 @@ def test_long_and_odd_values_are_cut_and_escaped(tmp_path: Path) -> None:
     path = tmp_path / "level.json"
     path.write_text(json.dumps({"format": 1, "k" * 10_000_000: 1}), encoding="utf-8")
     p = only(path)
-    assert len(str(p)) < len(str(path)) + 200
+    assert len(str(p)) < len(str(path)) + 300  # the key cut short, then the keys it may be
     assert p.path.startswith('["kkkk') and p.path.endswith("...]")
     data = {"format": 1, "entities": [{"mesh": "\x1b[2Jx.obj"}]}
     p = only(write(tmp_path, data))
