@@ -1,4 +1,4 @@
-"""The bench room (design/bench-room.md) and ``funhouse bench``: the scene is the
+"""The bench room (docs/bench-room.md) and ``funhouse bench``: the scene is the
 spec's, the two methods do the passes they claim, and draw the same images."""
 
 from __future__ import annotations

@@ -1,1 +1,1 @@
-"""The bench room (design/bench-room.md) and the ``funhouse bench`` runner."""
+"""The bench room (docs/bench-room.md) and the ``funhouse bench`` runner."""

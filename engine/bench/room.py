@@ -1,9 +1,9 @@
-"""The bench room of design/bench-room.md, built in code into esper's current world.
+"""The bench room of docs/bench-room.md, built in code into esper's current world.
 
 One generated room mesh (144 checkerboard floor tiles with their own vertices,
 one quad per wall and the ceiling, vertex colours, normals inward), 64 boxes,
 8 spheres, one directional light, a fixed camera and mirrors 0..M-1 of the
-spec's table (recursive cubemaps, re-rendered every frame), and past eight a
+doc's table (recursive cubemaps, re-rendered every frame), and past eight a
 band of smaller mirrors under the ceiling (:func:`mirror_placement`). Static total:
 8746 triangles in 73 objects, plus 2 triangles per mirror.
 """

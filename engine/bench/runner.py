@@ -1,4 +1,4 @@
-"""``funhouse bench``: times the bench room (design/bench-room.md) headless.
+"""``funhouse bench``: times the bench room (docs/bench-room.md) headless.
 
 The room is built once per mirror count M and method, each in its own engine
 (so each keeps its own recursive front/back parity and caches), all on one GL

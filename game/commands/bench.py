@@ -1,4 +1,4 @@
-"""``funhouse bench``: time the bench room (design/bench-room.md) headless.
+"""``funhouse bench``: time the bench room (docs/bench-room.md) headless.
 
 One JSON object per line per (method, mirrors); see :mod:`engine.bench.runner`.
 """
@@ -32,7 +32,7 @@ def register(subs) -> None:
     p = subs.add_parser(
         "bench",
         help="time the bench room headless (one JSON line per method and mirror count)",
-        description="Time the bench room of design/bench-room.md: each timed frame is every "
+        description="Time the bench room of docs/bench-room.md: each timed frame is every "
         "pass plus a synchronous read-back of the frame; methods are interleaved frame by frame.",
     )
     p.add_argument("--mirrors", type=_int_list, default=None, help="mirror counts (0,1,2,4,8)")
