@@ -149,3 +149,24 @@ def test_installed_command_runs_without_traceback(tmp_path):
         proc.stdout.strip()
         == f"{bad}: room.max: must be greater than min on every axis (by >= 0.0001)"
     )
+
+
+def test_render_from_the_players_own_eyes_does_not_show_the_inside_of_their_head(tmp_path):
+    level = str(levels_dir() / "examples" / "one_mirror.json")  # the player at (0, 0, 3), yaw 0
+    shots = {}
+    for name, extra in (
+        ("own", []),
+        ("free", ["--eye", "0,1.7,3", "--target", "0,1.7,2"]),  # the same eyes, looking the same way
+        ("facing", ["--eye", "0,1.6,1.8", "--target", "0,1.2,3"]),  # in front, looking at them
+    ):
+        out = tmp_path / f"{name}.png"
+        assert main(["render", level, "-o", str(out), "--size", "160x90", *extra]) == 0
+        shots[name] = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    # the visor and the inside of the head covered a third of the frame: now it is the
+    # player's own view
+    diff = np.abs(shots["free"] - shots["own"]).max(axis=2)
+    assert (diff > 24).mean() < 0.01
+    assert len(np.unique(shots["free"][:45].reshape(-1, 3), axis=0)) > 20  # the room, not black
+    # from outside the body it is drawn: a camera in front sees the blue shirt in the middle
+    r, g, b = np.moveaxis(shots["facing"][30:60, 60:100], 2, 0)
+    assert ((b > 140) & (b > r + 60) & (b > g + 30)).mean() > 0.3

@@ -3,12 +3,21 @@ the frame's render graph and runs it on a backend."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import esper
 import numpy as np
 
-from engine.components import Camera, Environment, Light, Player, RoomBounds, Transform
+from engine.components import (
+    Camera,
+    Environment,
+    Light,
+    Mesh,
+    Player,
+    PlayerModel,
+    RoomBounds,
+    Transform,
+)
 from engine.gpu_memory import pool_resolution
 from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, view_from_rotation
 from engine.render.backend import Backend
@@ -86,6 +95,7 @@ class RenderSystem(esper.Processor):
         self.report = FrameReport()
         self.camera_override: ViewCamera | None = None
         self._look_at: tuple[bytes, np.ndarray | None] = (b"", None)  # see main_camera
+        self._bounds: dict[str, tuple[object, np.ndarray, np.ndarray]] = {}  # see _mesh_bounds
         self._clusters: tuple[list | None, list] = (None, [])  # (mesh list, their clusters)
         self.enabled = True
         kind = "software" if is_software(backend.quality.renderer) else "gpu"
@@ -95,7 +105,7 @@ class RenderSystem(esper.Processor):
     # -- camera -----------------------------------------------------------
     def main_camera(self) -> ViewCamera:
         if self.camera_override is not None:
-            return self.camera_override
+            return self._hide_body_around(self.camera_override)
         w, h = self.size
         aspect = w / max(h, 1)
         for _, cam in esper.get_component(Camera):
@@ -110,9 +120,31 @@ class RenderSystem(esper.Processor):
             key = np.float32([*cam.position, *target]).tobytes()
             if self._look_at[0] != key:  # a fixed camera: the same matrix every frame
                 self._look_at = key, look_at(cam.position, target)
-            return ViewCamera(self._look_at[1], proj, cam.position.astype(np.float32))
+            fixed = ViewCamera(self._look_at[1], proj, cam.position.astype(np.float32))
+            return self._hide_body_around(fixed)
         eye = np.float32([0, 1.7, 5])
         return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
+
+    def _hide_body_around(self, camera: ViewCamera) -> ViewCamera:
+        """A free camera inside a player's body does not draw that body, as the
+        player's own view does not: from in there one sees only its inside."""
+        if camera.hide_for >= 0:
+            return camera
+        for _, (body, mesh, t) in esper.get_components(PlayerModel, Mesh, Transform):
+            lo, hi = self._mesh_bounds(mesh.ref)
+            local = (t.rotation.T @ (camera.eye - t.position)) / np.maximum(t.scale, 1e-12)
+            if np.all(local >= lo) and np.all(local <= hi):
+                return replace(camera, hide_for=body.player)
+        return camera
+
+    def _mesh_bounds(self, ref: str) -> tuple[np.ndarray, np.ndarray]:
+        """A mesh's box in its own space (cached while the mesh loaded is the same
+        one: a body is tested every frame, and a reload may bring a new model)."""
+        data = self.resources.mesh(ref)
+        cached = self._bounds.get(ref)
+        if cached is None or cached[0] is not data:
+            cached = self._bounds[ref] = data, data.positions.min(axis=0), data.positions.max(axis=0)
+        return cached[1], cached[2]
 
     # -- scene tables --------------------------------------------------------
     def build_scene(self) -> FrameScene:
