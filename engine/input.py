@@ -11,10 +11,10 @@ from dataclasses import dataclass, field
 
 # action -> keys (pyglet-style lower-case key names)
 BINDINGS: dict[str, tuple[str, ...]] = {
-    "forward": ("w", "up"),
-    "back": ("s", "down"),
-    "left": ("a", "left"),
-    "right": ("d", "right"),
+    "forward": ("w", "up", "gamepad_dpup"),
+    "back": ("s", "down", "gamepad_dpdown"),
+    "left": ("a", "left", "gamepad_dpleft"),
+    "right": ("d", "right", "gamepad_dpright"),
     "run": ("lshift", "rshift", "gamepad_run"),
 }
 

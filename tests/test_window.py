@@ -761,3 +761,99 @@ def test_a_frame_the_gpu_cannot_draw_is_one_line_and_the_edits_stay(display, tmp
         assert gw.hooks.editor.unsaved and _mirror_names(gw) == ["north", "mirror 1"]
     finally:
         gw.close()
+
+
+def _fake_controllers():
+    """A ControllerManager and controllers as pyglet's: events and pollable sticks."""
+    import pyglet.event
+    from pyglet.math import Vec2
+
+    class Manager(pyglet.event.EventDispatcher):
+        def __init__(self) -> None:
+            self.pads: list = []
+
+        def get_controllers(self) -> list:
+            return list(self.pads)
+
+    Manager.register_event_type("on_connect")
+    Manager.register_event_type("on_disconnect")
+
+    class Pad(pyglet.event.EventDispatcher):
+        def __init__(self, name: str) -> None:
+            self.name, self.opened_on, self.closed = name, None, False
+            self.leftanalog = self.rightanalog = Vec2()  # as pyglet 2.1 creates them
+            self.lefttrigger, self.leftstick = 0.0, False
+
+        def open(self, window=None, exclusive=False) -> None:
+            self.opened_on, self.closed = window, False
+
+        def close(self) -> None:
+            self.closed = True
+
+    for event in ("on_button_press", "on_button_release", "on_dpad_motion", "on_stick_motion"):
+        Pad.register_event_type(event)
+    return Manager(), Pad, Vec2
+
+
+def test_a_gamepad_plugged_in_while_playing_walks_looks_and_presses_keys(display, capsys):
+    from engine.components import Player
+    from engine.platform.window import GameWindow
+
+    manager, Pad, Vec2 = _fake_controllers()
+    gw = GameWindow(load_level(ONE_MIRROR), SIZE, capture_mouse=False, controllers=manager)
+    gw.hud_visible = False
+    try:
+        gw.frame(STEP)
+        assert gw.gamepad.controller is None and "gamepad" not in capsys.readouterr().out
+        pad, spare = Pad("Fake Pad"), Pad("Spare Pad")
+        manager.pads.append(pad)
+        manager.dispatch_event("on_connect", pad)  # as pyglet's manager says it
+        gw.frame(STEP)
+        said = "gamepad connected: Fake Pad (left stick walks, right stick looks)"
+        assert said in gw.hud_lines() and said in capsys.readouterr().out
+        assert pad.opened_on is gw.window
+
+        start = gw.engine.player_transform().position.copy()
+        pad.left_analog = Vec2(0.0, 1.0)  # pyglet updates left_analog: full forward
+        gw.frame(0.25)
+        walked = gw.engine.player_transform().position - start
+        assert walked[2] == pytest.approx(-0.75, abs=1e-3)  # 3 m/s for 0.25 s, like W
+        pad.left_analog = Vec2(0.0, 0.0)
+        pad.right_analog = Vec2(1.0, 0.0)  # full right for a quarter second
+        gw.engine.world.activate()
+        yaw = next(p.yaw for _, p in esper.get_component(Player))
+        gw.frame(0.25)
+        gw.engine.world.activate()
+        turned = (yaw - next(p.yaw for _, p in esper.get_component(Player))) % 360
+        assert turned == pytest.approx(30.0, abs=0.5)  # 120 degrees a second, to the right
+        pad.right_analog = Vec2(0.0, 0.0)
+
+        pad.dispatch_event("on_button_press", pad, "a")  # a button is a key
+        assert "gamepad_a" in gw.engine.input.pressed and "gamepad_a" in gw.engine.input.held
+        pad.dispatch_event("on_button_release", pad, "a")
+        assert "gamepad_a" not in gw.engine.input.held
+        start = gw.engine.player_transform().position.copy()
+        pad.dispatch_event("on_dpad_motion", pad, Vec2(0, -1))  # the d-pad walks like arrows
+        gw.frame(0.25)
+        pad.dispatch_event("on_dpad_motion", pad, Vec2(0, 0))
+        back = gw.engine.player_transform().position - start  # turned 30 degrees right above
+        np.testing.assert_allclose(back, [-0.75 * np.sin(np.radians(30)), 0, 0.75 * np.cos(
+            np.radians(30))], atol=2e-3)  # fmt: skip
+
+        manager.pads.append(spare)  # a second pad waits while the first is used
+        pad.left_analog = Vec2(0.0, 1.0)
+        manager.pads.remove(pad)  # pulled out: noticed on the next look, with no event
+        gw.frame(0.5)
+        out = capsys.readouterr().out
+        assert "gamepad disconnected: Fake Pad" in out and pad.closed
+        assert "gamepad connected: Spare Pad" in out and gw.gamepad.controller is spare
+        start = gw.engine.player_transform().position.copy()
+        gw.frame(0.25)  # the unplugged stick pushed forward no longer walks
+        np.testing.assert_allclose(gw.engine.player_transform().position, start, atol=1e-5)
+        manager.pads.remove(spare)
+        manager.dispatch_event("on_disconnect", spare)
+        assert gw.gamepad.controller is None and spare.closed
+        gw.frame(STEP)
+        assert "gamepad disconnected: Spare Pad" in gw.hud_lines()
+    finally:
+        gw.close()

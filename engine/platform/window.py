@@ -31,6 +31,7 @@ from engine.errors import DisplayUnavailableError, FunhouseError, GLUnavailableE
 from engine.hotreload import POLL_S, HotReload
 from engine.level.loader import LoadedLevel, load_level
 from engine.math3d import rotation_ypr
+from engine.platform.gamepad import Gamepads, controller_manager
 from engine.platform.hud import Hud, PassTimes, pass_lines, project_outline, wrap
 from engine.text import shown
 
@@ -189,7 +190,10 @@ class GameWindow:
         visible: bool = True,
         scale: float = 1.0,
         quality: str = "auto",
+        controllers: Any = None,
     ) -> None:
+        """``controllers``: where game controllers come from (a pyglet
+        ControllerManager or a test's fake); by default the platform's."""
         if not SCALES[0] <= scale <= SCALES[1]:
             raise FunhouseError(
                 f"--scale must be between {SCALES[0]:g} and {SCALES[1]:g}, got {scale:g}"
@@ -231,6 +235,8 @@ class GameWindow:
         self.last_screenshot: Path | None = None
         self._want_screenshot = False
         self.hot = HotReload(self.engine, POLL_S, apply=self.reload, hold=self._reload_hold)
+        manager = controllers if controllers is not None else controller_manager()
+        self.gamepad = Gamepads(manager, lambda: self.engine.input, self.window)
         self.window.push_handlers(self)
         if capture_mouse:
             self.capture(True)
@@ -290,6 +296,7 @@ class GameWindow:
         self.window.switch_to()
         self._poll(dt)
         engine = self.engine
+        self.gamepad.update()
         steps = self.clock.advance(dt)
         engine.render.enabled = False  # simulate without drawing; draw once below
         try:
@@ -345,6 +352,7 @@ class GameWindow:
         self.closed = True
         self.window.switch_to()
         self.gl_error = self.ctx.error  # reading clears it (window.close() could raise on it)
+        self.gamepad.close()
         self.engine.close()
         self.backend.release()
         self.gl_error_at_close = self.ctx.error
@@ -453,11 +461,14 @@ class GameWindow:
 
     def _poll(self, dt: float) -> None:
         """Pick up edited shader files and level files (engine/hotreload.py: a
-        broken edit keeps the old one); shader errors go to the console too."""
+        broken edit keeps the old one) and controllers plugged in or out; shader
+        errors go to the console too."""
         message = self.hot.poll(dt)
         if message:
             self.say(message)
             self._shader_error_said = self.backend.programs.error
+        for said in self.gamepad.poll(dt):  # a controller plugged in or pulled out
+            self.say(said)
         tick = getattr(self.hooks, "tick", None)
         if tick is not None:
             self.engine.world.activate()
