@@ -297,6 +297,31 @@ def sweep_table(sweep: dict[int, list[Row]], markdown: bool = False) -> str:
     return "\n".join("  ".join(f"{x:>8}" for x in line) for line in [head, *lines])
 
 
+def targets(rows: list[Row], sweep: dict | None) -> list[tuple[str, str, bool]]:
+    """Issue 10's figures: (target, measured, met) from the rows and the sweep."""
+    out = []
+    by_scene: dict[str, list[Row]] = {}
+    for r in rows:
+        by_scene.setdefault(r.scene, []).append(r)
+    label = {sc.key: sc.label for sc in SCENES}
+    for key, rs in by_scene.items():
+        if key == "empty":
+            worst = min(r.psnr_depth - r.psnr_room for r in rs)
+            out.append(("empty box: depth never below room (every view, within 0.05 dB)",
+                        f"least depth - room: {worst:+.2f} dB", worst >= -0.05))  # fmt: skip
+            continue
+        mean = float(np.mean([r.psnr_depth for r in rs]))
+        out.append((f"{label.get(key, key)}: depth mean >= 28 dB", f"{mean:.1f} dB", mean >= 28.0))
+    if sweep and len(sweep) > 1:
+        means = [float(np.mean([r.psnr_depth for r in rs])) for rs in sweep.values()]
+        drop = max(max(means[: i + 1]) - m for i, m in enumerate(means))
+        sizes = list(sweep)
+        out.append((f"sweep {sizes[0]}-{sizes[-1]} px: depth rises or stays flat (within 0.5 dB)",
+                    " -> ".join(f"{m:.1f}" for m in means) + f" (largest fall {drop:.1f} dB)",
+                    drop <= 0.5))  # fmt: skip
+    return out
+
+
 def write_docs(
     rows: list[Row],
     docs: Path,
@@ -309,39 +334,45 @@ def write_docs(
     img_dir = docs / "img"
     img_dir.mkdir(parents=True, exist_ok=True)
     cell = {(r.scene, r.view): r for r in rows}
-    label = {k: text for k, text, _ in SCENES}
+    label = {sc.key: sc.label for sc in SCENES}
     shots = []
-    for scene, view in (("empty", "front"), ("empty", "oblique"), ("empty", "close"),
-                        ("6_objects", "front"), ("ball_0.7m", "oblique")):  # fmt: skip
+    for scene, view in (("empty", "front"), ("empty", "close"), ("ball_1.5m", "front"),
+                        ("6_objects", "front"), ("ball_0.7m", "oblique"),
+                        ("player", "eyes"), ("player_ball", "eyes")):  # fmt: skip
         r = cell.get((scene, view))
         if r is None or not r.images:
             continue
         name = f"accuracy_{scene}_{view}.png"
         im = strip(r)
-        if im.width > 1280:
-            im = im.resize((1280, round(im.height * 1280 / im.width)), Image.Resampling.LANCZOS)
+        if im.width > 1600:
+            im = im.resize((1600, round(im.height * 1600 / im.width)), Image.Resampling.LANCZOS)
         im.save(img_dir / name, optimize=True)
         shots.append((label.get(scene, scene), view, name, r))
     big = (sweep or {}).get(2048)
-    if big and big[0].images:  # the aliasing of an over-resolved cube
+    if big and big[0].images:  # an over-resolved cube: level 0 (room) against mips (depth)
         name = "accuracy_cube_2048_front.png"
-        strip(big[0]).save(img_dir / name, optimize=True)
+        im = strip(big[0])
+        if im.width > 1600:
+            im = im.resize((1600, round(im.height * 1600 / im.width)), Image.Resampling.LANCZOS)
+        im.save(img_dir / name, optimize=True)
         shots.append(("empty box, 2048 px cube", big[0].view, name, big[0]))
     text = [
         "# Mirror accuracy: cubemaps against the exact planar reflection",
         "",
-        "Measured by `bench/accuracy.py` (issue 3, item 7). A 6 x 2.8 x 6 m box room with",
-        "`builtin:grid` walls in six different colours and one flat 2.4 x 1.8 m mirror on the",
-        "-z wall is rendered with the mirror as `planar` (the exact mirrored camera: ground",
-        "truth), as `dynamic` with `parallax: room` and as `dynamic` with `parallax: none`,",
-        f"everything else equal ({size[0]}x{size[1]} frame, {cube} px cube faces). Each cell",
-        "is the PSNR (dB, peak 255, over RGB) of the mirror's pixels against planar: the",
-        "mirror's four corners projected with the camera's view-projection and the",
-        "polygon filled, less the pixels objects hide (found by rendering the mirror",
-        "black), eroded by 2 pixels so edge pixels do not count. Higher is better; each",
-        "cell reads `room / none`.",
+        "Measured by `bench/accuracy.py` (issue 3, item 7; issue 10). A 6 x 2.8 x 6 m box room",
+        "with `builtin:grid` walls in six different colours and one flat 2.4 x 1.8 m mirror on",
+        "the -z wall is rendered with the mirror as `planar` (the exact mirrored camera: ground",
+        "truth) and as `dynamic` with `parallax: depth`, `room` and `none`, everything else",
+        f"equal ({size[0]}x{size[1]} frame, {cube} px cube faces, quality `{qualities[0]}`).",
+        "Each cell is the PSNR (dB, peak 255, over RGB) of the mirror's pixels against planar:",
+        "the mirror's four corners projected with the camera's view-projection and the polygon",
+        "filled, less the pixels objects hide (found by rendering the mirror black), eroded by",
+        "2 pixels so edge pixels do not count; the same mask for every method. Higher is",
+        "better; each cell reads `depth / room / none`. The player rows are seen from the",
+        "player's own eyes (their body is hidden there and shows only in the mirror), so they",
+        "have one view, `eyes`.",
         "",
-        "Command:",
+        "Command (a few minutes on 2 shared cores):",
         "",
         "```",
         command,
@@ -353,34 +384,44 @@ def write_docs(
         "",
     ]
     text += [f"- `{v}`: {e} -> {t}, {f:g} deg" for v, e, t, f in VIEWS]
+    text += [f"- `{v}`: the player's eyes {e}, {PLAYER_PITCH:g} deg down (toward "
+             f"{tuple(round(x, 2) for x in t)}), {f:g} deg; the player stands at "
+             f"{tuple(PLAYER['position'])}, 2.5 m from the mirror" for v, e, t, f in PLAYER_VIEWS]  # fmt: skip
+    text += ["", "## Targets (issue 10)", "", "| target | measured | met |", "|---|---|---|"]
+    text += [f"| {t} | {m} | {'yes' if ok else 'no'} |" for t, m, ok in targets(rows, sweep)]
     text += [
         "",
         "## What it shows",
         "",
-        "- In the empty box the room box *is* the scene, so the parallax-corrected cube",
-        "  is an exact reflection up to resampling: the remaining error is the cube's",
-        "  texels (bilinear filtering of 512 px faces, seen magnified when the camera is",
-        "  close) and the room's faint specular highlight, which the cube sees from the",
-        "  mirror's centre instead of from the mirrored eye. Without correction the",
-        "  reflection is the room as seen from infinitely far: walls and floor are in",
-        "  the wrong place and the PSNR drops by 10-20 dB.",
-        "- Objects inside the room are not on the box, so the correction puts them on",
-        "  the wall behind them: the nearer an object is to the mirror (the farther from",
-        "  the box), the larger its error and the more mirror pixels it covers. Far",
-        "  objects near the opposite wall cost little; a ball 1.5 m or less from the",
-        "  mirror costs the most. Uncorrected cubes are bad everywhere, and for very",
-        "  near objects both are wrong.",
+        "- In the empty box the room box *is* the scene: `room` is an exact reflection up to",
+        "  resampling (the cube's texels, and the faint specular highlight the cube sees from",
+        "  the mirror's centre instead of the mirrored eye), and `depth`, whose march finds",
+        "  the box there, gives the same. Without correction the reflection is the room as",
+        "  seen from infinitely far: the PSNR drops by 10-20 dB.",
+        "- Objects inside the room are not on the box, so `room` puts them on the wall",
+        "  behind them: the nearer an object is to the mirror, the larger its error. `depth`",
+        "  marches the capture's own depths and puts a ball or the player where the planar",
+        "  mirror does (6-8 dB above `room` on every ball and player row).",
+        "- What `depth` cannot fix is what the mirror's centre did not see (see",
+        "  [mirrors.md](mirrors.md#depth-parallax)): around each object a band that the",
+        "  mirrored eye sees but the capture point does not, filled by a guess (the halo",
+        "  around the player, the streak beside a ball). With several objects those bands",
+        "  cover much of the mirror: the 3- and 6-object rows stay below 28 dB. More march",
+        "  steps do not help there (measured while developing: 48 steps instead of 12 gave",
+        "  +0.5 to +1 dB on those rows, +3 dB on the ball 0.7 m away); the information is",
+        "  not in the cube.",
         "",
-        *_sweep_section(sweep),
+        *_sweep_section(sweep, qualities[1]),
         "## Mirror crops",
         "",
-        "Each strip: planar (truth) | parallax room | parallax none | error of room |",
-        "error of none (mean absolute RGB error, black = 0, white >= 64).",
+        "Each strip: planar (truth) | depth | room | none | error of depth | of room | of none",
+        "(mean absolute RGB error, black = 0, white >= 64).",
         "",
     ]
     for title, view, name, r in shots:
         text += [
-            f"**{title}, `{view}` view** (room {r.psnr_room:.1f} dB, none {r.psnr_none:.1f} dB)",
+            f"**{title}, `{view}` view** (depth {r.psnr_depth:.1f} dB, room {r.psnr_room:.1f} dB,"
+            f" none {r.psnr_none:.1f} dB)",
             "",
             f"![{title}, {view}](img/{name})",
             "",
@@ -388,21 +429,27 @@ def write_docs(
     (docs / "accuracy.md").write_text("\n".join(text))
 
 
-def _sweep_section(sweep: dict | None) -> list[str]:
+def _sweep_section(sweep: dict | None, quality: str = "") -> list[str]:
     if not sweep:
         return []
     return [
-        "## Cube resolution (empty box, `parallax: room`)",
+        f"## Cube resolution (empty box, quality `{quality}`)",
         "",
         sweep_table(sweep, markdown=True),
         "",
-        "PSNR rises up to about 512 px faces and then *falls*: the cube pools have no",
-        "mipmaps and are sampled bilinearly, so a cube much finer than the screen",
-        "footprint of its texels is minified without filtering. Its walls are also",
-        "captured from nearer, with sharper texture mip levels, than the planar view",
-        "sees them; the fine grid lines then alias (see the 2048 px strip below).",
-        "A cube whose texels roughly match the screen's pixels (here 512) is the",
-        "best; mipmapping the cubes after capture would remove the fall-off.",
+        "At `high` every cube has a mip chain, built on the GPU after each capture, and a",
+        "`depth` mirror picks its level from the pixel's footprint: past the size where a",
+        "cube texel matches a screen pixel (here about 512) the image stays as good instead",
+        "of aliasing. A `room` mirror re-captured every frame is captured only in the",
+        "windows its viewers sample (engine/render/cones.py), so its coarser mip levels",
+        "would average in texels nobody drew: it reads level 0 only, and still falls past",
+        "512 px as the minified grid lines alias (see the 2048 px strip below). Where a",
+        "cube texel matches a screen pixel (512 px, the `front` and `close` views) trilinear",
+        "mip filtering is blurrier than level 0, so there `depth` at `high` is below `room`;",
+        "the main table (no mips at `auto` on llvmpipe) has them equal. At `auto` on",
+        "a software renderer (`medium`) no cube has mips (they cost llvmpipe ~26 ms a frame",
+        "in the showcase; engine/render/quality.py): there a cube near the screen's",
+        "resolution is the best choice for either mode.",
         "",
     ]
 
@@ -446,7 +493,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sweep quality {sweep_quality}")
         print(sweep_table(sweep))
     if args.docs is not None:
-        command = "python bench/accuracy.py " + " ".join(argv if argv is not None else sys.argv[1:])
+        args_text = " ".join(argv if argv is not None else sys.argv[1:])
+        command = ".venv/bin/python bench/accuracy.py " + args_text
         write_docs(rows, args.docs, command.strip(), args.size, args.cube, sweep,
                    (quality, sweep_quality))  # fmt: skip
         print(f"wrote {args.docs / 'accuracy.md'}")

@@ -2,7 +2,7 @@
 
 Each figure is a level plus a fixed camera (the table :data:`FIGURES`); the
 off/on pairs of the report (Figures 7 and 8, and 2 against 3) are also written
-side by side (:data:`PAIRS`). ``funhouse figures -o DIR`` runs it all.
+side by side (:data:`PAIRS`), and planar / room / depth in a row (:data:`ROWS`). ``funhouse figures -o DIR`` runs it all.
 
 The helpers :func:`mirror_corners` and :func:`mirror_mask` (which pixels of an
 image show a mirror) are shared with the tests and ``bench/accuracy.py``.
@@ -50,6 +50,18 @@ def without_bump(loaded: LoadedLevel) -> LoadedLevel:
     return replace(loaded, level=loaded.level.model_copy(update={"mirrors": mirrors}))
 
 
+def mirrors_as(reflection: str, parallax: str) -> Callable[[LoadedLevel], LoadedLevel]:
+    """An ``edit``: every mirror of the level as ``reflection`` with ``parallax``
+    (the depth figure's planar truth and its box-corrected cube)."""
+
+    def edit(loaded: LoadedLevel) -> LoadedLevel:
+        update = {"reflection": reflection, "parallax": parallax}
+        mirrors = [m.model_copy(update=update) for m in loaded.level.mirrors]
+        return replace(loaded, level=loaded.level.model_copy(update={"mirrors": mirrors}))
+
+    return edit
+
+
 # The camera of each figure (eye, target, vertical field of view in degrees).
 # fmt: off
 FIGURES: tuple[Figure, ...] = (
@@ -69,10 +81,21 @@ FIGURES: tuple[Figure, ...] = (
            "Two facing recursive mirrors, no parallax: the other mirror appears too large."),
     Figure("fig8_recursive_on",  (-1.2, 1.5, 1.0), (2.9, 1.3, -0.2), 60,
            "With parallax correction: the tunnel of reflections shrinks as it should."),
+    Figure("fig10_planar",       (0.9, 1.75, 1.9), (-0.1, 1.2, -3.0), 60,
+           "The player in front of the mirror: the exact planar reflection (the truth).",
+           "fig10_depth", mirrors_as("planar", "none")),
+    Figure("fig10_room",         (0.9, 1.75, 1.9), (-0.1, 1.2, -3.0), 60,
+           "The same mirror as a cube corrected against the room box: player and ball bent.",
+           "fig10_depth", mirrors_as("dynamic", "room")),
+    Figure("fig10_depth",        (0.9, 1.75, 1.9), (-0.1, 1.2, -3.0), 60,
+           "Depth parallax: the march through the capture's depths puts them where planar does."),
 )
 # fmt: on
 
-# Side-by-side comparisons: output name, left figure, right figure.
+# Side-by-side comparisons: output name, then the figures from left to right.
+ROWS: tuple[tuple[str, str, str, str], ...] = (
+    ("fig10_depth_compare", "fig10_planar", "fig10_room", "fig10_depth"),
+)
 PAIRS: tuple[tuple[str, str, str], ...] = (
     ("fig2_fig3_static_vs_dynamic", "fig2_prerendered", "fig3_dynamic"),
     ("fig4_bump_compare", "fig4_flat", "fig4_bump"),
@@ -197,14 +220,18 @@ def render_figure(backend, fig: Figure, size=DEFAULT_SIZE, frames=DEFAULT_FRAMES
 
 def side_by_side(left: Image.Image, right: Image.Image, labels: Sequence[str] = ()) -> Image.Image:
     """Two images next to each other with a small gap and optional labels on top."""
-    gap = max(4, left.width // 120)
-    out = Image.new(
-        "RGB", (left.width + gap + right.width, max(left.height, right.height)), "white"
-    )
-    out.paste(left, (0, 0))
-    out.paste(right, (left.width + gap, 0))
+    return in_a_row([left, right], labels)
+
+
+def in_a_row(images: Sequence[Image.Image], labels: Sequence[str] = ()) -> Image.Image:
+    """Images next to each other with a small gap and optional labels on top."""
+    gap = max(4, images[0].width // 120)
+    xs = [sum(im.width + gap for im in images[:i]) for i in range(len(images))]
+    out = Image.new("RGB", (xs[-1] + images[-1].width, max(im.height for im in images)), "white")
+    for im, x in zip(images, xs):
+        out.paste(im, (x, 0))
     draw = ImageDraw.Draw(out)
-    for text, x in zip(labels, (0, left.width + gap)):
+    for text, x in zip(labels, xs):
         box = draw.textbbox((x + 8, 6), text)
         draw.rectangle((box[0] - 4, box[1] - 3, box[2] + 4, box[3] + 3), fill=(0, 0, 0))
         draw.text((x + 8, 6), text, fill=(255, 255, 255))
@@ -241,6 +268,14 @@ def render_all(
             written.append(path)
             if log:
                 log(str(path))
+    for name, *parts in ROWS:
+        if all(p in images for p in parts):
+            path = out / f"{name}.png"
+            row = in_a_row([images[p] for p in parts], [_label(p) for p in parts])
+            row.save(path, optimize=True)
+            written.append(path)
+            if log:
+                log(str(path))
     return written
 
 
@@ -254,4 +289,7 @@ def _label(name: str) -> str:
         "fig7_parallax_on": "parallax: room",
         "fig8_recursive_off": "recursive, parallax: none",
         "fig8_recursive_on": "recursive, parallax: room",
+        "fig10_planar": "planar (exact)",
+        "fig10_room": "dynamic, parallax: room",
+        "fig10_depth": "dynamic, parallax: depth",
     }.get(name, name)

@@ -97,10 +97,8 @@ def test_p_turns_parallax_off_and_back_to_the_level_setting(showcase):
     m = scene(showcase)
     on = {n: bool(m.box_enabled[row(m, n)]) for n in m.names}
     assert on["west"] and on["east"] and on["funhouse"]
-
-    assert controls.toggle_parallax(showcase) == "parallax on (depth)"  # room -> depth
-    m = scene(showcase)
-    assert m.depth[[row(m, n) for n in ("west", "east", "funhouse")]].all()
+    # as authored: the recursive pair marches depths, the bumped funhouse uses the room
+    assert m.depth[row(m, "west")] and m.depth[row(m, "east")] and not m.depth[row(m, "funhouse")]
     assert "parallax on (depth)" in controls.toggles_line(showcase)
 
     assert controls.toggle_parallax(showcase) == "parallax off"
@@ -115,6 +113,10 @@ def test_p_turns_parallax_off_and_back_to_the_level_setting(showcase):
     lo, hi = np.float32([-6, 0, -6]), np.float32([6, 4, 6])
     np.testing.assert_allclose(m.box_center[row(m, "west")], (lo + hi) / 2)
     np.testing.assert_allclose(m.box_half[row(m, "west")], (hi - lo) / 2)
+
+    assert controls.toggle_parallax(showcase) == "parallax on (depth)"  # room -> depth
+    m = scene(showcase)
+    assert m.depth[[row(m, n) for n in ("west", "east", "funhouse")]].all()
 
 
 def test_p_keeps_a_mirrors_own_box(tmp_path):

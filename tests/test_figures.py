@@ -145,6 +145,24 @@ def test_parallax_correction_changes_only_the_mirror_toward_the_exact_reflection
     assert_same_outside("fig7", off, on, outside)
 
 
+def test_depth_figure_puts_the_player_and_ball_nearer_planar_than_room(gl_backend):
+    """Figure 10: the same mirror planar / room / depth; depth's error against planar is
+    well below room's, and nothing outside the mirror changes."""
+    img = {n: render(gl_backend, f"fig10_{n}", edit=edit_mirrors(resolution=128))
+           for n in ("planar", "room", "depth")}  # fmt: skip
+    inside, outside = masks("fig10_depth")
+
+    def error(name):
+        return float(np.abs(img[name].astype(float) - img["planar"].astype(float))[inside].mean())
+
+    try:
+        assert error("depth") < 0.6 * error("room"), (error("depth"), error("room"))
+    except AssertionError:
+        save_failure("fig10", **img)
+        raise
+    assert_same_outside("fig10", img["room"], img["depth"], outside)
+
+
 def test_recursive_pair_gains_bounces_then_settles(gl_backend):
     """Figure 8 (corrected): each frame adds a bounce, damped by 0.9, until nothing moves."""
     frames = [f.astype(float) for f in render(gl_backend, "fig8_recursive_on", 16, every=True)]

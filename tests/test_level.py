@@ -99,7 +99,11 @@ def test_showcase_shows_every_mirror_kind() -> None:
     assert level.player.position == (0, 0, 4)
     assert {m.reflection for m in level.mirrors} == {"static", "dynamic", "recursive", "planar"}
     assert any(m.bump is not None and m.reflection == "dynamic" for m in level.mirrors)
-    assert sum(m.reflection == "recursive" and m.parallax == "room" for m in level.mirrors) == 2
+    # the facing pair, corrected against the room (depth: its box refined by the captures' depths)
+    corrected = [
+        m.reflection == "recursive" and m.parallax in ("room", "depth") for m in level.mirrors
+    ]
+    assert sum(corrected) == 2
     meshes = {e.mesh for e in level.entities}
     assert {"builtin:box", "builtin:sphere", "builtin:cylinder", "builtin:capsule"} <= meshes
     assert any(e.spin is not None for e in level.entities)

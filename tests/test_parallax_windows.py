@@ -27,10 +27,19 @@ def _walk(f: int) -> tuple[np.ndarray, np.ndarray]:
     return eye, eye + np.float32([np.sin(yaw), -0.05, -np.cos(yaw)])
 
 
+def _room_parallax(loaded):
+    """The showcase with every depth mirror on the room box (what is windowed)."""
+    from dataclasses import replace
+
+    mirrors = [m.model_copy(update={"parallax": "room"}) if m.parallax == "depth" else m
+               for m in loaded.level.mirrors]  # fmt: skip
+    return replace(loaded, level=loaded.level.model_copy(update={"mirrors": mirrors}))
+
+
 def test_box_parallax_mirrors_render_fewer_faces_than_whole_hemispheres():
     engine = Engine(NullBackend(SIZE), size=SIZE)
     try:
-        engine.load(load_level(SHOWCASE))
+        engine.load(_room_parallax(load_level(SHOWCASE)))
         engine.step()
         capture = [p for p in engine.backend.last if p.name == "capture:recursive"]
         # The two recursive room-parallax mirrors: windows, not whole front faces.
@@ -51,7 +60,7 @@ def test_box_parallax_windows_render_what_naive_renders_while_the_camera_moves(g
         backend = GLBackend(gl_context)
         engine = Engine(backend, size=SIZE, method=method)
         try:
-            engine.load(load_level(SHOWCASE))
+            engine.load(_room_parallax(load_level(SHOWCASE)))
             shots[method] = []
             for f in range(frames):
                 engine.set_view(*_walk(f))
