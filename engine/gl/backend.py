@@ -19,6 +19,7 @@ from engine.render.frame import (
     SOURCE_DYNAMIC,
     SOURCE_REC0,
     SOURCE_REC1,
+    CommitData,
     FrameScene,
     ScenePassData,
     SwapData,
@@ -291,6 +292,11 @@ class GLBackend:
         if isinstance(data, SwapData):
             self._swap(data)
             return
+        if isinstance(data, CommitData):
+            src, dst = self.pools.get(data.src), self.pools.get(data.dst)
+            if src is not None and dst is not None:
+                self._copy_layers(src, dst, data.layers)
+            return
         assert isinstance(data, ScenePassData)
         self.stats.scene_passes += 1
         self.stats.views += len(data.views)
@@ -456,11 +462,17 @@ class GLBackend:
         src, dst = self.pools.get(old_front), self.pools.get(data.new_front)
         if src is None or dst is None:
             return
+        self._copy_layers(src, dst, data.carry)
+
+    def _copy_layers(self, src: LayeredPool, dst: LayeredPool, layers: list[int]) -> None:
+        """GPU copies of cube layers between the recursive buffers, with their
+        mips and depths (what depth parallax reads), one per run of layers."""
         cube = gl.GL_TEXTURE_CUBE_MAP_ARRAY
-        for slot in data.carry:  # keep images of mirrors not captured this frame
-            for level in range(src.levels):  # with their mips, and their depths
-                gl.copy_layers(src.color, dst.color, cube, src.level_size(level), 6 * slot, 6, level)
-            gl.copy_layers(src.depth, dst.depth, cube, src.size[0], 6 * slot, 6)
+        for first, count in _runs(layers):
+            for level in range(src.levels):
+                size = src.level_size(level)
+                gl.copy_layers(src.color, dst.color, cube, size, first, count, level)
+            gl.copy_layers(src.depth, dst.depth, cube, src.size[0], first, count)
 
     def end_frame(self) -> None:
         pass
@@ -596,6 +608,17 @@ class GLBackend:
         self.programs.drop_variants()
         for p in self.programs.programs.values():
             p.release()
+
+
+def _runs(layers: list[int]) -> list[tuple[int, int]]:
+    """Sorted layer indices as (first, count) runs: one GPU copy per run."""
+    out: list[tuple[int, int]] = []
+    for layer in sorted(set(layers)):
+        if out and out[-1][0] + out[-1][1] == layer:
+            out[-1] = (out[-1][0], out[-1][1] + 1)
+        else:
+            out.append((layer, 1))
+    return out
 
 
 def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
