@@ -7,7 +7,8 @@ sent to a temporary folder and its sizes and frame counts made tiny.
 
 Which commands are skipped, by rule:
 - the set-up lines (``python3 -m venv ...``) and the test command: this *is* that run;
-- ``play`` (``.venv/bin/funhouse`` alone too): a window, played by a person;
+- ``play`` (``.venv/bin/funhouse`` alone too) and an example without ``--headless``: a
+  window, played by a person;
 - scripts under ``LONG``: they measure for minutes and have no tiny mode.
 """
 
@@ -27,7 +28,7 @@ FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 SHELL = ("sh", "bash", "shell", "console")
 COMMAND_WORDS = ("funhouse", "python", "python3", "pip", ".venv/")
 LONG = {"bench/accuracy.py": "the accuracy sweep: minutes of renders at up to 2048 px faces"}
-OUTPUTS = ("-o", "--output", "--plot", "--docs")
+OUTPUTS = ("-o", "--output", "--plot", "--docs", "--headless")
 TINY = {"--size": "64x36", "--frames": "2", "--warmup": "1", "--cube": "16"}
 SETUP = "python3 -m venv .venv"
 
@@ -81,6 +82,8 @@ def skip_reason(argv: list[str]) -> str | None:
     if argv[0] == ".venv/bin/python":
         if argv[1:3] == ["-m", "pytest"]:
             return "the test command itself"
+        if argv[1].startswith("examples/") and "--headless" not in argv:
+            return "an example without --headless opens a window"
         return LONG.get(argv[1])
     if len(argv) == 1 or argv[1] == "play" or argv[1].startswith("-"):
         return "play opens a window"
