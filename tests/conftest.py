@@ -53,3 +53,16 @@ def save_failure(name: str, **images: np.ndarray) -> Path:
     for label, img in images.items():
         Image.fromarray(np.asarray(img, np.uint8)[..., :3]).save(FAILURES / f"{name}-{label}.png")
     return FAILURES
+
+
+# Markers by the fixtures a test uses (registered in pyproject.toml), so that
+# `pytest -m "not window"` or `-m "not gl"` picks tests by what they need.
+MARK_BY_FIXTURE = {"gl_context": "gl", "gl_backend": "gl", "display": "window", "showcase": "window"}
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    for item in items:
+        for fixture in getattr(item, "fixturenames", ()):
+            mark = MARK_BY_FIXTURE.get(fixture)
+            if mark is not None and mark not in item.keywords:
+                item.add_marker(mark)
