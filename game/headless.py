@@ -10,13 +10,17 @@ from engine.app import Engine
 from engine.level.loader import load_level
 
 RECURSIVE_FRAMES = 10
+BUDGET_FRAMES = 60  # a capture budget renders a few faces a frame: let them settle
 """Frames rendered by default when a level has recursive mirrors: each frame adds one
 bounce (a recursive mirror reads the others' images of the frame before), so a
 nested mirror is black until this many frames have filled it in."""
 
 
 def default_frames(level) -> int:
-    """1, or RECURSIVE_FRAMES for a level with recursive mirrors."""
+    """1; RECURSIVE_FRAMES for a level with recursive mirrors; BUDGET_FRAMES
+    for one with mirrors on the capture budget."""
+    if any(m.update == "budget" and m.reflection in ("dynamic", "recursive") for m in level.mirrors):
+        return BUDGET_FRAMES
     return RECURSIVE_FRAMES if any(m.reflection == "recursive" for m in level.mirrors) else 1
 
 

@@ -49,11 +49,13 @@ def kinds(engine: Engine) -> dict[str, str]:
 
 def test_r_turns_recursion_off_and_back(showcase):
     first = passes(showcase)
-    assert "capture:recursive" in first and "swap:recursive" in first
+    # the showcase's recursive pair is on the capture budget: its faces are
+    # committed back to front (no flip)
+    assert "capture:recursive" in first and "commit:recursive" in first
 
     assert controls.toggle_recursion(showcase).startswith("recursion off")
     after = passes(showcase)
-    assert "capture:recursive" not in after and "swap:recursive" not in after
+    assert not {"capture:recursive", "commit:recursive", "swap:recursive"} & set(after)
     assert "capture:dynamic" in after
     assert kinds(showcase)["west"] == "dynamic" and kinds(showcase)["east"] == "dynamic"
     assert "recursion off" in controls.toggles_line(showcase)

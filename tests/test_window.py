@@ -94,17 +94,18 @@ def test_pass_lines_list_the_frames_passes_in_order_and_fit():
     engine.step()
     names = engine.render.report.pass_names
     engine.close()
-    assert names == ["capture:dynamic", "capture:recursive", "planar", "main", "swap:recursive"]
-    ms = dict(zip(names, [4.12, 2.0, 0.5, 9.7, 0.0]))
+    # the showcase's cube mirrors are on the capture budget: recursive faces are committed
+    assert names == ["capture:dynamic", "capture:recursive", "commit:recursive", "planar", "main"]
+    ms = dict(zip(names, [4.12, 2.0, 0.0, 0.5, 9.7]))
     assert pass_lines(names, ms) == [
         "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms, capture:recursive 2.0 ms, "
-        "planar 0.5 ms, main 9.7 ms, swap:recursive 0.0 ms"
+        "commit:recursive 0.0 ms, planar 0.5 ms, main 9.7 ms"
     ]
     narrow = pass_lines(names, ms, fits=lambda t: len(t) <= 44)
     assert narrow == [
         "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms",
-        "  capture:recursive 2.0 ms, planar 0.5 ms",
-        "  main 9.7 ms, swap:recursive 0.0 ms",
+        "  capture:recursive 2.0 ms",
+        "  commit:recursive 0.0 ms, +2 more (10.2 ms)",
     ]
     assert pass_lines(names, ms, fits=lambda t: len(t) <= 46, max_lines=2) == [
         "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms",
@@ -298,7 +299,7 @@ def test_hud_draws_over_the_frame_but_not_into_screenshots(showcase, tmp_path, c
     assert shot.shape == with_hud.shape
     corner = (slice(2, 12), slice(2, 40))  # the HUD panel: darker, with text
     assert with_hud[corner].mean() < shot[corner].mean() - 10
-    bottom = (slice(SIZE[1] - 20, SIZE[1]), slice(None))  # below the HUD: the same
+    bottom = (slice(SIZE[1] - 8, SIZE[1]), slice(None))  # below the HUD: the same
     assert np.abs(with_hud[bottom].astype(int) - shot[bottom].astype(int)).mean() < 1
 
 

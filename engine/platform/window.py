@@ -408,9 +408,8 @@ class GameWindow:
         budget = engine.render.budget_report
         if budget is not None:
             median, worst = budget.staleness
-            lines.append(
-                f"capture budget: {budget.faces} faces, ~{budget.spent_ms:.1f} ms; faces seen are "
-                f"{median:.0f} frames old (worst {worst})"
+            lines.append(  # the age: frames since each face of a seen budget mirror was drawn
+                f"budget {budget.faces} faces ~{budget.spent_ms:.1f} ms, age {median:.0f} (worst {worst})"
             )
         if self.hooks is not None:
             lines += self.hooks.hud_lines()

@@ -19,8 +19,10 @@ def register(subs) -> None:
     p.add_argument("-o", "--output", required=True, help="PNG file to write")
     p.add_argument("--size", type=size, default=(1280, 720), help="WIDTHxHEIGHT (1280x720)")
     p.add_argument("--frames", type=int, default=None,
-                   help="frames simulated at 1/60 s (default 1, or 10 when the level has "
-                   "recursive mirrors: each frame adds one bounce, so nested mirrors fill in)")  # fmt: skip
+                   help="frames simulated at 1/60 s (default 1; 10 when the level has "
+                   "recursive mirrors: each frame adds one bounce, so nested mirrors fill in; "
+                   "60 when mirrors are on the capture budget, which renders a few cube faces "
+                   "a frame)")  # fmt: skip
     p.add_argument("--eye", type=vec3, help="camera position X,Y,Z (default: the player's eyes)")
     p.add_argument("--target", type=vec3, help="point the camera looks at X,Y,Z")
     p.add_argument("--fov", type=float, default=None, help="vertical field of view, degrees")
