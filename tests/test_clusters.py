@@ -7,9 +7,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine.assets.clusters import MAX_TRIANGLES
-from engine.assets.primitives import box, sphere
+from engine.assets.data import MeshData
+from engine.assets.primitives import box, player, sphere
 from engine.bench.room import room_mesh
-from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, trs
+from engine.math3d import frustum_planes, look_at, normal_matrices, perspective, rotation_ypr, trs
 from engine.render.frame import ObjectTable, Views
 from engine.render.meshlets import cluster_commands, cluster_visible, view_planes
 
@@ -102,3 +103,70 @@ def test_cluster_runs_become_draw_records_of_the_mesh_ranges_seen():
     want = np.repeat(vis, cl.count)  # exactly the visible clusters' indices
     assert (drawn == want).all() and len(cmds) <= vis.sum()
     assert (inst == [[0, 0]] * len(cmds)).all()
+
+
+def _bowl() -> MeshData:
+    """A hemispherical shell, open at the top: concave inside, convex outside."""
+    import trimesh
+
+    t = np.linspace(0, np.pi / 2, 9)
+    outer = np.c_[np.sin(t), -np.cos(t)]
+    shell = trimesh.creation.revolve(np.vstack([outer, 0.85 * outer[::-1]]), sections=32)
+    n = len(shell.vertices)
+    return MeshData(
+        name="bowl", positions=np.float32(shell.vertices), normals=np.float32(shell.vertex_normals),
+        uvs=np.zeros((n, 2), np.float32), colors=np.ones((n, 3), np.float32),
+        indices=np.uint32(shell.faces),
+    )  # fmt: skip
+
+
+HARD_MESHES = {"sphere": sphere(0.5, 32, 16), "player": player(), "bowl": _bowl()}
+
+
+@settings(max_examples=120, deadline=None)
+@given(
+    name=st.sampled_from(sorted(HARD_MESHES)), yaw=st.floats(-180, 180), pitch=st.floats(-80, 80),
+    dist=st.floats(0.05, 5), look_yaw=st.floats(-60, 60), look_pitch=st.floats(-40, 40),
+    fov=st.floats(20, 100), scale=st.tuples(*[st.floats(0.2, 3)] * 3), turn=st.floats(-180, 180),
+    tilt=st.floats(-90, 90), mirrored=st.booleans(),
+)  # fmt: skip
+def test_no_triangle_facing_the_eye_is_culled_on_stretched_or_concave_meshes(
+    name, yaw, pitch, dist, look_yaw, look_pitch, fov, scale, turn, tilt, mirrored
+):
+    """Non-uniform scale (0.2-3 per axis, mirrored or not) bends normals out of
+    a cluster's cone; a concave mesh (the player, a bowl) has triangles facing
+    every way near each other; an eye inside the bowl sees its inside. GL
+    culls by the winding of the transformed triangle, which this checks."""
+    mesh = HARD_MESHES[name]
+    cl = mesh.clusters()
+    stretch = np.float32(scale) * np.float32([-1 if mirrored else 1, 1, 1])
+    model = trs(np.float32([[1, 2, 3]]), rotation_ypr([turn, tilt, 0])[None], stretch[None])[0]
+    centre, radius = mesh.bounding_sphere()
+    middle = model[:3, :3] @ centre + model[:3, 3]
+    eye = middle + dist * radius * max(scale) * rotation_ypr([yaw, pitch, 0])[:, 2]
+    ahead = rotation_ypr([yaw + look_yaw, pitch + look_pitch, 0])[:, 2]
+    views = one_view(eye, eye - ahead, fov)
+    objects = one_object(model)
+    objects.normal = normal_matrices(model[None])  # as engine/render/tables.py builds it
+    vis = cluster_visible(objects, views, view_planes(views), np.array([0]), np.array([0]), cl)[0]
+    tri = mesh.positions[cl.indices] @ model[:3, :3].T + model[:3, 3]  # (T,3,3) world
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    facing = np.einsum("tj,tj->t", normal, eye - tri[:, 0]) > 1e-9
+    planes = frustum_planes(views.view_proj)[0]
+    pts = np.concatenate([tri, tri.mean(axis=1, keepdims=True)], axis=1)
+    inside = ((pts @ planes[:, :3].T + planes[:, 3]) >= 0).all(axis=2).any(axis=1)
+    cluster_of = np.repeat(np.arange(len(cl)), cl.count // 3)
+    shown = facing & inside
+    lost = np.flatnonzero(shown & ~vis[cluster_of])
+    assert not len(lost), f"{len(lost)} triangles facing the eye in view culled"
+
+
+def test_clusters_of_an_evenly_scaled_concave_mesh_seen_from_outside_are_culled():
+    # The bowl from below: its inside faces away from the eye, so culling has work.
+    mesh = HARD_MESHES["bowl"]
+    cl = mesh.clusters()
+    model = trs(np.float32([[0, 0, 0]]), rotation_ypr([0, 0, 0])[None], np.float32([[2] * 3]))[0]
+    views = one_view([0.0, -8.0, 0.01], [0.0, 0.0, 0.0], 40.0)
+    objects = one_object(model)
+    vis = cluster_visible(objects, views, view_planes(views), np.array([0]), np.array([0]), cl)[0]
+    assert vis.mean() < 0.9, vis.mean()  # measured: 0.8
