@@ -115,7 +115,8 @@ REFLECTIONS: tuple[Reflection, ...] = ("static", "dynamic", "recursive", "planar
 
 @dataclass
 class Mirror:
-    """A flat mirror: the rectangle lies in its local XY plane and faces +Z."""
+    """A mirror: its surface (``shape``) covers ``size`` in its local XY plane and
+    faces +Z; the cube is captured at the local origin."""
 
     size: tuple[float, float] = (2.0, 3.0)
     reflection: Reflection = "dynamic"
@@ -129,6 +130,15 @@ class Mirror:
     update: UpdateMode = "always"
     tint: np.ndarray = field(default_factory=lambda: _vec(1, 1, 1))
     reflectance: float = 0.9
+    # The surface (engine/shapes.py): "flat", "cylinder", "sphere", "ball" or "mesh";
+    # curvature (1/m, > 0 convex) and axis bend cylinders and spheres.
+    shape: str = "flat"
+    curvature: float = 0.0
+    axis: str = "vertical"
+    mesh: str | None = None  # a mesh mirror's builtin:NAME or resolved model path
+    mesh_scale: np.ndarray = field(default_factory=lambda: _vec(1, 1, 1))
+    # A mesh mirror's half extents (x, y) and bounding radius, read from the mesh at load
+    mesh_extent: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass

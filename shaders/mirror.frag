@@ -32,6 +32,12 @@ flat in vec3 v_box_half;
 flat in mat3 v_box_axes;
 flat in vec3 v_view_x;
 flat in vec3 v_view_y;
+#ifndef MIRROR_CURVED
+#define MIRROR_CURVED 0
+#endif
+#if MIRROR_CURVED
+in vec3 v_surface;  // a curved mirror's normal, interpolated over its mesh
+#endif
 out vec4 f_color;
 
 
@@ -73,7 +79,11 @@ out vec4 f_color;
 // The funhouse normal: tilted by sines of the position on the mirror
 // (frequency in radians per metre along its width and height).
 vec3 bumped_normal() {
+#if MIRROR_CURVED
+    vec3 n = normalize(v_surface);  // MIRROR_CURVED: the curve's normal at this pixel
+#else
     vec3 n = v_normal.xyz;
+#endif
 #if MIRROR_BUMP
     if (v_bump.x <= 0.0) return n;
     float du = v_bump.x * sin(v_bump.y * v_local.x + v_bump.w);
@@ -90,7 +100,7 @@ void main() {
         return;
     }
     vec3 n = bumped_normal();
-#if MIRROR_BUMP || MIRROR_PARALLAX
+#if MIRROR_BUMP || MIRROR_PARALLAX || MIRROR_CURVED
     vec3 r = reflect(normalize(v_world - v_eye), n);
 #else
     // A flat mirror: the vertex shader's reflected ray, interpolated. It is

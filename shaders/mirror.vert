@@ -4,7 +4,17 @@
 
 out float gl_ClipDistance[5];  // 0: a planar mirror's plane, 1-4: a capture's window
 
+#ifndef MIRROR_CURVED
+#define MIRROR_CURVED 0
+#endif
+#if MIRROR_CURVED
+// A curved mirror's mesh (engine/shapes.py), in the mirror's frame (right, up, normal).
+in vec3 in_pos;
+in vec3 in_normal;
+out vec3 v_surface;          // the surface's normal, interpolated (not unit)
+#else
 in vec2 in_corner;   // (-1..1, -1..1) on the unit quad
+#endif
 in ivec3 in_inst;    // (mirror row, view, what it samples)
 
 // Everything the fragment shader needs is handed over here, flat: a storage
@@ -30,8 +40,15 @@ flat out vec3 v_view_y;
 void main() {
     MirrorData m = mirrors[in_inst.x];
     ViewData v = views[in_inst.y];
+#if MIRROR_CURVED
+    v_local = in_pos.xy;
+    vec3 world = m.center.xyz + m.right.xyz * in_pos.x + m.up.xyz * in_pos.y
+               + m.normal.xyz * in_pos.z;
+    v_surface = m.right.xyz * in_normal.x + m.up.xyz * in_normal.y + m.normal.xyz * in_normal.z;
+#else
     v_local = in_corner * vec2(m.right.w, m.up.w);
     vec3 world = m.center.xyz + m.right.xyz * v_local.x + m.up.xyz * v_local.y;
+#endif
     v_world = world;
     v_reflect = reflect(world - v.eye.xyz, m.normal.xyz);
     v_source = in_inst.z;

@@ -8,6 +8,7 @@ from PIL import Image
 
 from engine.gl import rawgl as gl
 from engine.gl.context import has_layer_export, headless_context
+from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
 from engine.gl.programs import ProgramSet
@@ -35,6 +36,7 @@ UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 
          "dynamic_depth": 8, "rec0_depth": 9, "rec1_depth": 10}  # fmt: skip
 LIVE_SOURCES = (SOURCE_DYNAMIC, SOURCE_REC0, SOURCE_REC1)  # cubes that have depths to march
 BACK_COLOR = (0.25, 0.25, 0.25)
+CURVED = 60  # added to a mirror's program group (source * 12 + ...) when it is a mesh
 
 
 class GLBackend:
@@ -56,6 +58,9 @@ class GLBackend:
         self.indirect = GrowingBuffer(self.ctx)
         self.mirror_instances = GrowingBuffer(self.ctx)
         self.mirror_indirect = GrowingBuffer(self.ctx)
+        self.curved = CurvedMeshes(self.ctx)  # curved mirrors' meshes (engine/shapes.py)
+        self.curved_indirect = GrowingBuffer(self.ctx)
+        self._curved_ids = np.zeros(0, np.int64)  # per mirror row: its mesh, -1 the quad
         self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
         # Packed views of the passes of the last frames, by identity: a pass the
         # planner reused (nothing moved; recursive pools alternate) is not packed again.
@@ -89,7 +94,8 @@ class GLBackend:
     # -- resources ------------------------------------------------------------
     def _ensure_vaos(self) -> None:
         key = (self.programs.generation, self.meshes.version, self.instances.version,
-               self.mirror_instances.version, id(self.scene_program))  # fmt: skip
+               self.mirror_instances.version, id(self.scene_program),
+               self.curved.version)  # fmt: skip
         if key == self._vao_key:
             return
         for v in (*self._vaos.values(), *self._mirror_vaos.values()):
@@ -110,7 +116,7 @@ class GLBackend:
         self._vao_key = key
 
     def _mirror_vao(
-        self, source: int, bump: int, parallax: int, lod0: int = 0
+        self, source: int, bump: int, parallax: int, lod0: int = 0, curved: int = 0
     ) -> moderngl.VertexArray:
         """The mirrors of one source, bumped or not, parallax-corrected or not
         (0 none, 1 box, 2 depth): a program each (shaders/mirror.frag), so a
@@ -119,21 +125,32 @@ class GLBackend:
         windows (engine/render/cones.py) reads only level 0 of its cube: its
         coarser levels average in texels outside the windows, which nobody drew;
         so does every mirror where the cubes have no mips (the quality), sparing
-        the depth variant its footprint arithmetic."""
+        the depth variant its footprint arithmetic. ``curved``: the curved
+        mirrors' meshes (engine/gl/curved.py), reflecting about the interpolated
+        normal per pixel; flat mirrors keep the quad and the interpolated ray."""
         lod0 = int(lod0 or not self.quality.cube_mips)
-        key = (source, bump, parallax, lod0)
+        key = (source, bump, parallax, lod0, curved)
         vao = self._mirror_vaos.get(key)
         if vao is None:
             defines = {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0}
+            if curved:
+                defines["MIRROR_CURVED"] = 1
             if parallax == 2:
                 defines.update(DEPTH_SHADER_DEFINES)
             prog = self.programs.variant(f"mirror:{source}", defines)
             for name, value in self._mirror_uniforms.items():
                 _set(prog, name, value)
-            vao = self._mirror_vaos[key] = self.ctx.vertex_array(
-                prog,
-                [(self.quad, "2f", "in_corner"), (self.mirror_instances.buffer, "3i/i", "in_inst")],
-            )
+            inst = (self.mirror_instances.buffer, "3i/i", "in_inst")
+            if curved:
+                vao = self.ctx.vertex_array(
+                    prog,
+                    [(self.curved.vbo, "3f 3f", "in_pos", "in_normal"), inst],
+                    index_buffer=self.curved.ibo,
+                    index_element_size=4,
+                )
+            else:
+                vao = self.ctx.vertex_array(prog, [(self.quad, "2f", "in_corner"), inst])
+            self._mirror_vaos[key] = vao
         return vao
 
     def _ensure_pool(
@@ -216,6 +233,8 @@ class GLBackend:
             self.ssbo["objects"].write(objects_bytes(scene.objects))  # else: still on the GPU
             self._objects_table = scene.objects
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
+        self.curved.ensure(scene.mirrors.geometry, resources)
+        self._curved_ids = self.curved.ids(scene.mirrors.geometry)
         lt = scene.lights
         order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:16]  # directional first
         prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5)
@@ -381,7 +400,10 @@ class GLBackend:
         # Grouped by program: what they sample, whether bumped, and parallax (0 none,
         # 1 box, 2 depth: only where they sample a live cube, which has depths).
         # And whether captured in windows (their cubes' mips are not whole: level 0 only).
+        # Curved mirrors (a mesh each, CURVED + the group) after the flat quads,
+        # each group's instances in runs of one mesh.
         group = mirrors[:, 2] * 12
+        geo = np.full(len(mirrors), -1, np.int64)
         if len(mirrors):
             m, rows = scene.mirrors, mirrors[:, 0]
             live = np.isin(mirrors[:, 2], LIVE_SOURCES)
@@ -389,8 +411,10 @@ class GLBackend:
                 live = np.zeros_like(live)  # depth mirrors inside a capture: the box only
             parallax = m.box_enabled[rows] * (1 + (m.depth[rows] & live))
             group = group + 6 * cone_eligible(m)[rows] + 3 * (m.bump[rows, 0] > 0) + parallax
-        order = np.argsort(group, kind="stable")
-        mirrors, group = mirrors[order], group[order]
+            geo = self._curved_ids[rows]
+            group = group + CURVED * (geo >= 0)
+        order = np.lexsort((geo, group))
+        mirrors, group, geo = mirrors[order], group[order], geo[order]
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
@@ -412,18 +436,25 @@ class GLBackend:
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         if len(mirrors):  # first: the walls they hide are then not shaded (early z)
             ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
-            groups, starts, counts = np.unique(group, return_index=True, return_counts=True)
+            n_flat = int((group < CURVED).sum())
+            groups, starts, counts = np.unique(
+                group[:n_flat], return_index=True, return_counts=True
+            )
             # glDrawArraysIndirect records (6 corners, instances, first vertex, base
             # instance), padded to the 20-byte stride moderngl's render_indirect uses
             # for every vertex array, indexed or not.
             records = np.zeros((len(groups), 5), np.uint32)
             records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
-            self.mirror_indirect.write(records.tobytes())
+            if len(groups):
+                self.mirror_indirect.write(records.tobytes())
             for k, g in enumerate(groups.tolist()):  # one program per group
                 self._mirror_vao(g // 12, (g // 3) % 2, g % 3, (g // 6) % 2).render_indirect(
                     self.mirror_indirect.buffer, moderngl.TRIANGLES, 1, k
                 )
             self.stats.draw_calls += len(groups)
+            if n_flat < len(group):
+                self._draw_curved(group, geo, n_flat)
+
             ctx.enable(moderngl.CULL_FACE)
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
@@ -447,6 +478,20 @@ class GLBackend:
         if scissor is not None:
             gl.disable(gl.GL_SCISSOR_TEST)
         ctx.front_face = "ccw"
+
+    def _draw_curved(self, group: np.ndarray, geo: np.ndarray, n_flat: int) -> None:
+        """The curved mirror instances ``n_flat..``: a glDrawElementsIndirect
+        record per run of one mesh, one multi-draw per program."""
+        g, m = group[n_flat:], geo[n_flat:]
+        starts = np.flatnonzero(np.r_[True, (g[1:] != g[:-1]) | (m[1:] != m[:-1])])
+        counts = np.diff(np.r_[starts, len(g)])
+        self.curved_indirect.write(self.curved.records(m[starts], counts, starts + n_flat).tobytes())
+        groups, first, runs = np.unique(g[starts], return_index=True, return_counts=True)
+        for code, k, n in zip(groups.tolist(), first.tolist(), runs.tolist()):
+            c = code - CURVED
+            vao = self._mirror_vao(c // 12, (c // 3) % 2, c % 3, (c // 6) % 2, curved=1)
+            vao.render_indirect(self.curved_indirect.buffer, moderngl.TRIANGLES, n, k)
+        self.stats.draw_calls += len(groups)
 
     def _scissor(self, rect: np.ndarray, size: tuple[int, int], clear: bool = False) -> None:
         """Limit drawing to ``rect`` (0..1 of the target); ``clear``: clear just that."""
@@ -606,10 +651,11 @@ class GLBackend:
         self._overlay = self._overlay_vao = None
         for b in (
             *self.ssbo.values(), self.instances, self.indirect, self.mirror_instances,
-            self.mirror_indirect,
+            self.mirror_indirect, self.curved_indirect,
         ):  # fmt: skip
             b.release()
         self.meshes.release()
+        self.curved.release()
         for t in (self.frame, self.sky_tex, self.textures, self.quad):
             if t is not None:
                 t.release()

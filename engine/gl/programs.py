@@ -37,6 +37,7 @@ BOUND_INPUTS: dict[str, tuple[str, ...]] = {
     "scene.vert": ("in_pos", "in_inst"),
     "mirror.vert": ("in_corner", "in_inst"),
 }
+CURVED_INPUTS = ("in_pos", "in_normal", "in_inst")  # mirror.vert with MIRROR_CURVED
 
 
 def build(
@@ -50,7 +51,10 @@ def build(
         prog = ctx.program(**{k: v.text for k, v in stages.items()})
     except moderngl.Error as exc:
         raise ShaderError(explain(str(exc), stages)) from None
-    missing = [name for name in BOUND_INPUTS.get(vert, ()) if name not in prog]
+    bound = BOUND_INPUTS.get(vert, ())
+    if (defines or {}).get("MIRROR_CURVED"):  # a curved mirror's mesh, not the quad
+        bound = CURVED_INPUTS
+    missing = [name for name in bound if name not in prog]
     if missing:
         prog.release()
         where = _rel(stages["vertex_shader"].files[0]) if stages["vertex_shader"].files else vert

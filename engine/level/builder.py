@@ -20,6 +20,7 @@ from engine.level.loader import LoadedLevel
 from engine.level.schema import AxisBox, MirrorSpec, OrientedBox
 from engine.math3d import normalize, rotation_ypr
 from engine.resources import Resources
+from engine.shapes import mesh_extent
 
 F32 = np.float32
 
@@ -35,8 +36,11 @@ class Spawned:
     mirrors: list[int] = field(default_factory=list)
 
 
-def mirror_component(spec: MirrorSpec) -> c.Mirror:
-    """The Mirror component of a level's mirror entry."""
+def mirror_component(
+    spec: MirrorSpec, loaded: LoadedLevel | None = None, resources: Resources | None = None
+) -> c.Mirror:
+    """The Mirror component of a level's mirror entry (``loaded`` and ``resources``
+    resolve and measure a mesh mirror's mesh)."""
     p = spec.parallax
     box, mode = None, "none"
     if isinstance(p, AxisBox):
@@ -61,14 +65,35 @@ def mirror_component(spec: MirrorSpec) -> c.Mirror:
         update=spec.update,
         tint=F32(spec.tint),
         reflectance=spec.reflectance,
+        shape=spec.shape,
+        curvature=spec.curvature,
+        axis=spec.axis,
+        **_mirror_mesh(spec, loaded, resources),
     )
 
 
-def spawn_mirror(spec: MirrorSpec, index: int) -> int:
+def _mirror_mesh(spec: MirrorSpec, loaded: LoadedLevel | None, resources: Resources | None):
+    """A mesh mirror's resolved mesh, scale and extent (the tables' bounds)."""
+    if spec.shape != "mesh" or spec.mesh is None:
+        return {}
+    ref = spec.mesh if loaded is None else _mesh(spec.mesh, loaded)
+    half, radius = (0.0, 0.0), 0.0
+    if resources is not None:
+        half, radius = mesh_extent(resources.mesh(ref).positions, spec.scale)
+    extent = (float(half[0]), float(half[1]), float(radius))
+    return {"mesh": ref, "mesh_scale": F32(spec.scale), "mesh_extent": extent}
+
+
+def spawn_mirror(
+    spec: MirrorSpec,
+    index: int,
+    loaded: LoadedLevel | None = None,
+    resources: Resources | None = None,
+) -> int:
     return esper.create_entity(
         c.Name(spec.name or f"mirror{index}"),
         c.Transform(F32(spec.position), rotation_ypr(spec.rotation), F32([1, 1, 1])),
-        mirror_component(spec),
+        mirror_component(spec, loaded, resources),
     )
 
 
@@ -140,7 +165,7 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
     out.camera = esper.create_entity(c.Camera(follow=out.player))
 
     for i, m in enumerate(lv.mirrors):
-        out.mirrors.append(spawn_mirror(m, i))
+        out.mirrors.append(spawn_mirror(m, i, loaded, resources))
     return out
 
 

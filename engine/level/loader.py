@@ -227,6 +227,8 @@ def _check_assets(loaded: LoadedLevel, file: str) -> list[Problem]:
         check(f"entities[{i}].mesh", entity.mesh, "mesh")
         if not skip_textures:
             check(f"entities[{i}].texture", entity.texture, "texture")
+    for i, mirror in enumerate(level.mirrors):
+        check(f"mirrors[{i}].mesh", mirror.mesh, "mesh")
     return [Problem(p.file, p.path, _clean(p.message)) for p in problems]
 
 

@@ -33,6 +33,7 @@ from pydantic import (
 from pydantic_core import PydanticCustomError
 
 from engine.gpu_memory import MIRROR_BUDGET_BYTES, mirror_bytes
+from engine.shapes import AXES, CURVED_SHAPES, SHAPES, curvature_limit, effective
 from engine.text import shown
 
 MAX_FILE_BYTES = 16 * 1024 * 1024
@@ -354,6 +355,47 @@ class MirrorSpec(_Model):
     tint: Color = (1.0, 1.0, 1.0)
     reflectance: UnitFloat = 0.9
     """Damps each bounce: multiplies the reflected colour."""
+    shape: Literal[SHAPES] = "flat"  # type: ignore[valid-type]
+    """``flat`` (the rectangle), ``cylinder`` or ``sphere`` (the rectangle bent by
+    ``curvature``), ``ball`` (a sphere of diameter ``size[0]``) or ``mesh``."""
+    curvature: Float = 0.0
+    """Cylinders and spheres: 1/radius in 1/m; positive bulges toward the front
+    (convex), negative curves in (concave), 0 is flat. The radius may not be
+    smaller than half the bent extent of ``size``."""
+    axis: Literal[AXES] = "vertical"  # type: ignore[valid-type]
+    """Cylinders: ``vertical`` bends the mirror left-right, ``horizontal`` top-bottom."""
+    mesh: Ref | None = None
+    """Mesh mirrors: ``builtin:NAME`` or a model file, as entities take."""
+    scale: Scale = (1.0, 1.0, 1.0)
+    """Mesh mirrors: one number or [x, y, z]."""
+
+    @model_validator(mode="after")
+    def _shape(self) -> MirrorSpec:
+        given = self.model_fields_set
+        if "curvature" in given and self.shape not in CURVED_SHAPES:
+            raise _custom("only a 'cylinder' or 'sphere' mirror has a curvature", at="curvature")
+        if "axis" in given and self.shape != "cylinder":
+            raise _custom("only a 'cylinder' mirror has an axis", at="axis")
+        for key in ("mesh", "scale"):
+            if key in given and self.shape != "mesh":
+                raise _custom(f"only a 'mesh' mirror has a {key}", at=key)
+        if self.shape == "mesh" and self.mesh is None:
+            raise _custom("required for a 'mesh' mirror", at="mesh")
+        if self.shape in CURVED_SHAPES:
+            limit = curvature_limit(self.shape, self.axis, self.size)
+            if abs(self.curvature) > limit * (1 + 1e-9):
+                raise _custom(
+                    f"radius {1 / abs(self.curvature):.4g} m is smaller than half the mirror "
+                    f"({1 / limit:.4g} m): |curvature| at most {limit:.4g}",
+                    at="curvature",
+                )
+        drawn = effective(self.shape, self.curvature)
+        if self.reflection == "planar" and drawn != "flat":
+            raise _custom(
+                f"'planar' is for flat mirrors only (this one is a {drawn}); use 'dynamic'",
+                at="reflection",
+            )
+        return self
 
 
 def mirrors_gpu_bytes(mirrors: list[MirrorSpec]) -> int:

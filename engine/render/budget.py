@@ -70,6 +70,7 @@ def screen_coverage(
     to_eye = eye[None, :] - m.center
     d2 = np.maximum(np.einsum("mj,mj->m", to_eye, to_eye), 1e-6)
     cos = np.abs(np.einsum("mj,mj->m", to_eye, m.normal)) / np.sqrt(d2)
+    cos = np.maximum(cos, m.facing_slack)  # a curved surface turns toward the eye
     area = 4.0 * m.half_size[:, 0] * m.half_size[:, 1]
     cov[direct] = np.minimum(area * cos * proj[0, 0] * proj[1, 1] / (4.0 * d2), 1.0)[direct]
     for _ in range(len(m)):

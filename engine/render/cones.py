@@ -69,9 +69,10 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def cone_eligible(m: MirrorTable) -> np.ndarray:
-    """(M,) mirrors whose captures may be clipped to their sampled cones."""
+    """(M,) mirrors whose captures may be clipped to their sampled cones: the
+    windows assume a flat rectangle (no bump, no curved shape)."""
     always = np.array([u == "always" for u in m.update], bool)
-    flat = m.bump[:, 0] <= 0
+    flat = (m.bump[:, 0] <= 0) & (m.shape == 0)
     return always & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
 
 

@@ -64,10 +64,27 @@ class MirrorTable:
     update: list[str]
     # (M,) bool: depth parallax (march the capture's depths; the box is the fallback)
     depth: np.ndarray | None = None
+    # The surface (engine/shapes.py): (M,) int32 SHAPE_CODES as drawn (0 flat);
+    # (M,) float32 the largest angle of its normals from ``normal`` (radians; pi:
+    # every way); (M,) float32 a radius about ``center`` holding the surface; and
+    # per mirror the key of its mesh ("" for the flat quad).
+    shape: np.ndarray | None = None
+    spread: np.ndarray | None = None
+    bound: np.ndarray | None = None
+    geometry: list[str] | None = None
 
     def __post_init__(self) -> None:
+        m = len(self.entity)
         if self.depth is None:
-            self.depth = np.zeros(len(self.entity), bool)
+            self.depth = np.zeros(m, bool)
+        if self.shape is None:
+            self.shape = np.zeros(m, np.int32)
+        if self.spread is None:
+            self.spread = np.zeros(m, np.float32)
+        if self.bound is None:
+            self.bound = np.zeros(m, np.float32)
+        if self.geometry is None:
+            self.geometry = [""] * m
 
     def __len__(self) -> int:
         return len(self.entity)
@@ -77,7 +94,15 @@ class MirrorTable:
 
     @property
     def sphere_radius(self) -> np.ndarray:
-        return np.linalg.norm(self.half_size, axis=1)
+        """(M,) a bounding radius about the centre (the rectangle's, or the curved
+        surface's, which may leave its plane)."""
+        return np.maximum(np.linalg.norm(self.half_size, axis=1), self.bound)
+
+    @property
+    def facing_slack(self) -> np.ndarray:
+        """(M,) sine of how far behind its plane a direction may be and still meet
+        the surface's front (0 flat, 1 a ball): the facing tests' slack."""
+        return np.sin(np.minimum(self.spread, np.pi / 2)).astype(np.float32)
 
 
 @dataclass

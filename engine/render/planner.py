@@ -337,7 +337,8 @@ class Planner:
         """Planes of each view's own mirror: a flat mirror never samples behind it."""
         n = m.normal[owners]
         planes = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[owners])[:, None]])
-        planes[m.bump[owners, 0] > 0] = 0  # no plane: a bump may look slightly behind
+        # no plane: a bump or a curved surface may look behind it
+        planes[(m.bump[owners, 0] > 0) | (m.spread[owners] > 0)] = 0
         return planes
 
     def _cones(
@@ -440,6 +441,6 @@ def _mirror_key(m) -> bytes:
     pass's views or draws depend on it."""
     arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.kind, m.slot, m.resolution,
               m.bump[:, :3], m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity,
-              m.depth)  # fmt: skip
-    text = "|".join(m.update) + "|" + "|".join(m.names)
+              m.depth, m.shape, m.spread)  # fmt: skip
+    text = "|".join(m.update) + "|" + "|".join(m.names) + "|" + "|".join(m.geometry)
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()

@@ -27,6 +27,8 @@ from engine.components import (
 from engine.math3d import normal_matrices, trs
 from engine.render.frame import KIND_CODES, MirrorTable, ObjectTable
 from engine.resources import Resources
+from engine.shapes import SHAPE_CODES, effective, geometry_key, sagitta
+from engine.shapes import spread as shape_spread
 
 
 @dataclass
@@ -169,6 +171,26 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
         ],
         np.float32,
     ).reshape(m, 4)
+    half = np.array(
+        [[x.size[0] * t.scale[0] / 2, x.size[1] * t.scale[1] / 2] for t, x in zip(tf, mi)],
+        np.float32,
+    ).reshape(m, 2)
+    drawn = [effective(x.shape, x.curvature) for x in mi]
+    spread, bound, geometry = np.zeros(m, np.float32), np.zeros(m, np.float32), []
+    for i, (x, shape) in enumerate(zip(mi, drawn)):  # (few mirrors)
+        hs = (float(half[i, 0]), float(half[i, 1]))
+        if shape == "ball":
+            half[i] = hs[0]  # diameter size[0]
+            bound[i] = hs[0]
+        elif shape == "mesh":
+            half[i] = x.mesh_extent[:2]
+            bound[i] = x.mesh_extent[2]
+        else:
+            bound[i] = np.hypot(np.hypot(*hs), sagitta(shape, x.curvature, x.axis, hs))
+        spread[i] = shape_spread(shape, x.curvature, x.axis, hs)
+        geometry.append(
+            geometry_key(shape, x.curvature, x.axis, tuple(half[i]), x.mesh, tuple(x.mesh_scale))
+        )
     return MirrorTable(
         entity=ent,
         names=names,
@@ -176,10 +198,7 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
         normal=rot[:, :, 2].copy(),
         right=rot[:, :, 0].copy(),
         up=rot[:, :, 1].copy(),
-        half_size=np.array(
-            [[x.size[0] * t.scale[0] / 2, x.size[1] * t.scale[1] / 2] for t, x in zip(tf, mi)],
-            np.float32,
-        ).reshape(m, 2),
+        half_size=half,
         kind=np.array([KIND_CODES[x.reflection] for x in mi], np.int32),
         slot=np.array([slots.get(int(e), -1) for e in ent], np.int32),
         resolution=np.array([x.resolution for x in mi], np.int32),
@@ -195,4 +214,8 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
             bool,
         ).reshape(m)
         & np.array(box_on, bool).reshape(m),
+        shape=np.array([SHAPE_CODES[s] for s in drawn], np.int32).reshape(m),
+        spread=spread,
+        bound=bound,
+        geometry=geometry,
     )

@@ -38,11 +38,12 @@ def bump_tilt(mirrors: MirrorTable) -> np.ndarray:
 
 
 def needed_faces(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
-    """(M,6) bool: faces whose directions a flat mirror can ever sample.
+    """(M,6) bool: faces whose directions a mirror can ever sample.
 
     Reflected (and parallax-corrected) directions stay in the front hemisphere
     of a flat mirror; a bump tilts normals by up to ``a`` and so reflections by
-    up to ``2a``; those faces lying wholly behind stay unrendered.
+    up to ``2a``; a curved surface's normals by its spread; those faces lying
+    wholly behind stay unrendered (a ball needs all six).
     """
     dots = np.einsum("fkj,mj->mfk", _FACE_DIRS, mirrors.normal)  # (M,6,K)
     return dots.max(axis=-1) > -sample_reach(mirrors, margin)[:, None]
@@ -51,9 +52,14 @@ def needed_faces(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
 def sample_reach(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
     """(M,) how far behind its plane a mirror may sample: ``d . n > -reach``
     for every direction ``d`` it reads (a margin for filtering, plus twice the
-    tilt of a bump)."""
+    tilt of a bump, plus the spread of a curved surface's normals: a ray
+    reflected where the normal tilts by ``s`` stays within ``90° + s`` of the
+    front normal). A curved mirror corrected against a box samples toward box
+    points from a capture point its surface may lie behind: every direction."""
     tilt = bump_tilt(mirrors)
-    return np.sin(np.minimum(2 * np.arcsin(tilt), np.pi / 2)) + margin
+    angle = 2 * np.arcsin(tilt) + mirrors.spread
+    reach = np.sin(np.minimum(angle, np.pi / 2)) + margin
+    return np.where((mirrors.spread > 0) & mirrors.box_enabled, 1.0 + margin, reach)
 
 
 def mirrors_in_view(mirrors: MirrorTable, view_proj: np.ndarray, eye: np.ndarray) -> np.ndarray:
@@ -62,16 +68,22 @@ def mirrors_in_view(mirrors: MirrorTable, view_proj: np.ndarray, eye: np.ndarray
         return np.zeros(0, bool)
     spheres = np.hstack([mirrors.center, mirrors.sphere_radius[:, None]])
     inside = spheres_visible(frustum_planes(view_proj), spheres)[0]
-    facing = np.einsum("mj,mj->m", eye[None, :] - mirrors.center, mirrors.normal) > 0
+    to_eye = eye[None, :] - mirrors.center
+    slack = mirrors.facing_slack * np.linalg.norm(to_eye, axis=1)  # a curved front
+    facing = np.einsum("mj,mj->m", to_eye, mirrors.normal) > -slack
     return inside & facing
 
 
 def mirror_sees(mirrors: MirrorTable) -> np.ndarray:
-    """(M,M) bool: ``sees[i, j]`` when mirror j's front can appear in mirror i."""
+    """(M,M) bool: ``sees[i, j]`` when mirror j's front can appear in mirror i
+    (bounding spheres; a curved surface's front and what it reflects reach
+    behind its plane by its normals' spread)."""
     c, n, r = mirrors.center, mirrors.normal, mirrors.sphere_radius
     d = c[None, :, :] - c[:, None, :]  # d[i, j] = Cj - Ci
-    in_front_of_i = np.einsum("ijk,ik->ij", d, n) > -r[None, :]
-    j_faces_i = np.einsum("ijk,jk->ij", -d, n) > -r[:, None]
+    slack = mirrors.facing_slack
+    dist = np.linalg.norm(d, axis=-1)
+    in_front_of_i = np.einsum("ijk,ik->ij", d, n) > -r[None, :] - slack[:, None] * dist
+    j_faces_i = np.einsum("ijk,jk->ij", -d, n) > -r[:, None] - slack[None, :] * dist
     sees = in_front_of_i & j_faces_i
     np.fill_diagonal(sees, False)
     return sees

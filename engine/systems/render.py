@@ -223,22 +223,25 @@ class RenderSystem(esper.Processor):
             return cap
         changed_spheres = scene.objects.sphere[self._changed_objects]
         state = np.hstack(  # not the bump's phase (animated): it changes no capture
-            [m.center, m.normal, m.half_size, m.bump[:, :3], m.tint, m.box_center, m.box_half]
+            [m.center, m.normal, m.half_size, m.bump[:, :3], m.tint, m.box_center, m.box_half,
+             m.spread[:, None], m.bound[:, None]]  # fmt: skip
         )
         sees = mirror_sees(m)
         f = self.frame
         ents = m.entity.tolist()
         moved = np.zeros(len(m), bool)
         for i, e in enumerate(ents):  # (few mirrors: one bytes compare each)
-            key = state[i].tobytes() + m.kind[i].tobytes()
+            key = state[i].tobytes() + m.kind[i].tobytes() + m.geometry[i].encode()
             moved[i] = self._last_mirror_state.get(e) != key or e in self.pools.fresh
             self._last_mirror_state[e] = key
         until = np.array([self._dirty_until.get(e, -1) for e in ents], np.int64)
         # A moved mirror, and the mirrors showing it, must settle again.
         touched = moved | (sees[:, moved].any(axis=1) if moved.any() else False)
         if len(changed_spheres):  # something moved in front of a mirror
-            d = (changed_spheres[None, :, :3] - m.center[:, None, :]) @ m.normal[:, :, None]
-            touched |= (d[..., 0] > -changed_spheres[None, :, 3]).any(axis=1)
+            off = changed_spheres[None, :, :3] - m.center[:, None, :]
+            d = (off @ m.normal[:, :, None])[..., 0]
+            slack = m.facing_slack[:, None] * np.linalg.norm(off, axis=-1)  # a curved front
+            touched |= (d > -changed_spheres[None, :, 3] - slack).any(axis=1)
         until[touched] = f + self.settle_frames
         for _ in range(len(m)):  # a mirror showing an unsettled one is unsettled too
             grown = np.maximum(until, np.where(sees, until[None, :], -1).max(axis=1))
