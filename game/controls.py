@@ -21,6 +21,7 @@ import numpy as np
 
 from engine.app import Engine
 from engine.components import REFLECTIONS, Mirror, Name, Player, RoomBounds, Transform
+from engine.shapes import effective
 
 CUBE_KINDS = ("dynamic", "recursive")
 
@@ -197,6 +198,8 @@ def cycle_kind(engine: Engine, entity: int | None = None) -> str:
         return "no mirror to change"
     m = esper.component_for_entity(entity, Mirror)
     m.reflection = next_kind(m.reflection)
+    if m.reflection == "planar" and effective(m.shape, m.curvature) != "flat":
+        m.reflection = next_kind(m.reflection)  # planar is for flat mirrors only
     level = esper.try_component(entity, Authored)
     if level is not None:
         level.reflection = m.reflection

@@ -28,6 +28,7 @@ from engine.level.save import level_text, save_text
 from engine.level.schema import MAX_FILE_BYTES, MAX_MIRRORS, AxisBox, Level, MirrorSpec, OrientedBox
 from engine.level.splice import Entry, splice_mirrors
 from engine.math3d import rotation_ypr, ypr_from_rotation
+from engine.shapes import CURVED_SHAPES, EDITOR_SHAPES, curvature_limit, effective
 from engine.text import shown
 from game import controls
 from game.controls import Authored, commit, mirror_name
@@ -38,6 +39,8 @@ NEW_SIZE = (1.2, 2.0)  # width, height of a placed mirror (metres)
 MOVE_STEP = 0.1  # metres per key press (Shift: x5)
 TURN_STEP = 15.0  # degrees per key press
 SIZE_STEP = 1.1  # factor per key press
+BEND_STEP = 0.1  # curvature (1/m) per key press (Shift: x5)
+NEW_CURVATURE = 0.3  # a mirror turned into a cylinder or a sphere bulges this much (1/m)
 MIN_SIZE, MAX_SIZE = 0.1, 20.0
 AUTOSAVE_S = 3.0  # seconds after the last edit that the autosave is written
 MAX_UNDO = 500  # edits kept for undo
@@ -304,6 +307,7 @@ class Editor:
                 else max(factor, MIN_SIZE / min(w, h))
             )
             m.size = (round(w * k, 4), round(h * k, 4))
+            m.curvature = _bent(m, m.curvature)  # a larger mirror may bend less
             commit(e, m)
             return self.describe()
 
@@ -318,6 +322,46 @@ class Editor:
             esper.delete_entity(cur[0], immediate=True)
             self.selected = None
             return f"deleted {name}"
+
+        return self._edit(action)
+
+    def cycle_shape(self) -> str:
+        """C: the selected mirror's next shape, flat -> cylinder -> sphere -> ball
+        (a curved one bulges NEW_CURVATURE; a planar one becomes dynamic)."""
+
+        def action() -> str:
+            cur = self.current()
+            if cur is None:
+                return _NOTHING
+            e, _, m = cur
+            m.shape = EDITOR_SHAPES[(_index(EDITOR_SHAPES, m.shape) + 1) % len(EDITOR_SHAPES)]
+            if m.shape in CURVED_SHAPES:
+                m.curvature = _bent(m, m.curvature or NEW_CURVATURE)
+            if m.reflection == "planar" and effective(m.shape, m.curvature) != "flat":
+                m.reflection = "dynamic"  # planar is flat only
+                level = esper.try_component(e, Authored)
+                if level is not None:
+                    level.reflection = m.reflection
+            commit(e, m)
+            return self.describe()
+
+        return self._edit(action)
+
+    def bend(self, step: float) -> str:
+        """, / .: the selected cylinder's or sphere's curvature, within its limit."""
+
+        def action() -> str:
+            cur = self.current()
+            if cur is None:
+                return _NOTHING
+            e, _, m = cur
+            if m.shape not in CURVED_SHAPES:
+                return f"{mirror_name(e)}: a {m.shape} mirror does not bend (C: shape)"
+            if m.reflection == "planar":
+                return f"{mirror_name(e)}: a planar mirror stays flat (M: kind)"
+            m.curvature = _bent(m, round(m.curvature + step, 4))
+            commit(e, m)
+            return self.describe()
 
         return self._edit(action)
 
@@ -504,8 +548,11 @@ class Editor:
         e, tf, m = cur
         x, y, z = tf.position
         yaw = _angles(tf.rotation)[0]
+        shape = "" if m.shape == "flat" else f"{m.shape} "
+        if m.shape in CURVED_SHAPES:
+            shape = f"{m.shape} {m.curvature:+.2f}/m "
         return (
-            f"{mirror_name(e)}: {m.reflection} {m.size[0]:.2f}x{m.size[1]:.2f} m"
+            f"{mirror_name(e)}: {m.reflection} {shape}{m.size[0]:.2f}x{m.size[1]:.2f} m"
             f" at ({x:.2f}, {y:.2f}, {z:.2f}) yaw {yaw:.0f}"
         )
 
@@ -529,6 +576,30 @@ class Editor:
         up = tf.rotation[:, 1] * m.size[1] * tf.scale[1] / 2
         c = tf.position
         return [np.stack([c - right - up, c + right - up, c + right + up, c - right + up])]
+
+
+def _index(names: tuple[str, ...], name: str) -> int:
+    return names.index(name) if name in names else -1
+
+
+def _bent(m: Mirror, curvature: float) -> float:
+    """``curvature`` kept within the shape's limit (engine/shapes.py) for the mirror's size."""
+    if m.shape not in CURVED_SHAPES:
+        return curvature
+    limit = round(curvature_limit(m.shape, m.axis, m.size) - 5e-4, 3)
+    return float(min(max(curvature, -limit), limit))
+
+
+def _shape_update(m: Mirror, original: MirrorSpec | None) -> dict:
+    """The shape keys of a mirror's entry that differ from ``original`` (all that
+    differ from the defaults for a new entry)."""
+    was = original or MirrorSpec(position=(0, 0, 0), size=(1, 1))
+    out: dict = {}
+    if m.shape != was.shape:
+        out["shape"] = m.shape
+    if m.shape in CURVED_SHAPES and (m.curvature != was.curvature or "shape" in out):
+        out["curvature"] = m.curvature
+    return out
 
 
 def _dump(spec: MirrorSpec) -> dict:
@@ -579,7 +650,7 @@ def mirror_spec(
         for key, value in extra.items():
             if value != MirrorSpec.model_fields[key].default:
                 fields[key] = value
-        return MirrorSpec(**fields)
+        return MirrorSpec(**fields, **_shape_update(m, None))
     update: dict = {}
     if not np.allclose(F32(original.position), tf.position, atol=1e-4):
         update["position"] = _round(tf.position, 4)
@@ -591,7 +662,16 @@ def mirror_spec(
         update["reflection"] = reflection
     if parallax != original.parallax:
         update["parallax"] = parallax
-    return original.model_copy(update=update)
+    shaped = _shape_update(m, original)
+    if not shaped:
+        return original.model_copy(update=update)
+    # A new shape may drop keys the old one had (a ball has no curvature): validate again.
+    data = {**_dump(original.model_copy(update=update)), **shaped}
+    if m.shape not in CURVED_SHAPES:
+        data.pop("curvature", None)
+    if m.shape != "cylinder":
+        data.pop("axis", None)
+    return MirrorSpec.model_validate(data)
 
 
 def _parallax(mode: str, m: Mirror, original: MirrorSpec | None):
@@ -631,6 +711,9 @@ def editor_keys(editor: Editor, key: str, shift: bool) -> str | None:
         "delete": editor.delete,
         "backspace": editor.delete,
         "m": editor.cycle_kind,
+        "c": editor.cycle_shape,
+        "comma": lambda: editor.bend(-BEND_STEP * (5 if shift else 1)),
+        "period": lambda: editor.bend(BEND_STEP * (5 if shift else 1)),
     }
     action = actions.get(key)
     return action() if action else None

@@ -183,3 +183,42 @@ def test_recursive_curved_mirrors_facing_each_other_converge(gl_backend):
     steps = [np.abs(f.astype(int) - g.astype(int)).max() for f, g in zip(frames, frames[1:])]
     assert steps[0] > 0  # bounces arrive frame by frame...
     assert max(steps[-3:]) <= 2, steps  # ...and settle
+
+
+def test_editor_cycles_the_shape_bends_it_and_saves_only_that(tmp_path):
+    from engine.app import Engine
+    from engine.level.loader import load_level
+    from engine.render.null_backend import NullBackend
+    from game.editor import Editor, editor_keys
+
+    path = tmp_path / "level.json"
+    mirrors = [{"name": "a", "position": [0, 1.5, -2.5], "size": [2, 2]},
+               {"name": "b", "position": [1, 1.5, -2.5], "size": [1, 1], "reflection": "planar"}]
+    text = json.dumps({**_level({}), "mirrors": mirrors}, indent=2)  # fmt: skip
+    path.write_text(text, encoding="utf-8")
+    engine = Engine(NullBackend(), size=(160, 90))
+    engine.load(load_level(path))
+    editor = Editor(engine)
+    editor.select_next()
+    assert "cylinder +0.30/m" in editor_keys(editor, "c", False)
+    assert "cylinder +0.40/m" in editor_keys(editor, "period", False)
+    assert "cylinder -0.10/m" in editor_keys(editor, "comma", True)
+    for _ in range(20):  # held down: stops at the limit (radius half the width)
+        editor_keys(editor, "comma", True)
+    editor.select_next()
+    assert "dynamic cylinder" in editor_keys(editor, "c", False)  # planar is flat only
+    editor.save()
+    saved = json.loads(path.read_text(encoding="utf-8"))
+    a, b = saved["mirrors"]
+    assert a["shape"] == "cylinder" and -1.0 <= a["curvature"] <= -0.99 and "axis" not in a
+    assert b["shape"] == "cylinder" and b["reflection"] == "dynamic"
+    assert saved["room"] == _level({})["room"]
+    # C again and again: sphere, ball (no curvature saved), flat.
+    editor.select_next(-1)
+    editor_keys(editor, "c", False)
+    editor_keys(editor, "c", False)
+    editor.save()
+    a = json.loads(path.read_text(encoding="utf-8"))["mirrors"][0]
+    assert a["shape"] == "ball" and "curvature" not in a
+    load_level(path)  # valid
+    engine.close()
