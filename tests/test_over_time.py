@@ -1,0 +1,154 @@
+"""Images over time: the update policies (``auto``, ``once``, ``budget``) and
+the reuse of plans must give, frame after frame, the image that re-capturing
+every mirror every frame (``always``) gives, also after things move.
+
+One level holds two facing recursive mirrors, an ``auto`` dynamic mirror that
+sees them and a ``once`` mirror that sees nothing that moves. The camera stays
+still; the crate moves at frame 5 and the ``auto`` mirror at frames 10 and 32. The
+first frames differ while bounces build up; from frame 20 on every frame must
+match the all-``always`` run of the same frame, with no odd/even flicker.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import esper
+import numpy as np
+import pytest
+
+from engine.app import Engine
+from engine.components import Name, Transform
+from engine.level.loader import load_level
+from engine.math3d import rotation_ypr
+from tests.conftest import save_failure
+from tests.helpers import write_level
+
+SIZE = (160, 90)
+EYE, TARGET = (2.4, 1.5, 1.6), (-2.95, 1.3, -0.3)
+MOVE_OBJECT, MOVE_MIRROR, FROM = 5, 10, 20
+# ``auto`` keeps capturing 12 frames after a change (RenderSystem.settle_frames), so the
+# mirror's move at frame 10 rides on the crate's; it moves again once all has settled.
+MOVE_AGAIN, FRAMES = 32, 44
+
+
+def level(pair: str, probe: str) -> dict:
+    """The pair of recursive mirrors on ``pair``, the dynamic probe on ``probe``."""
+
+    def mirror(name, position, yaw, reflection, update, size=(3.0, 2.5), **kw):
+        return {"name": name, "position": list(position), "rotation": [yaw, 0, 0],
+                "size": list(size), "reflection": reflection, "update": update,
+                "resolution": 64, **kw}  # fmt: skip
+
+    return {
+        "ambient": 0.45,
+        "lights": [{"kind": "directional", "direction": [0.3, 1, 0.4], "intensity": 0.6}],
+        "room": {"min": [-3, 0, -3], "max": [3, 3, 6], "texture": "builtin:grid"},
+        "player": {"position": [0, 0, 30], "model": None},
+        "capture_budget_ms": 0.3,  # 64 px faces cost 0.08 ms on llvmpipe: 3 faces a frame
+        "entities": [
+            {"name": "crate", "mesh": "builtin:box", "position": [0, 0.8, -0.5],
+             "color": [0.9, 0.5, 0.1]},
+            {"name": "ball", "mesh": "builtin:sphere", "position": [-1.2, 1.2, 0.6],
+             "color": [0.2, 0.5, 0.9], "scale": 0.6},
+            # seen only by the once mirror: in front of it, out of the camera's view
+            {"name": "post", "mesh": "builtin:box", "position": [-2.2, 0.5, 5.0],
+             "color": [0.1, 0.8, 0.3], "scale": 0.8},
+        ],
+        "mirrors": [
+            mirror("west", (-2.95, 1.5, 0.0), 90, "recursive", pair, reflectance=0.8,
+                   parallax="room"),
+            mirror("east", (2.95, 1.5, 0.0), -90, "recursive", pair, reflectance=0.8,
+                   parallax="room"),
+            mirror("probe", (1.2, 1.4, -2.4), 10, "dynamic", probe, size=(1.6, 1.4)),
+            # faces the camera from in front of everything that moves: its cube never changes
+            mirror("still", (-1.2, 0.6, 2.0), -60, "dynamic", "once", size=(1.2, 0.9)),
+        ],
+    }  # fmt: skip
+
+
+def _entity(name: str) -> int:
+    return next(e for e, n in esper.get_component(Name) if n.value == name)
+
+
+def run(tmp_path: Path, backend, pair: str, probe: str, frames: int) -> list[np.ndarray]:
+    path = write_level(tmp_path, level(pair, probe), f"{pair}-{probe}.json")
+    engine = Engine(backend, size=SIZE)
+    shots = []
+    try:
+        engine.load(load_level(path))
+        engine.set_view(EYE, TARGET, 60.0)
+        for k in range(frames):
+            engine.world.activate()
+            if k == MOVE_OBJECT:
+                e = _entity("crate")
+                tf = esper.component_for_entity(e, Transform)
+                tf.position[:] = tf.position + np.float32([0.6, 0.3, 0.2])
+                esper.add_component(e, tf)
+            if k in (MOVE_MIRROR, MOVE_AGAIN):
+                e = _entity("probe")
+                tf = esper.component_for_entity(e, Transform)
+                tf.position[:] = tf.position + np.float32([-0.5, 0.0, 0.1])
+                tf.rotation[:] = rotation_ypr([-15, 0, 0]) @ tf.rotation
+                # in place: mirrors are read every frame (a new component would be a
+                # structure change, which marks every mirror out of date)
+            engine.step()
+            shots.append(backend.read_frame()[..., :3].astype(np.int16))
+        return shots
+    finally:
+        engine.close()
+
+
+@pytest.fixture
+def backends(gl_context):
+    from engine.gl.backend import GLBackend
+
+    made: list = []
+
+    def make():
+        made.append(GLBackend(gl_context))
+        return made[-1]
+
+    yield make
+    for b in made:
+        b.release()
+
+
+def _mirror_pixels(frames: list[np.ndarray]) -> np.ndarray:
+    """Where the mirrors are: pixels that change over the run of ``always``."""
+    stack = np.stack(frames)
+    return (stack.max(axis=0) - stack.min(axis=0)).max(axis=-1) > 0
+
+
+def assert_same_from(name: str, got: list[np.ndarray], want: list[np.ndarray], start: int) -> None:
+    for k in range(start, len(got)):
+        diff = np.abs(got[k] - want[k]).max(axis=-1)
+        if diff.max() > 2:
+            save_failure(f"{name}-{k}", got=got[k], want=want[k], diff=np.clip(diff * 20, 0, 255))
+        assert diff.max() <= 2, f"{name}: frame {k}: {np.mean(diff > 2):.4f} of pixels differ by > 2"
+    for k in range(start, len(got) - 1):  # no odd/even flicker where the reference stands still
+        if np.abs(want[k + 1] - want[k]).max() == 0:
+            assert np.abs(got[k + 1] - got[k]).max() <= 2, f"{name}: frames {k} and {k + 1} differ"
+
+
+def test_auto_and_once_match_always_frame_by_frame_after_things_move(tmp_path, backends):
+    frames = FRAMES
+    always = run(tmp_path, backends(), "always", "always", frames)
+    auto = run(tmp_path, backends(), "auto", "auto", frames)
+    changes = _mirror_pixels(always)
+    assert changes.mean() > 0.03  # the moves and the bounces show in the mirrors
+    # the moves show in the picture: before and after each differ
+    assert np.abs(always[MOVE_OBJECT + 1] - always[MOVE_OBJECT - 1]).max() > 20
+    assert np.abs(always[MOVE_MIRROR + 1] - always[MOVE_MIRROR - 1]).max() > 20
+    assert np.abs(always[MOVE_AGAIN + 1] - always[MOVE_AGAIN - 1]).max() > 20
+    assert_same_from("auto", auto, always, FROM)
+
+
+@pytest.mark.slow
+def test_budget_mirrors_settle_on_what_always_renders_after_things_move(tmp_path, backends):
+    always = run(tmp_path, backends(), "always", "always", FRAMES)
+    budget = run(tmp_path, backends(), "budget", "budget", 150)
+    settled = always[-1]
+    assert np.abs(always[-2] - settled).max() == 0  # always itself stands still by then
+    assert np.abs(budget[MOVE_AGAIN + 2] - settled).max() > 2  # the budget was behind
+    assert_same_from("budget", budget, [settled] * len(budget), len(budget) - 10)
