@@ -86,7 +86,9 @@ def test_showcase_matches_golden_image(gl_backend):
         pytest.skip("golden image written; look at it and commit it")
     golden = np.asarray(Image.open(golden_path).convert("RGB"))
     diff = np.abs(img.astype(int) - golden.astype(int))
-    if diff.mean() > 1.5 or np.percentile(diff, 99.5) > 40:
+    # Measured: 0 against itself on llvmpipe (mean 0.011 reported elsewhere); the
+    # bounds sit just above, so a bump 40 % too strong or a stale golden fails.
+    if diff.mean() > 0.05 or np.percentile(diff, 99.5) > 2:
         save_failure("showcase", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
         pytest.fail(f"showcase differs from golden: mean {diff.mean():.2f}, see tests/_failures/")
 
