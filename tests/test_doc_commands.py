@@ -27,7 +27,8 @@ DOCS = [ROOT / "README.md", ROOT / "CONTRIBUTING.md", *sorted((ROOT / "docs").gl
 FENCE = re.compile(r"^```(\w*)\n(.*?)^```", re.S | re.M)
 SHELL = ("sh", "bash", "shell", "console")
 COMMAND_WORDS = ("funhouse", "python", "python3", "pip", ".venv/")
-LONG = {"bench/accuracy.py": "the accuracy sweep: minutes of renders at up to 2048 px faces"}
+LONG = {"bench/accuracy.py": "the accuracy sweep: minutes of renders at up to 2048 px faces",
+        "tools/mutate.py": "mutation testing: tens of minutes per package"}
 OUTPUTS = ("-o", "--output", "--plot", "--docs", "--headless")
 TINY = {"--size": "64x36", "--frames": "2", "--warmup": "1", "--cube": "16"}
 SETUP = "python3 -m venv .venv"
