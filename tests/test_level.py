@@ -25,6 +25,7 @@ from engine.level.schema import (
     mirrors_gpu_bytes,
 )
 from engine.paths import levels_dir
+from engine.shapes import sagitta
 
 LEVELS = levels_dir()
 SHIPPED = sorted(
@@ -120,7 +121,10 @@ def test_wall_mirrors_face_into_the_room(path: Path) -> None:
     for m in level.mirrors:
         for (axis, side), yaw in facing.items():
             wall = lo[axis] if side == "min" else hi[axis]
-            gap = abs(m.position[axis] - wall)
+            # (a convex mirror's edges lie behind its centre: the gap is theirs)
+            half = (m.size[0] / 2, m.size[1] / 2)
+            bulge = sagitta(m.shape, max(m.curvature, 0.0), m.axis, half)
+            gap = abs(m.position[axis] - wall) - bulge
             if gap < 0.5:
                 assert 0.05 <= gap <= 0.1 + 1e-9, (m.name, gap)
                 assert m.rotation[0] % 360 == yaw % 360, m.name

@@ -19,6 +19,7 @@ from engine import components as c
 from engine.assets import MeshData
 from engine.math3d import normalize
 from engine.resources import Resources
+from engine.shapes import CURVED_SHAPES, curvature_limit
 
 F32 = np.float32
 ROOM_REF = "bench:room"
@@ -121,6 +122,15 @@ def mirror_frame(normal) -> np.ndarray:
     return np.stack([t, F32([0, 1, 0]), n], axis=1).astype(F32)
 
 
+BENCH_CURVATURE = 0.3  # 1/m: the bench room's curved mirrors (``--shape cylinder``)
+
+
+def _curvature(shape: str, size: tuple[float, float]) -> float:
+    if shape not in CURVED_SHAPES:
+        return 0.0
+    return min(BENCH_CURVATURE, 0.999 * curvature_limit(shape, "vertical", size))
+
+
 def mirror_placement(i: int) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
     """Centre, front normal and size of mirror ``i``: the table's, then the band's."""
     if i < len(MIRRORS):
@@ -151,6 +161,7 @@ def build_bench_room(
     update: str = "always",
     extra_boxes: int = 0,
     parallax: str = "none",
+    shape: str = "flat",
 ) -> BenchRoom:
     """Spawn the bench room with mirrors 0..``mirrors``-1 into esper's current world.
 
@@ -160,7 +171,9 @@ def build_bench_room(
     ``cube`` is each mirror's cubemap size and ``update`` its update policy.
     ``extra_boxes`` adds small grey boxes under the ceiling (not part of the
     spec's scene: the ``--cpu`` target's 1000 objects). ``parallax`` is the
-    mirrors' mode (none, room or depth: against the room's box).
+    mirrors' mode (none, room or depth: against the room's box); ``shape``
+    "cylinder" bends every mirror into a convex vertical cylinder of curvature
+    ``BENCH_CURVATURE`` (or its limit, for the band's wider mirrors).
     """
     if not 0 <= mirrors <= MAX_MIRRORS:
         raise ValueError(f"the bench room has 0..{MAX_MIRRORS} mirrors, not {mirrors}")
@@ -214,6 +227,8 @@ def build_bench_room(
                     update=update,
                     tint=F32([1, 1, 1]),
                     reflectance=1.0,
+                    shape=shape,
+                    curvature=_curvature(shape, size),
                 ),
             )
         )

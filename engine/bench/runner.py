@@ -49,6 +49,7 @@ from engine.render.quality import CHOICES as QUALITY_CHOICES
 METHODS = ("naive", "default")
 UPDATES = ("always", "auto", "budget")
 PARALLAX_MODES = ("none", "room", "depth")  # the bench room's mirrors, against its box
+BENCH_SHAPES = ("flat", "cylinder")  # the bench room's mirrors: flat, or convex cylinders
 CPU_OBJECTS = 1000  # drawable objects of the --cpu scene (bench room + extra boxes)
 CPU_TARGET_MS = 1.0
 
@@ -74,6 +75,7 @@ class BenchOptions:
     target: tuple[float, float, float] | None = None
     quality: tuple[str, ...] = ("auto",)  # every configuration runs at each of these
     parallax: tuple[str, ...] = ("none",)  # the bench room's mirrors, each mode a configuration
+    shape: tuple[str, ...] = ("flat",)  # the bench room's mirrors' shapes, each a configuration
     budget_ms: float | None = None  # with update "budget": the room's capture_budget_ms
 
     def check(self) -> None:
@@ -101,6 +103,12 @@ class BenchOptions:
             raise FunhouseError(
                 f"--parallax takes distinct modes of {', '.join(PARALLAX_MODES)}"
                 + (f", not {bad_p[0]!r}" if bad_p else "")
+            )
+        bad_s = [p for p in self.shape if p not in BENCH_SHAPES]
+        if bad_s or not self.shape or len(set(self.shape)) != len(self.shape):
+            raise FunhouseError(
+                f"--shape takes distinct shapes of {', '.join(BENCH_SHAPES)}"
+                + (f", not {bad_s[0]!r}" if bad_s else "")
             )
         if len(set(self.methods)) != len(self.methods):
             raise FunhouseError("--method lists a method twice")
@@ -212,6 +220,7 @@ def _new_run(
     backend,
     extra_boxes: int = 0,
     parallax: str = "none",
+    shape: str = "flat",
 ) -> _Run:
     probe = FrameProbe(backend)
     engine = Engine(probe, size=opts.size, method=method)
@@ -223,9 +232,12 @@ def _new_run(
         update=opts.update,
         extra_boxes=extra_boxes,
         parallax=parallax,
+        shape=shape,
     )
     ident = {"method": method, "mirrors": mirrors, "update": opts.update,
              "moving": opts.moving, "sway": opts.sway, "parallax": parallax}  # fmt: skip
+    if shape != "flat":  # (lines of flat mirrors stay as they were)
+        ident["shape"] = shape
     if opts.budget_ms is not None:
         import esper
 
@@ -407,9 +419,10 @@ def run_gl(opts: BenchOptions, emit: Callable[[dict], None]) -> list[dict]:
     renderer = ctx.info.get("GL_RENDERER", "?")
     results = []
     plan: list[Callable[[object], _Run]] = [
-        partial(_new_run, method, mirrors, opts, parallax=parallax)
+        partial(_new_run, method, mirrors, opts, parallax=parallax, shape=shape)
         for mirrors in opts.mirrors
         for parallax in opts.parallax
+        for shape in opts.shape
         for method in opts.methods
     ]
     plan += [partial(_new_level_run, path, method, opts) for path in opts.levels

@@ -69,6 +69,9 @@ def register(subs) -> None:
     p.add_argument("--parallax", type=_name_list, default=("none",),
                    help="the bench room mirrors' parallax modes, each run interleaved "
                    "(none,room,depth: against the room's box; none)")  # fmt: skip
+    p.add_argument("--shape", type=_name_list, default=("flat",),
+                   help="the bench room mirrors' shapes, each run interleaved "
+                   "(flat,cylinder: convex cylinders of curvature 0.3; flat)")  # fmt: skip
     p.set_defaults(run=run)
 
 
@@ -107,6 +110,7 @@ def run(args: argparse.Namespace) -> int:
         quality=args.quality,
         budget_ms=args.budget_ms,
         parallax=args.parallax,
+        shape=args.shape,
     )
     results = run_bench(opts)
     if args.plot is not None:
