@@ -11,6 +11,7 @@ from engine.render.cones import (
     EMPTY,
     FACE_AXES,
     FACE_SIGN,
+    MARGIN_TEXELS,
     NO_PLANES,
     clipped_cone,
     merge_windows,
@@ -67,13 +68,12 @@ def test_every_sampled_direction_lies_in_its_face_window(
         assert FACE_SIGN[f] * d[k, FACE_AXES[f][0]] > 0
         u = d[k, FACE_AXES[f][1]] / abs(d[k, a])
         v = d[k, FACE_AXES[f][2]] / abs(d[k, a])
+        # ... and so do the texels bilinear filtering reads beside it (within
+        # the face; across an edge they are the next face's)
         lo_u, hi_u, lo_v, hi_v = win[f]
-        assert lo_u - 1e-4 <= u <= hi_u + 1e-4 and lo_v - 1e-4 <= v <= hi_v + 1e-4, (
-            f,
-            u,
-            v,
-            win[f],
-        )
+        du = MARGIN_TEXELS * 2.0 / m.resolution[0]
+        assert lo_u - 1e-4 <= max(u - du, -1) and min(u + du, 1) <= hi_u + 1e-4, (f, u, win[f])
+        assert lo_v - 1e-4 <= max(v - du, -1) and min(v + du, 1) <= hi_v + 1e-4, (f, v, win[f])
 
 
 def test_a_viewer_framing_part_of_the_mirror_gets_a_smaller_window():

@@ -135,7 +135,10 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
             c.Name(e.name or f"entity{i}"),
             c.Transform(F32(e.position), rotation_ypr(e.rotation), F32(e.scale)),
             c.Mesh(_mesh(e.mesh, loaded)),
-            c.Material(F32(e.color), _texture(e.texture, loaded), e.specular, e.shininess),
+            c.Material(
+                F32(e.color), _texture(e.texture, loaded), e.specular, e.shininess,
+                uv_scale=e.texture_repeat,
+            ),
         ]
         if e.collide:
             mesh = resources.mesh(comps[2].ref)

@@ -260,6 +260,9 @@ class EntitySpec(_Model):
     """One number or [x, y, z]; always a 3-tuple once loaded."""
     color: Color = (0.8, 0.8, 0.8)
     texture: Ref | None = None
+    texture_repeat: PositiveFloat = 1.0
+    """How many times the texture repeats across the mesh's UV range (a 40 m
+    ``builtin:plane`` with 40 shows it once a metre, as a room's texture)."""
     specular: UnitFloat = 0.2
     shininess: PositiveFloat = 32.0
     collide: Bool = False

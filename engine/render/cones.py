@@ -158,7 +158,7 @@ def viewer_face_rects(
     )
     rects = np.concatenate([
         pair_face_rects(dirs[~boxed], valid[~boxed]),
-        pair_face_rects(gen.reshape(-1, 4, 3), gen_valid.reshape(-1, 4)),
+        pair_face_rects(gen.reshape(-1, 16, 3), gen_valid.reshape(-1, 16)),
     ])  # fmt: skip
     return np.concatenate([pair_mirror[~boxed], np.repeat(pair_mirror[boxed], 6)]), rects
 
@@ -167,8 +167,8 @@ def box_face_cones(
     m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, dirs: np.ndarray,
     valid: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(P,6,4,3) per viewer of a parallax-corrected mirror and face of its box, four
-    directions from the capture point spanning what it samples there; (P,6,4)
+    """(P,6,16,3) per viewer of a parallax-corrected mirror and face of its box,
+    directions from the capture point spanning what it samples there; (P,6,16)
     which are real (none: the viewer's rays never leave by that face).
 
     ``dirs``/``valid``: the viewer's cone from :func:`clipped_cone`, rays from
@@ -223,21 +223,50 @@ def box_face_cones(
         gen[:, f] = world + (m.box_center[pair_mirror] - c)[:, None, :]
         gen_valid[:, f] = real[:, None]
     res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
-    return _widen(gen, gen_valid, MARGIN_TEXELS * 2.0 / res[:, None]), gen_valid
+    margin = np.broadcast_to((MARGIN_TEXELS * 2.0 / res)[:, None], (n, 6))
+    return widen_cone(gen, gen_valid, margin)
 
 
-def _widen(gen: np.ndarray, valid: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """Unit directions (P,F,K,3) turned ``2 * angle`` (P,F) further from their
-    cone's mean: the cone then holds every direction within ``angle`` of it."""
-    unit = gen / np.maximum(np.linalg.norm(gen, axis=-1, keepdims=True), 1e-12)
-    axis = np.where(valid[..., None], unit, 0.0).sum(axis=2)
+def widen_cone(
+    dirs: np.ndarray, valid: np.ndarray, angle: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """A cone holding every direction within ``angle`` (...,) of the convex cone
+    spanned by ``dirs`` (...,K,3) where ``valid`` (...,K): ``(dirs (...,4K,3), valid)``.
+
+    The generators go onto the plane tangent to the unit sphere at the cone's
+    mean direction (``g / (g . axis)``), where each becomes the four corners of
+    a square around it of half-size ``angle * (1 + r^2)`` (an angle ``a`` moves
+    a point at distance ``r`` from the tangent point by at most that much): their
+    hull holds the cone grown by the angle on every side, also a long thin cone
+    seen at a slant, and adds little more. A cone that reaches within ~70
+    degrees of its own mean's opposite side is replaced by the six axes (the
+    whole cube); one with no generator stays empty.
+    """
+    unit = dirs / np.maximum(np.linalg.norm(dirs, axis=-1, keepdims=True), 1e-12)
+    axis = np.where(valid[..., None], unit, 0.0).sum(axis=-2)
     axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
-    cos_phi = np.clip(np.einsum("pfkj,pfj->pfk", unit, axis), -1.0, 1.0)
-    side = unit - cos_phi[..., None] * axis[:, :, None, :]
-    side /= np.maximum(np.linalg.norm(side, axis=-1, keepdims=True), 1e-12)
-    phi = np.minimum(np.arccos(cos_phi) + 2.0 * angle[..., None], np.pi / 2 - 1e-3)
-    out = np.cos(phi)[..., None] * axis[:, :, None, :] + np.sin(phi)[..., None] * side
-    return out.astype(np.float32)
+    cos = np.einsum("...kj,...j->...k", unit, axis)
+    none = ~valid.any(axis=-1)  # a viewer that sees none of the mirror: still nothing
+    wide = (np.where(valid, cos, 1.0) < 0.35).any(axis=-1) & ~none
+    helper = np.where(np.abs(axis[..., :1]) < 0.9, np.float32([1, 0, 0]), np.float32([0, 1, 0]))
+    e1 = _cross(axis, helper)
+    e1 /= np.maximum(np.linalg.norm(e1, axis=-1, keepdims=True), 1e-12)
+    e2 = _cross(axis, e1)
+    t = unit / np.where(np.abs(cos) > 1e-6, cos, 1e-6)[..., None]  # on the tangent plane
+    r2 = np.where(valid, np.einsum("...kj,...kj->...k", t, t) - 1.0, 0.0).max(axis=-1)
+    grow = (angle * (1.0 + r2))[..., None, None, None]
+    square = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    offsets = square[:, 0, None] * e1[..., None, :] + square[:, 1, None] * e2[..., None, :]
+    out = t[..., :, None, :] + grow * offsets[..., None, :, :]  # (...,K,4,3)
+    out = out.reshape(*dirs.shape[:-2], 4 * dirs.shape[-2], 3).astype(np.float32)
+    out_valid = np.repeat(valid, 4, axis=-1)
+    k = out.shape[-2]
+    axes = np.zeros((k, 3), np.float32)
+    axes[:6] = np.concatenate([np.eye(3), -np.eye(3)])
+    out[wide] = axes
+    out_valid[wide] = np.arange(k) < 6
+    out_valid[none] = False
+    return out, out_valid
 
 
 def clipped_cone(
@@ -304,7 +333,11 @@ def clipped_cone(
     valid[:, 20:] &= (np.abs(det) > 1e-6) & on_rect
     v = points - apex[:, None, :]
     v /= np.maximum(np.linalg.norm(v, axis=-1, keepdims=True), 1e-12)
-    return v.astype(np.float32), valid
+    # Bilinear filtering reads a texel beyond the sampled direction: widen the
+    # cone by that angle on every side (growing the rectangle in metres is not
+    # enough where the viewer sees it at a slant).
+    res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
+    return widen_cone(v.astype(np.float32), valid, MARGIN_TEXELS * 2.0 / res)
 
 
 # Cube face f looks along axis A[f][0] with sign S[f]; its image spans the other two.
