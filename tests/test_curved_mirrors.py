@@ -222,3 +222,15 @@ def test_editor_cycles_the_shape_bends_it_and_saves_only_that(tmp_path):
     assert a["shape"] == "ball" and "curvature" not in a
     load_level(path)  # valid
     engine.close()
+
+
+def test_a_mesh_mirror_reflects_the_room_all_round(gl_backend):
+    # A capsule as a mirror in the middle of the room: like the ball, a convex
+    # surface shows every side of the room, the wall behind the viewer included.
+    capsule = {"position": [0, 1.4, 0], "size": [1.2, 1.2], "shape": "mesh",
+               "mesh": "builtin:capsule", "scale": [1.2, 1.2, 1.2]}  # fmt: skip
+    img = _render(gl_backend, capsule, (1.6, 1.7, 2.0), (0.0, 1.4, 0.0), 40.0, (480, 270))[-1]
+    counts = [_reflected(img, f) for f in range(6)]
+    if min(counts) < 10:
+        save_failure("curved-mesh-faces", mesh=img)
+    assert min(counts) >= 10, counts
