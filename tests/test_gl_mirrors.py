@@ -263,3 +263,74 @@ def test_mirrors_of_different_kinds_in_one_pass_each_look_as_they_do_alone(tmp_p
         if np.mean(diff > 24) > 0.02:
             save_failure(f"kinds-{m['name']}", together=together, alone=alone)
         assert np.mean(diff > 24) <= 0.02, f"{m['name']}: {np.mean(diff > 24):.3f}"
+
+
+# Off-centre markers, one per axis, each offset along both of its face's
+# tangent axes: a face drawn upside down, mirrored or swapped with another
+# puts its marker in the wrong quadrant (a centre colour cannot tell).
+OFFSETS = np.array([[0, 0.45, -0.45], [0, -0.45, 0.45], [0.45, 0, 0.45], [-0.45, 0, 0.45],
+                    [0.45, 0.45, 0], [0.45, -0.45, 0]])  # fmt: skip
+ROOM_COLOURS = {"floor": [0.5, 0.5, 0.5], "ceiling": [0.6, 0.6, 0.6], "-x": [0.45, 0.45, 0.45],
+                "+x": [0.55, 0.55, 0.55], "-z": [0.4, 0.4, 0.4], "+z": [0.65, 0.65, 0.65]}  # fmt: skip
+
+
+def test_every_cube_face_puts_its_off_centre_marker_in_the_expected_quadrant(tmp_path, gl_backend):
+    markers = C + 1.3 * AXES + OFFSETS
+    entities = [box(p, col, 0.3) for p, col in zip(markers, MARKER_COLOURS)]
+    mirror = {"name": "probe", "position": list(C), "size": [0.5, 0.5], "reflection": "dynamic",
+              "resolution": 64, "update": "auto"}  # fmt: skip
+    room = {"min": [-3, 0, -3], "max": [3, 3.2, 3], "colors": ROOM_COLOURS}
+    data = {**UNLIT, "room": room, "player": {"position": [2.5, 0, 2.5], **NO_BODY},
+            "entities": entities, "mirrors": [mirror]}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend)
+    e.render.planner.method = "naive"  # every face, nothing culled
+    e.set_view((0, 1.6, 1.0), (0, 1.6, 0))
+    e.step()
+    faces = gl_backend.read_cube("dynamic", 0)[..., :3].astype(float) / 255
+    e.close()
+    d = texel_directions(64)
+    for f in range(6):
+        to_marker = (markers[f] - C) / np.linalg.norm(markers[f] - C)
+        want = np.unravel_index(np.argmax(d[f] @ to_marker), (64, 64))  # (row, column)
+        hit = np.all(np.abs(faces[f] - MARKER_COLOURS[f]) < 0.05, axis=-1)
+        assert hit.sum() > 20, f"face {f}: marker not seen"
+        rows, cols = np.nonzero(hit)
+        got = rows.mean(), cols.mean()
+        assert [g < 32 for g in got] == [w < 32 for w in want], f"face {f}: {got} vs {want}"
+        assert np.hypot(got[0] - want[0], got[1] - want[1]) < 4, f"face {f}: {got} vs {want}"
+        for g in range(6):  # and no other face shows it
+            if g != f:
+                assert not np.all(np.abs(faces[g] - MARKER_COLOURS[f]) < 0.05, axis=-1).any()
+
+
+def test_a_planar_mirror_does_not_reflect_what_is_behind_it(tmp_path, gl_backend):
+    # The reflected view is clipped at the mirror's plane: a red box just
+    # behind the mirror (hidden from the eye by the mirror itself) would
+    # otherwise show in the reflection, mirrored to just in front of it.
+    mirror = {"name": "m", "position": [0, 1.6, 0], "size": [4, 3], "reflection": "planar",
+              "resolution": 128}  # fmt: skip
+    wall = box([0, 1.6, -3], [0.2, 0.3, 0.8], [8, 6, 0.1])  # something behind, seen around it
+    red = [1, 0, 0]
+
+    def shot(*extra, mirrors=(mirror,)):
+        data = {**UNLIT, "player": {"position": [0, 0, 30], **NO_BODY},
+                "entities": [wall, *extra], "mirrors": list(mirrors)}  # fmt: skip
+        e = engine_for(tmp_path, data, gl_backend)
+        e.set_view((0.3, 1.7, 3), (0, 1.6, 0), 60)
+        e.step()
+        img = gl_backend.read_frame()[..., :3].astype(int)
+        e.close()
+        return img
+
+    def redness(img):
+        return int(((img[..., 0] > 200) & (img[..., 1] < 50)).sum())
+
+    empty = shot()
+    behind = shot(box([0.2, 1.5, -0.6], red, 0.6))
+    # The control: the same box in front shows twice, itself and its reflection.
+    front = box([1.2, 1.0, 1.0], red, 0.4)
+    assert redness(shot(front)) > redness(shot(front, mirrors=())) + 40
+    if not np.array_equal(behind, empty):
+        save_failure("planar-clip", behind=behind, empty=empty)
+    assert redness(behind) == 0, "the box behind the planar mirror shows in it"
+    assert np.array_equal(behind, empty)
