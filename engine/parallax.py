@@ -53,14 +53,11 @@ DEPTH_REACH = 0.995  # search to this fraction of the box's distance; the box is
 
 
 def _shader_defines() -> dict[str, object]:
-    from engine.render.planner import CAPTURE_FAR, CAPTURE_NEAR  # (one owner: the planner)
-
     return {
         "DEPTH_STEPS": DEPTH_STEPS, "DEPTH_REFINE": DEPTH_REFINE,
         "DEPTH_TOL_ABS": f"{DEPTH_TOL_ABS:.6f}", "DEPTH_TOL_REL": f"{DEPTH_TOL_REL:.6f}",
         "DEPTH_REACH": f"{DEPTH_REACH:.6f}",
-        "CAPTURE_NEAR": f"{CAPTURE_NEAR:.6f}", "CAPTURE_FAR": f"{CAPTURE_FAR:.6f}",
-    }  # fmt: skip
+    }  # (the captures' near and far come with every shader: engine/gl/shaders.py)  # fmt: skip
 
 
 DEPTH_SHADER_DEFINES = _shader_defines()
@@ -152,8 +149,8 @@ def cube_texel(q: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray, np.nda
 
 def depth_to_z(depth: np.ndarray) -> np.ndarray:
     """A capture's depth-buffer values (0..1) as face depths in metres."""
-    from engine.render.planner import CAPTURE_FAR as f
-    from engine.render.planner import CAPTURE_NEAR as n
+    from engine.render.frame import CAPTURE_FAR as f
+    from engine.render.frame import CAPTURE_NEAR as n
 
     return n * f / (f - np.asarray(depth, np.float64) * (f - n))
 

@@ -21,9 +21,8 @@ import numpy as np
 
 from engine.app import Engine
 from engine.components import REFLECTIONS, Mirror, Name, Player, RoomBounds, Transform
+from engine.render.frame import CUBE_KIND_NAMES
 from engine.shapes import effective
-
-CUBE_KINDS = ("dynamic", "recursive")
 
 
 @dataclass
@@ -91,7 +90,7 @@ def toggle_parallax(engine: Engine) -> str:
     now = parallax_state(engine)
     want = PARALLAX_CYCLE[(PARALLAX_CYCLE.index(now) + 1) % len(PARALLAX_CYCLE)]
     room = has_room(engine)
-    if want == "depth" and not (room and any(m.reflection in CUBE_KINDS for _, _, m in rows)):
+    if want == "depth" and not (room and any(m.reflection in CUBE_KIND_NAMES for _, _, m in rows)):
         want = "none"  # nothing could march: skip the step
     for e, _, m in rows:
         authored(e, m)
@@ -101,7 +100,7 @@ def toggle_parallax(engine: Engine) -> str:
             mode = level.parallax_mode if level else m.parallax_mode
             if mode in ("none", "depth"):
                 mode = "box" if m.parallax is not None else ("room" if room else "none")
-            if want == "depth" and room and m.reflection in CUBE_KINDS:
+            if want == "depth" and room and m.reflection in CUBE_KIND_NAMES:
                 mode = "depth"
         m.parallax_mode = mode
         commit(e, m)
@@ -136,7 +135,7 @@ def toggle_bump(engine: Engine) -> str:
 
 # -- R: recursion -----------------------------------------------------------------
 def cube_mirrors(engine: Engine) -> list[tuple[int, Mirror]]:
-    return [(e, m) for e, _, m in mirrors(engine) if m.reflection in CUBE_KINDS]
+    return [(e, m) for e, _, m in mirrors(engine) if m.reflection in CUBE_KIND_NAMES]
 
 
 def recursion_on(engine: Engine) -> bool:

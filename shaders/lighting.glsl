@@ -8,8 +8,8 @@
 // shines. Loops of a constant count unroll; a loop over a uniform count, with
 // a branch per light kind, cost a CPU rasteriser (llvmpipe runs every pixel
 // through the masked loop) a quarter of the frame. Without the defines (the
-// program checked on load) the loop runs over u_light_count.
-#define MAX_LIGHTS 16
+// program checked on load) the loop runs over u_light_count. MAX_LIGHTS is the
+// level format's (engine/level/schema.py), #defined by engine/gl/shaders.py.
 uniform float u_ambient;
 uniform int u_light_count;
 uniform vec4 u_light_vec[MAX_LIGHTS];  // xyz: toward the light (w=0) or position (w=1)

@@ -45,7 +45,8 @@ out vec4 f_color;
 // MIRROR_PARALLAX 0 leave out the bump and the box code, and the inputs only
 // they read; a CPU rasteriser pays for both on every pixel, taken or not.
 // MIRROR_PARALLAX 2 marches the capture's depths (only where the source is a
-// live cube: MIRROR_SOURCE 1..3), falling back to the box.
+// live cube: MIRROR_SOURCE SOURCE_DYNAMIC, _REC0, _REC1), falling back to the box.
+// (KIND_* and SOURCE_* come from engine/render/frame.py: engine/gl/shaders.py.)
 #ifndef MIRROR_BUMP
 #define MIRROR_BUMP 1
 #endif
@@ -64,13 +65,13 @@ out vec4 f_color;
 #define CUBE_LOOKUP(s, d) texture(s, vec4(d, layer))
 #endif
 #if MIRROR_PARALLAX == 2 && defined(MIRROR_SOURCE)
-#if MIRROR_SOURCE == 1
+#if MIRROR_SOURCE == SOURCE_DYNAMIC
 #define DEPTH_CUBE u_dynamic_depth
 #define COLOR_CUBE u_dynamic
-#elif MIRROR_SOURCE == 2
+#elif MIRROR_SOURCE == SOURCE_REC0
 #define DEPTH_CUBE u_rec0_depth
 #define COLOR_CUBE u_rec0
-#elif MIRROR_SOURCE == 3
+#elif MIRROR_SOURCE == SOURCE_REC1
 #define DEPTH_CUBE u_rec1_depth
 #define COLOR_CUBE u_rec1
 #endif
@@ -141,10 +142,10 @@ void main() {
     int source = v_source;
 #endif
     vec3 c;
-    if (source == 1) c = CUBE_LOOKUP(u_dynamic, dir).rgb;
-    else if (source == 2) c = CUBE_LOOKUP(u_rec0, dir).rgb;
-    else if (source == 3) c = CUBE_LOOKUP(u_rec1, dir).rgb;
-    else if (source == 4) {
+    if (source == SOURCE_DYNAMIC) c = CUBE_LOOKUP(u_dynamic, dir).rgb;
+    else if (source == SOURCE_REC0) c = CUBE_LOOKUP(u_rec0, dir).rgb;
+    else if (source == SOURCE_REC1) c = CUBE_LOOKUP(u_rec1, dir).rgb;
+    else if (source == SOURCE_PLANAR) {
         vec2 uv = gl_FragCoord.xy / u_viewport;
         vec3 dn = n - v_normal.xyz;  // the bump shifts the image
         c = texture(u_planar, vec3(uv + vec2(dot(v_view_x, dn), dot(v_view_y, dn)) * 0.5, layer)).rgb;

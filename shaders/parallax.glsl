@@ -33,9 +33,8 @@ vec3 parallax_direction(vec3 p, vec3 d, vec3 capture, vec3 center, vec3 half_siz
 #define DEPTH_TOL_ABS 0.05
 #define DEPTH_TOL_REL 0.05
 #define DEPTH_REACH 0.995
-#define CAPTURE_NEAR 0.05
-#define CAPTURE_FAR 100.0
 #endif
+// CAPTURE_NEAR, CAPTURE_FAR: every shader's (engine/gl/shaders.py, from engine/render/frame.py)
 
 // The depth along the face's axis (the largest component of q) of what the
 // capture saw in direction q, minus q's own: >= 0 where q lies behind it.

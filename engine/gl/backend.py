@@ -11,18 +11,17 @@ from engine.gl.context import has_layer_export, headless_context
 from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
-from engine.gl.programs import ProgramSet
+from engine.gl.programs import ProgramSet, mirror_program
 from engine.gl.targets import FrameTarget, LayeredPool
+from engine.level.schema import MAX_LIGHTS
 from engine.parallax import DEPTH_SHADER_DEFINES
 from engine.render.backend import FrameStats
 from engine.render.cones import cone_eligible
 from engine.render.frame import (
-    SOURCE_DYNAMIC,
-    SOURCE_REC0,
-    SOURCE_REC1,
     CommitData,
     FrameScene,
     ScenePassData,
+    Source,
     SwapData,
     Views,
 )
@@ -34,7 +33,7 @@ from engine.resources import Resources
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
 UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7,
          "dynamic_depth": 8, "rec0_depth": 9, "rec1_depth": 10}  # fmt: skip
-LIVE_SOURCES = (SOURCE_DYNAMIC, SOURCE_REC0, SOURCE_REC1)  # cubes that have depths to march
+LIVE_SOURCES = (Source.DYNAMIC, Source.REC0, Source.REC1)  # cubes that have depths to march
 BACK_COLOR = (0.25, 0.25, 0.25)
 CURVED = 60  # added to a mirror's program group (source * 12 + ...) when it is a mesh
 
@@ -137,7 +136,7 @@ class GLBackend:
                 defines["MIRROR_CURVED"] = 1
             if parallax == 2:
                 defines.update(DEPTH_SHADER_DEFINES)
-            prog = self.programs.variant(f"mirror:{source}", defines)
+            prog = self.programs.variant(mirror_program(source), defines)
             for name, value in self._mirror_uniforms.items():
                 _set(prog, name, value)
             inst = (self.mirror_instances.buffer, "3i/i", "in_inst")
@@ -236,12 +235,12 @@ class GLBackend:
         self.curved.ensure(scene.mirrors.geometry, resources)
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
         lt = scene.lights
-        order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:16]  # directional first
+        order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:MAX_LIGHTS]  # directional first
         prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5)
         _set(prog, "u_ambient", float(lt.ambient))
         _set(prog, "u_light_count", len(order))
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
-            padded = np.zeros((16, 4), np.float32)  # GL wants the whole uniform array
+            padded = np.zeros((MAX_LIGHTS, 4), np.float32)  # GL wants the whole uniform array
             padded[: len(order)] = rows[order]
             if name in prog:  # (as long as the variant uses: it may use fewer lights)
                 prog[name].write(padded[: prog[name].array_length].tobytes())
@@ -560,11 +559,11 @@ class GLBackend:
         with ``depth`` its depth buffer as (6, H, W) float32 0..1 (tests, tools)."""
         p = self.pools[pool]
         w, h = p.size
-        if depth:  # GL_DEPTH_COMPONENT, GL_FLOAT
-            raw = gl.get_texture_image(p.depth, 0x1902, 0x1406, w * h * 4 * p.layers)
+        if depth:
+            raw = gl.get_texture_image(p.depth, gl.GL_DEPTH_COMPONENT, gl.GL_FLOAT, w * h * 4 * p.layers)
             layers = np.frombuffer(raw, np.float32).reshape(p.layers, h, w)
         else:
-            raw = gl.get_texture_image(p.color, 0x1908, 0x1401, w * h * 4 * p.layers)
+            raw = gl.get_texture_image(p.color, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, w * h * 4 * p.layers)
             layers = np.frombuffer(raw, np.uint8).reshape(p.layers, h, w, 4)
         per = 6 if p.cube else 1
         return layers[slot * per : (slot + 1) * per].copy()

@@ -15,8 +15,13 @@ import moderngl
 from engine.errors import ShaderError
 from engine.gl.shaders import ShaderSource, _rel, explain, load_source
 from engine.paths import shaders_dir
+from engine.render.frame import Source
 
-MIRROR_SOURCES = range(5)  # frame.SOURCE_*: what a mirror samples (one program each)
+
+def mirror_program(source: int) -> str:
+    """The name of the mirror program that samples ``source`` (``mirror:dynamic``...)."""
+    return f"mirror:{Source(source).name.lower()}"
+
 
 # name -> (vertex file, fragment file, defines)
 PROGRAMS: dict[str, tuple[str, str, dict[str, int]]] = {
@@ -24,7 +29,7 @@ PROGRAMS: dict[str, tuple[str, str, dict[str, int]]] = {
     "sky": ("sky.vert", "sky.frag", {}),
     # One mirror program per source: a CPU rasteriser runs every branch of a
     # per-pixel `if` on the source, texture fetches included.
-    **{f"mirror:{s}": ("mirror.vert", "mirror.frag", {"MIRROR_SOURCE": s}) for s in MIRROR_SOURCES},
+    **{mirror_program(s): ("mirror.vert", "mirror.frag", {"MIRROR_SOURCE": int(s)}) for s in Source},
     "clear": ("clear.vert", "clear.frag", {}),  # the windows of cube faces a capture renders
     "overlay": ("overlay.vert", "overlay.frag", {}),  # the window's HUD
 }

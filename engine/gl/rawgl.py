@@ -39,6 +39,12 @@ GL_CLIP_DISTANCE0 = 0x3000
 GL_FRAMEBUFFER_BINDING = 0x8CA6
 GL_TEXTURE_BINDING_CUBE_MAP_ARRAY = 0x900A
 GL_SCISSOR_TEST = 0x0C11
+GL_DEPTH_COMPONENT = 0x1902
+GL_RGBA = 0x1908
+GL_RED = 0x1903
+GL_UNSIGNED_BYTE = 0x1401
+GL_FLOAT = 0x1406
+GL_DEPTH_BUFFER_BIT, GL_COLOR_BUFFER_BIT = 0x00000100, 0x00004000
 
 
 @cache
@@ -195,7 +201,7 @@ def clear(r: float, g: float, b: float, a: float, depth: float = 1.0) -> None:
     _fn("glClearDepth", ctypes.c_double)(depth)
     _fn("glDepthMask", ctypes.c_ubyte)(1)
     _fn("glColorMask", ctypes.c_ubyte, ctypes.c_ubyte, ctypes.c_ubyte, ctypes.c_ubyte)(1, 1, 1, 1)
-    _fn("glClear", _U)(0x00004000 | 0x00000100)
+    _fn("glClear", _U)(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)
 
 
 def clear_layers(

@@ -11,7 +11,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from engine.errors import ShaderError
+from engine.level.schema import MAX_LIGHTS
 from engine.paths import shaders_dir
+from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, MirrorKind, Source
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error ..."; AMD/Intel: "ERROR: 0:12: ..."
@@ -20,6 +22,22 @@ _LOCATIONS = [
     re.compile(r"(?P<src>\d+)\((?P<line>\d+)\)\s*:\s*(?P<msg>.*)"),
     re.compile(r"ERROR:\s*(?P<src>\d+):(?P<line>\d+):\s*(?P<msg>.*)"),
 ]
+
+
+def engine_defines() -> dict[str, int | str]:
+    """The engine's numbers every shader sees as ``#define``s, so the GLSL never
+    repeats them: mirror kinds (``KIND_*``) and sources (``SOURCE_*``), the
+    light limit, the captures' near and far planes."""
+    return {
+        **{f"KIND_{k.name}": int(k) for k in MirrorKind},
+        **{f"SOURCE_{s.name}": int(s) for s in Source},
+        "MAX_LIGHTS": MAX_LIGHTS,
+        "CAPTURE_NEAR": f"{CAPTURE_NEAR:.6f}",
+        "CAPTURE_FAR": f"{CAPTURE_FAR:.6f}",
+    }
+
+
+ENGINE_DEFINES = engine_defines()
 
 
 @dataclass
@@ -42,17 +60,19 @@ class ShaderSource:
 
 
 def load_source(
-    name: str, folder: Path | None = None, defines: dict[str, int] | None = None
+    name: str, folder: Path | None = None, defines: dict | None = None
 ) -> ShaderSource:
     """Read ``folder/name`` and expand ``#include "file"`` (once per file).
 
-    ``defines`` become ``#define NAME VALUE`` lines right after ``#version``
-    (a program variant); the line map keeps errors pointing at the file.
+    :data:`ENGINE_DEFINES`, then ``defines`` (a program variant), become
+    ``#define NAME VALUE`` lines right after ``#version``; the line map keeps
+    errors pointing at the file.
     """
     folder = folder or shaders_dir()
     src = ShaderSource("")
     lines: list[str] = []
     _expand(folder / name, folder, src, set(), lines)
+    defines = {**ENGINE_DEFINES, **(defines or {})}
     if defines:
         at = next((i + 1 for i, t in enumerate(lines) if t.lstrip().startswith("#version")), 0)
         extra = [f"#define {k} {v}" for k, v in defines.items()]

@@ -46,9 +46,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from engine.render.frame import KIND_CODES, MirrorTable
+from engine.render.frame import CUBE_KINDS, MirrorTable
 
-CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 MARGIN_TEXELS = 2.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
 # One more window on a face costs about this many faces' worth of pixels: its

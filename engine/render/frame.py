@@ -8,10 +8,37 @@ about OpenGL, so the null backend and the tests use the same data.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 
-KIND_CODES = {"static": 0, "dynamic": 1, "recursive": 2, "planar": 3}
+
+class MirrorKind(IntEnum):
+    """A mirror's ``reflection`` as the tables and shaders code it (``MirrorTable.kind``)."""
+
+    STATIC = 0
+    DYNAMIC = 1
+    RECURSIVE = 2
+    PLANAR = 3
+
+
+class Source(IntEnum):
+    """What a mirror samples in a pass: one mirror program each (shaders get
+    ``SOURCE_*`` #defines from here, engine/gl/shaders.py)."""
+
+    SKY = 0
+    DYNAMIC = 1
+    REC0 = 2
+    REC1 = 3
+    PLANAR = 4
+
+
+KIND_CODES = {k.name.lower(): k for k in MirrorKind}  # a level's ``reflection`` -> its code
+CUBE_KINDS = (MirrorKind.DYNAMIC, MirrorKind.RECURSIVE)  # the kinds captured into cubes
+CUBE_KIND_NAMES = tuple(k.name.lower() for k in CUBE_KINDS)
+POOL_SOURCE = {"dynamic": Source.DYNAMIC, "rec0": Source.REC0, "rec1": Source.REC1}
+# Every capture's projection (the depth march turns its depths back into metres with these).
+CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
 NO_PLANE = np.float32([0, 0, 0, 1])  # a clip plane every point passes
 FULL_RECT = np.float32([0, 0, 1, 1])  # a view's whole target
 
@@ -52,7 +79,7 @@ class MirrorTable:
     right: np.ndarray  # (M,3) unit, along the width
     up: np.ndarray  # (M,3) unit, along the height
     half_size: np.ndarray  # (M,2)
-    kind: np.ndarray  # (M,) int32 KIND_CODES
+    kind: np.ndarray  # (M,) int32 MirrorKind
     slot: np.ndarray  # (M,) int32 layer in its cube pool (or planar layer), -1 none
     resolution: np.ndarray  # (M,) int32
     box_center: np.ndarray  # (M,3)
@@ -171,11 +198,6 @@ class Views:
         return self.proj @ self.view
 
 
-# What a mirror samples in a pass (SOURCE_* codes, one per mirror row).
-SOURCE_SKY, SOURCE_DYNAMIC, SOURCE_REC0, SOURCE_REC1, SOURCE_PLANAR = range(5)
-POOL_SOURCE = {"dynamic": SOURCE_DYNAMIC, "rec0": SOURCE_REC0, "rec1": SOURCE_REC1}
-
-
 @dataclass(eq=False)
 class DrawList:
     """Instances a pass draws: (object row, view) pairs grouped by mesh."""
@@ -184,7 +206,7 @@ class DrawList:
     # (C,4) int32 in instance order: mesh index, instance count, and the index
     # range drawn: first index in the mesh, index count (-1: the whole mesh)
     commands: np.ndarray
-    mirrors: np.ndarray  # (L,3) int32 (mirror row, view, SOURCE_* it samples)
+    mirrors: np.ndarray  # (L,3) int32 (mirror row, view, Source it samples)
 
     @property
     def draw_count(self) -> int:

@@ -31,15 +31,15 @@ from engine.render.cones import (
     window_rects,
 )
 from engine.render.frame import (
-    KIND_CODES,
+    CAPTURE_FAR,
+    CAPTURE_NEAR,
     NO_PLANE,
     POOL_SOURCE,
-    SOURCE_DYNAMIC,
-    SOURCE_PLANAR,
-    SOURCE_SKY,
     CommitData,
     FrameScene,
+    MirrorKind,
     ScenePassData,
+    Source,
     SwapData,
     Target,
     Views,
@@ -53,8 +53,7 @@ from engine.render.visibility import (
     sample_reach,
 )
 
-CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
-DYN, REC, PLANAR = KIND_CODES["dynamic"], KIND_CODES["recursive"], KIND_CODES["planar"]
+DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
@@ -149,8 +148,8 @@ class Planner:
         # What each mirror samples, and the resource that stands for it.
         rec_now = np.where(flipped, POOL_SOURCE[back], POOL_SOURCE[front])
         final = np.select(
-            [kind == DYN, kind == REC, kind == PLANAR], [SOURCE_DYNAMIC, rec_now, SOURCE_PLANAR],
-            SOURCE_SKY,
+            [kind == DYN, kind == REC, kind == PLANAR], [Source.DYNAMIC, rec_now, Source.PLANAR],
+            Source.SKY,
         )  # fmt: skip
 
         def reads(rows, source) -> list[str]:
@@ -172,8 +171,8 @@ class Planner:
                 continue
             src = np.select(
                 [kind == DYN, kind == REC],
-                [SOURCE_SKY if k == DYN else SOURCE_DYNAMIC, POOL_SOURCE[front]],
-                SOURCE_SKY,
+                [Source.SKY if k == DYN else Source.DYNAMIC, POOL_SOURCE[front]],
+                Source.SKY,
             )
             # The capture passes depend on the mirrors, their windows and the
             # objects, not on the camera otherwise: while none of those changed,
@@ -191,7 +190,7 @@ class Planner:
                 graph.add(render_pass)
 
         if len(planar_rows):
-            src = np.where(kind == PLANAR, SOURCE_SKY, final)
+            src = np.where(kind == PLANAR, Source.SKY, final)
             pv = self._planar_views(scene, camera, planar_rows)
             data = ScenePassData(
                 target=Target("planar", "planar", scene.size),
@@ -318,13 +317,13 @@ class Planner:
         out = ["sky"] if scene.sky else []
         for i in rows:
             s = int(source[i])
-            if s == SOURCE_DYNAMIC:
+            if s == Source.DYNAMIC:
                 out += self._res(m, i, "", naive)
             elif s == POOL_SOURCE[front]:
                 out += self._res(m, i, "front", naive)
             elif s == POOL_SOURCE[back]:
                 out += self._res(m, i, "back", naive)
-            elif s == SOURCE_PLANAR:
+            elif s == Source.PLANAR:
                 out.append(f"planar:{m.names[i]}")
         return out
 

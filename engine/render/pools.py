@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from engine.render.frame import KIND_CODES
+from engine.render.frame import MirrorKind
 
-POOL_OF_KIND = {KIND_CODES["dynamic"]: "dynamic", KIND_CODES["recursive"]: "recursive",
-                KIND_CODES["planar"]: "planar"}  # fmt: skip
+POOL_OF_KIND = {MirrorKind.DYNAMIC: "dynamic", MirrorKind.RECURSIVE: "recursive",
+                MirrorKind.PLANAR: "planar"}  # fmt: skip
 
 
 class SlotPools:

@@ -10,10 +10,8 @@ import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
 from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
-from engine.render.frame import KIND_CODES, DrawList, MirrorTable, ObjectTable, Views
+from engine.render.frame import DrawList, MirrorKind, MirrorTable, ObjectTable, Views
 from engine.render.meshlets import WHOLE, cluster_commands, view_planes
-
-CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 
 
 def _face_directions(n: int = 9) -> np.ndarray:
@@ -95,7 +93,7 @@ def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
     if not needed.any():
         return needed
     sees = mirror_sees(mirrors)
-    reflects_others = mirrors.kind != KIND_CODES["static"]
+    reflects_others = mirrors.kind != MirrorKind.STATIC
     frontier = needed & reflects_others
     while frontier.any():
         new = sees[frontier].any(axis=0) & ~needed

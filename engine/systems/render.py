@@ -28,7 +28,7 @@ from engine.render.budget import (
     camera_face_share,
     screen_coverage,
 )
-from engine.render.frame import KIND_CODES, FrameScene, LightTable
+from engine.render.frame import CUBE_KINDS, KIND_CODES, FrameScene, LightTable
 from engine.render.graph import RenderPass
 from engine.render.planner import Camera as ViewCamera
 from engine.render.planner import Planner
@@ -37,8 +37,6 @@ from engine.render.quality import is_software
 from engine.render.tables import ObjectTables, mirror_table
 from engine.render.visibility import mirror_sees, mirrors_in_view, mirrors_needed, needed_faces
 from engine.resources import Resources
-
-CUBE_KINDS = (KIND_CODES["dynamic"], KIND_CODES["recursive"])
 
 
 @dataclass
