@@ -11,11 +11,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from engine.errors import ShaderError
+from engine.gl.packing import glsl_structs
 from engine.level.schema import MAX_LIGHTS
 from engine.paths import shaders_dir
 from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, MirrorKind, Source
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
+# ``#include <name>``: text the engine generates, written once in Python
+_GENERATED_INCLUDE = re.compile(r"^\s*#include\s+<([^>]+)>\s*$")
+GENERATED = {"std430": glsl_structs}  # the storage buffers' structs (engine/gl/packing.py)
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error ..."; AMD/Intel: "ERROR: 0:12: ..."
 _LOCATIONS = [
     re.compile(r"(?P<src>\d+):(?P<line>\d+)\(\d+\):\s*(?P<msg>.*)"),
@@ -90,6 +94,17 @@ def _expand(path: Path, folder: Path, src: ShaderSource, seen: set[Path], out: l
         raise ShaderError(f"{_rel(path)}: cannot read shader: {exc}") from None
     src.files.append(path)
     for i, line in enumerate(text.splitlines(), start=1):
+        g = _GENERATED_INCLUDE.match(line)
+        if g:
+            if g.group(1) not in GENERATED:
+                raise ShaderError(f"{_rel(path)}:{i}: no generated text <{g.group(1)}>")
+            key = Path(f"<{g.group(1)}>")  # once per program, like a file
+            if key not in seen:
+                seen.add(key)
+                generated = GENERATED[g.group(1)]().splitlines()
+                out.extend(generated)
+                src.origin.extend([(path, i)] * len(generated))  # errors name the #include
+            continue
         m = _INCLUDE.match(line)
         if not m:
             out.append(line)

@@ -1,0 +1,107 @@
+"""The storage buffers' layouts are written once (engine/gl/packing.py LAYOUTS): the
+GLSL structs the shaders compile are generated from it, and the packed bytes land at
+its offsets, where the GPU reads them."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from engine.gl.packing import LAYOUTS, WORDS, glsl_structs, mirrors_bytes, offsets, views_bytes
+from engine.gl.shaders import load_source
+from engine.paths import shaders_dir
+from engine.render.frame import MirrorKind, MirrorTable, Views
+
+
+def a_mirror_table(n: int = 3) -> MirrorTable:
+    """Every packed field a different number, so a field at the wrong offset shows."""
+    seq = iter(np.arange(1, 10_000, dtype=np.float32))
+
+    def f(*shape: int) -> np.ndarray:
+        return np.array([next(seq) for _ in range(int(np.prod(shape)))], np.float32).reshape(shape)
+
+    return MirrorTable(
+        entity=np.arange(n), names=[f"m{i}" for i in range(n)], center=f(n, 3), normal=f(n, 3),
+        right=f(n, 3), up=f(n, 3), half_size=f(n, 2),
+        kind=np.int32([MirrorKind.RECURSIVE] * n), slot=np.arange(n, dtype=np.int32) + 7,
+        resolution=np.int32([64] * n), box_center=f(n, 3), box_rotation=f(n, 3, 3),
+        box_half=f(n, 3), box_enabled=np.array([True] * n), bump=f(n, 4), tint=f(n, 4),
+        update=["always"] * n,
+    )  # fmt: skip
+
+
+def a_views(n: int = 2) -> Views:
+    rng = np.random.default_rng(1)
+    return Views(
+        view=rng.normal(size=(n, 4, 4)).astype(np.float32),
+        proj=(np.eye(4, dtype=np.float32)[None] * 2).repeat(n, 0),
+        eye=rng.normal(size=(n, 3)).astype(np.float32), layer=np.int32([3, 11][:n]),
+        exclude_mirror=np.int32([-1, 5][:n]), hide_for=np.int64([-1] * n),
+        clip=rng.normal(size=(n, 4)).astype(np.float32),
+        cone=rng.normal(size=(n, 4, 4)).astype(np.float32),
+    )  # fmt: skip
+
+
+def test_the_shaders_compile_the_generated_structs():
+    generated = glsl_structs()
+    for name in ("scene.vert", "scene.frag", "mirror.vert", "sky.vert", "clear.vert"):
+        assert generated in load_source(name).text, name
+    for path in shaders_dir().iterdir():  # and no hand-written copy of them anywhere
+        for struct in LAYOUTS:
+            assert not re.search(rf"struct\s+{struct}\b", path.read_text()), (path.name, struct)
+
+
+def test_packed_bytes_land_at_the_table_offsets():
+    m = a_mirror_table()
+    o = offsets("MirrorData")
+    rows = np.frombuffer(mirrors_bytes(m), np.float32).reshape(len(m), -1)
+    assert rows.shape[1] == o["size"] == sum(WORDS[t] for t, _, _ in LAYOUTS["MirrorData"])
+    np.testing.assert_array_equal(rows[:, o["center"] : o["center"] + 3], m.center)
+    np.testing.assert_array_equal(rows[:, o["center"] + 3], m.kind)
+    np.testing.assert_array_equal(rows[:, o["normal"] + 3], m.slot)
+    np.testing.assert_array_equal(rows[:, o["up"] + 3], m.half_size[:, 1])
+    np.testing.assert_array_equal(rows[:, o["box_y"] : o["box_y"] + 3], m.box_rotation[:, :, 1])
+    np.testing.assert_array_equal(rows[:, o["tint"] : o["tint"] + 4], m.tint)
+    v = a_views()
+    ov = offsets("ViewData")
+    vrows = np.frombuffer(views_bytes(v), np.float32).reshape(len(v), -1)
+    assert vrows.shape[1] == ov["size"]
+    np.testing.assert_array_equal(vrows[:, ov["eye"] : ov["eye"] + 3], v.eye)
+    info = vrows[:, ov["info"] : ov["info"] + 4].view(np.int32)
+    np.testing.assert_array_equal(info[:, :2], np.stack([v.layer, v.exclude_mirror], 1))
+
+
+def test_the_gpu_reads_each_field_where_the_table_put_it(gl_context):
+    """A compute shader with the generated structs copies fields back out."""
+    m, v = a_mirror_table(), a_views()
+    inc = load_source("common.glsl").text
+    prog = gl_context.compute_shader(
+        "#version 450\nlayout(local_size_x = 1) in;\n"
+        + inc
+        + """
+layout(std430, binding = 3) writeonly buffer Out { vec4 got[]; };
+void main() {
+    uint i = gl_GlobalInvocationID.x;
+    MirrorData m = mirrors[i];
+    got[4 * i] = m.center;
+    got[4 * i + 1] = m.box_y;
+    got[4 * i + 2] = m.tint;
+    got[4 * i + 3] = i < 2u ? vec4(views[i].info) : vec4(0.0);
+}"""
+    )
+    bufs = [gl_context.buffer(mirrors_bytes(m)), gl_context.buffer(views_bytes(v)),
+            gl_context.buffer(reserve=len(m) * 4 * 16)]  # fmt: skip
+    bufs[0].bind_to_storage_buffer(2)
+    bufs[1].bind_to_storage_buffer(1)
+    bufs[2].bind_to_storage_buffer(3)
+    prog.run(len(m))
+    got = np.frombuffer(bufs[2].read(), np.float32).reshape(len(m), 4, 4)
+    np.testing.assert_array_equal(got[:, 0, :3], m.center)
+    np.testing.assert_array_equal(got[:, 0, 3], m.kind)
+    np.testing.assert_array_equal(got[:, 1, :3], m.box_rotation[:, :, 1])
+    np.testing.assert_array_equal(got[:, 2], m.tint)
+    np.testing.assert_array_equal(got[:2, 3, :2], np.stack([v.layer, v.exclude_mirror], 1))
+    for b in bufs:
+        b.release()
+    prog.release()
