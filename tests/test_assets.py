@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import json
 import os
 from pathlib import Path
 
@@ -677,3 +678,21 @@ def test_levels_doc_states_the_limits_and_full_builtin_names():
     assert f"{models_module.MAX_MODEL_VERTICES:,} vertices" in flat
     assert f"hold at most {models_module.MAX_MODEL_BYTES >> 20} MiB" in flat
     assert f"at most {MAX_IMAGE_BYTES >> 20} MiB and {int(MAX_IMAGE_PIXELS**0.5)}²" in flat
+
+
+def test_a_sibling_folder_whose_name_starts_like_the_levels_is_refused(tmp_path, capsys):
+    # levels/ and levels-evil/ share a prefix as strings, not as folders.
+    from game.cli import main
+
+    level_dir, evil = tmp_path / "levels", tmp_path / "levels-evil"
+    level_dir.mkdir()
+    evil.mkdir()
+    (evil / "x.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    Image.new("RGB", (4, 4), (255, 0, 0)).save(evil / "t.png")
+    for key, value in (("mesh", "../levels-evil/x.obj"), ("texture", "../levels-evil/t.png")):
+        entity = {"mesh": "builtin:box", key: value}
+        path = level_dir / f"{key}.json"
+        path.write_text(json.dumps({"format": 1, "entities": [entity]}))
+        assert main(["validate", str(path)]) == 1
+        out = capsys.readouterr().out.strip().splitlines()
+        assert len(out) == 1 and "leaves the level folder" in out[0] and "refused" in out[0], out

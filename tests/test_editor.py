@@ -435,3 +435,50 @@ def test_render_defaults_to_enough_frames_for_recursive_mirrors(capsys):
     with pytest.raises(SystemExit):
         main(["render", "--help"])
     assert "recursive mirrors" in " ".join(capsys.readouterr().out.split())
+
+
+def test_a_write_failing_part_way_leaves_the_old_file_byte_identical(engine, level_copy):
+    # The disk fills up half-way through the new text (a file size limit: every
+    # write past it fails with EFBIG, whatever the code writes with). Only a save
+    # that writes beside the file and renames keeps the old one whole.
+    import resource
+    import signal
+
+    before = level_copy.read_bytes()
+    editor = Editor(engine)
+    editor.place()
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    old_handler = signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (len(before) // 2, hard))
+    try:
+        with pytest.raises(FunhouseError, match="cannot save"):
+            editor.save()
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+        signal.signal(signal.SIGXFSZ, old_handler)
+    assert level_copy.read_bytes() == before
+    left = {p.name for p in level_copy.parent.iterdir()} - {"showcase.json", "showcase.json.bak"}
+    assert not left, f"temporary files left: {left}"
+    assert editor.unsaved
+    assert editor.save().startswith(f"saved {level_copy}")  # and it saves once there is room
+
+
+def test_turning_and_resizing_an_existing_mirror_survive_save_and_reload(engine, level_copy):
+    editor = Editor(engine)
+    while not editor.select_next().startswith("funhouse"):
+        pass
+    t, m = by_name(engine)["funhouse"]
+    size, normal = np.array(m.size), t.rotation[:, 2].copy()
+    editor.turn(20)
+    editor.resize(1.25)
+    editor.save()
+    again = open_level(level_copy)
+    try:
+        t2, m2 = by_name(again)["funhouse"]
+        np.testing.assert_allclose(m2.size, size * 1.25, atol=1e-4)
+        c, s = np.cos(np.radians(20)), np.sin(np.radians(20))
+        turned = [c * normal[0] + s * normal[2], normal[1], -s * normal[0] + c * normal[2]]
+        np.testing.assert_allclose(t2.rotation[:, 2], turned, atol=1e-4)  # faces where it was turned
+        np.testing.assert_allclose(t2.position, t.position, atol=1e-4)
+    finally:
+        again.close()

@@ -535,6 +535,29 @@ def test_an_edited_level_is_reloaded_and_a_broken_one_reported(display, tmp_path
     assert gw.gl_error_at_close == "GL_NO_ERROR"
 
 
+def test_the_huds_level_error_clears_once_the_file_is_fixed(display, tmp_path):
+    level = tmp_path / "one_mirror.json"
+    shutil.copy(ONE_MIRROR, level)
+    good = level.read_text()
+    gw = open_window(level)
+    try:
+        gw.hud_visible = True
+        show(gw)
+        for n, fixed in enumerate((good, good.replace('"dynamic"', '"planar"')), 1):
+            level.write_text('{"format": 1, "ambient": 7}')
+            _touch_later(level, 10 * n)
+            show(gw, 1.0)
+            assert any(line.startswith("level:") for line in gw.hud_errors())
+            # Fixed: put back as it was (the running level's text), then changed and valid.
+            level.write_text(fixed)
+            _touch_later(level, 10 * n + 5)
+            show(gw, 1.0)
+            assert gw.level_error == [] and gw.hud_errors() == [], n
+        assert gw.engine.level.level.mirrors[0].reflection == "planar"
+    finally:
+        gw.close()
+
+
 def test_a_broken_shader_edit_keeps_the_last_good_program(display, tmp_path):
     from engine.paths import shaders_dir
 
