@@ -478,7 +478,7 @@ def test_turning_and_resizing_an_existing_mirror_survive_save_and_reload(engine,
         np.testing.assert_allclose(m2.size, size * 1.25, atol=1e-4)
         c, s = np.cos(np.radians(20)), np.sin(np.radians(20))
         turned = [c * normal[0] + s * normal[2], normal[1], -s * normal[0] + c * normal[2]]
-        np.testing.assert_allclose(t2.rotation[:, 2], turned, atol=1e-4)  # faces where it was turned
+        np.testing.assert_allclose(t2.rotation[:, 2], turned, atol=1e-4)  # faces as turned
         np.testing.assert_allclose(t2.position, t.position, atol=1e-4)
     finally:
         again.close()
