@@ -7,7 +7,6 @@ the tests, so they all show the same image for the same camera.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import esper
 import numpy as np
@@ -16,7 +15,7 @@ from engine.components import Camera, Player, Transform
 from engine.ecs.world import World
 from engine.input import InputState
 from engine.level.builder import Spawned, build_level
-from engine.level.loader import LoadedLevel, load_level
+from engine.level.loader import LoadedLevel
 from engine.math3d import look_at, perspective
 from engine.render.backend import Backend
 from engine.render.planner import Camera as ViewCamera
@@ -49,14 +48,6 @@ class Engine:
         esper.add_processor(MovementSystem(), priority=30)
         esper.add_processor(AnimationSystem(), priority=20)
         esper.add_processor(self.render, priority=0)
-
-    @classmethod
-    def from_level(cls, path: str | Path, backend: Backend, **kw) -> Engine:
-        """Load (and validate) a level file into a fresh engine."""
-        loaded = load_level(path)
-        engine = cls(backend, **kw)
-        engine.load(loaded)
-        return engine
 
     def load(self, loaded: LoadedLevel) -> None:
         """Replace the world's contents with a level."""

@@ -65,11 +65,6 @@ def ypr_from_rotation(r: np.ndarray) -> np.ndarray:
     return np.degrees([yaw, pitch, roll]).astype(F32)
 
 
-def axis_angle(axis: np.ndarray, angle_deg: float) -> np.ndarray:
-    """Rotation matrix about a (not necessarily unit) axis."""
-    return axis_angles(np.asarray(axis, dtype=F32)[None], np.float32([angle_deg]))[0]
-
-
 def axis_angles(axes: np.ndarray, angles_deg: np.ndarray) -> np.ndarray:
     """(N,3,3) rotations about axes (N,3) (not necessarily unit) by angles (N,)."""
     x, y, z = normalize(np.asarray(axes, dtype=F32).reshape(-1, 3)).T

@@ -204,15 +204,6 @@ def clear(r: float, g: float, b: float, a: float, depth: float = 1.0) -> None:
     _fn("glClear", _U)(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT)
 
 
-def clear_layers(
-    tex: int, first: int, count: int, w: int, h: int, fmt: int, typ: int, value
-) -> None:
-    """Clear layers ``first..first+count`` of a layered texture (GL 4.4)."""
-    _fn("glClearTexSubImage", _U, _I, _I, _I, _I, _I, _I, _I, _U, _U, _P)(
-        tex, 0, 0, 0, first, w, h, count, fmt, typ, ctypes.cast(ctypes.pointer(value), _P)
-    )
-
-
 def get_texture_image(tex: int, fmt: int, typ: int, nbytes: int) -> bytes:
     """Read a whole texture level back (tests and tools only; never on the frame path)."""
     buf = (ctypes.c_ubyte * nbytes)()

@@ -38,7 +38,6 @@ class LayeredPool:
         )
         self.fbo = gl.framebuffer(self.color, self.depth)
         self._layer_fbos: dict[int, int] = {}
-        self.cleared = False
 
     def level_size(self, level: int) -> int:
         return max(self.size[0] >> level, 1)

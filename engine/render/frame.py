@@ -208,10 +208,6 @@ class DrawList:
     commands: np.ndarray
     mirrors: np.ndarray  # (L,3) int32 (mirror row, view, Source it samples)
 
-    @property
-    def draw_count(self) -> int:
-        return len(self.commands)
-
 
 @dataclass(eq=False)
 class Target:

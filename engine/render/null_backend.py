@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from engine.render.backend import FrameStats
-from engine.render.frame import FrameScene, ScenePassData, SwapData
+from engine.render.frame import FrameScene, ScenePassData
 from engine.render.graph import RenderPass
 from engine.render.quality import choose as choose_quality
 from engine.resources import Resources
@@ -44,7 +44,6 @@ class NullBackend:
         self.quality = choose_quality(quality, "")  # no renderer: auto is high
         self.frames: list[list[PassRecord]] = []
         self.stats = FrameStats()
-        self.parity_swaps = 0
 
     @property
     def last(self) -> list[PassRecord]:
@@ -54,7 +53,6 @@ class NullBackend:
         self.frames.append([])
         self.frames = self.frames[-8:]  # keep memory flat on long runs
         self.stats = FrameStats()
-        self._scene = scene
 
     def execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
         rec = PassRecord(
@@ -84,8 +82,6 @@ class NullBackend:
             n_draws = len(inst) if data.per_object_draws else int(len(data.draws.commands) > 0)
             self.stats.draw_calls += n_draws + (1 if len(data.draws.mirrors) else 0)
             self.stats.instances += len(inst)
-        elif isinstance(data, SwapData):
-            self.parity_swaps += 1
         self.frames[-1].append(rec)
 
     def end_frame(self) -> None:

@@ -136,8 +136,9 @@ def _world_spheres(model: np.ndarray, local: np.ndarray) -> np.ndarray:
     return np.hstack([centre, (local[:, 3] * stretch)[:, None]]).astype(np.float32)
 
 
-def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> MirrorTable:
-    """Read every mirror (few) into a table; ``slots`` maps entity -> pool layer."""
+def mirror_table(time: float, room_box: tuple | None) -> MirrorTable:
+    """Read every mirror (few) into a table; its pool layers (``slot``, -1 here) are
+    the render system's to assign (engine/render/pools.py)."""
     rows = esper.get_components(Transform, Mirror)
     m = len(rows)
     ent = np.array([e for e, _ in rows], np.int64)
@@ -200,7 +201,7 @@ def mirror_table(time: float, slots: dict[int, int], room_box: tuple | None) -> 
         up=rot[:, :, 1].copy(),
         half_size=half,
         kind=np.array([KIND_CODES[x.reflection] for x in mi], np.int32),
-        slot=np.array([slots.get(int(e), -1) for e in ent], np.int32),
+        slot=np.full(len(ent), -1, np.int32),
         resolution=np.array([x.resolution for x in mi], np.int32),
         box_center=np.array(box_c, np.float32).reshape(m, 3),
         box_rotation=np.array(box_r, np.float32).reshape(m, 3, 3),

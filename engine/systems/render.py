@@ -152,7 +152,7 @@ class RenderSystem(esper.Processor):
         self._changed_objects = changed
         if self._clusters[0] is not meshes:  # the same list until the tables rebuild
             self._clusters = meshes, [self.resources.mesh(r).clusters() for r in meshes]
-        mt = mirror_table(env.time, {}, (room.min, room.max) if room else None)
+        mt = mirror_table(env.time, (room.min, room.max) if room else None)
         mt.resolution = self.backend.quality.cube_sizes(mt.resolution)
         slots = self.pools.assign(mt.entity, mt.kind)
         mt.slot = np.array([slots.get(int(e), -1) for e in mt.entity], np.int32)
