@@ -18,7 +18,7 @@ from engine.level.builder import Spawned, build_level
 from engine.level.loader import LoadedLevel
 from engine.math3d import look_at, perspective
 from engine.render.backend import Backend
-from engine.render.planner import Camera as ViewCamera
+from engine.render.planner import ViewCamera
 from engine.resources import Resources
 from engine.systems.animation import AnimationSystem
 from engine.systems.input import InputSystem

@@ -26,8 +26,7 @@ from engine.components import Camera, Environment, Light, Material, Mesh, Mirror
 from engine.math3d import look_at, perspective
 from engine.render.cones import WINDOW_COST
 from engine.render.null_backend import NullBackend
-from engine.render.planner import FACE_NAMES
-from engine.render.planner import Camera as ViewCamera
+from engine.render.planner import FACE_NAMES, ViewCamera
 from tests.conftest import save_failure
 
 SMALL = (320, 180)

@@ -58,8 +58,9 @@ FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 @dataclass
-class Camera:
-    """The main view of a frame."""
+class ViewCamera:
+    """The main view of a frame (what the player sees through; not the ECS's
+    ``components.Camera``, which says where a level's camera is)."""
 
     view: np.ndarray
     proj: np.ndarray
@@ -114,7 +115,7 @@ class Planner:
     def plan(
         self,
         scene: FrameScene,
-        camera: Camera,
+        camera: ViewCamera,
         capture: np.ndarray,
         visible: np.ndarray,
         front: str = "rec0",
@@ -124,7 +125,9 @@ class Planner:
         main view shows, directly or through other mirrors; ``front``: the
         recursive buffer holding last frame's images; ``face_mask`` (M,6): the
         only faces of the captured mirrors to render (the capture budget's
-        choice; the others keep their last image)."""
+        choice; the others keep their last image). What every pass shares is
+        decided here; the builders below add the captures, the planar pass,
+        the main pass, then the commit and the swap, in that order."""
         naive = self.method == "naive"
         m = scene.mirrors
         back = "rec1" if front == "rec0" else "rec0"
@@ -152,11 +155,6 @@ class Planner:
             Source.SKY,
         )  # fmt: skip
 
-        def reads(rows, source) -> list[str]:
-            return self._reads(scene, rows, source, front, naive) + list(commits)
-
-        everyone = range(len(m))
-        clusters = None if naive else scene.clusters  # the report's method draws whole meshes
         planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
         mirror_key = _mirror_key(m)
         cones = None
@@ -165,6 +163,21 @@ class Planner:
         if scene.objects_changed or scene.objects is not self._objects_seen:
             self._objects_epoch += 1
             self._objects_seen = scene.objects
+        self._add_captures(graph, scene, capture, faces, front, mirror_key, cones)
+        if len(planar_rows):
+            self._add_planar(graph, scene, camera, planar_rows, final, front, commits)
+        self._add_main(graph, scene, camera, visible, final, front, commits, mirror_key)
+        self._add_commit_and_swap(graph, m, faces, committed, flipped, front, naive)
+        return graph
+
+    def _add_captures(
+        self, graph: RenderGraph, scene: FrameScene, capture: np.ndarray, faces: np.ndarray,
+        front: str, mirror_key: bytes, cones: tuple | None,
+    ) -> None:  # fmt: skip
+        """The capture passes: the dynamic pool's, then the recursive back buffer's."""
+        naive = self.method == "naive"
+        kind = scene.mirrors.kind
+        back = "rec1" if front == "rec0" else "rec0"
         for pool, k in (("dynamic", DYN), (back, REC)):
             rows = np.flatnonzero(capture & (kind == k))
             if not len(rows):
@@ -189,20 +202,35 @@ class Planner:
             for render_pass in memo[1]:
                 graph.add(render_pass)
 
-        if len(planar_rows):
-            src = np.where(kind == PLANAR, Source.SKY, final)
-            pv = self._planar_views(scene, camera, planar_rows)
-            data = ScenePassData(
-                target=Target("planar", "planar", scene.size),
-                views=pv,
-                draws=draw_list(scene.objects, m, pv, src, clusters=clusters),
-                draw_sky=scene.sky is not None,
-                per_object_draws=naive,
-                mirrored=True,
-            )
-            writes = tuple(f"planar:{m.names[i]}" for i in planar_rows)
-            graph.add(RenderPass("planar", "scene", tuple(reads(everyone, src)), writes, data))
+    def _add_planar(
+        self, graph: RenderGraph, scene: FrameScene, camera: ViewCamera, planar_rows: np.ndarray,
+        final: np.ndarray, front: str, commits: tuple[str, ...],
+    ) -> None:  # fmt: skip
+        """All planar mirrors' reflected cameras: one layered pass into the 2-D array."""
+        naive = self.method == "naive"
+        m = scene.mirrors
+        clusters = None if naive else scene.clusters  # the report's method draws whole meshes
+        src = np.where(m.kind == PLANAR, Source.SKY, final)
+        pv = self._planar_views(scene, camera, planar_rows)
+        data = ScenePassData(
+            target=Target("planar", "planar", scene.size),
+            views=pv,
+            draws=draw_list(scene.objects, m, pv, src, clusters=clusters),
+            draw_sky=scene.sky is not None,
+            per_object_draws=naive,
+            mirrored=True,
+        )
+        writes = tuple(f"planar:{m.names[i]}" for i in planar_rows)
+        reads = self._reads(scene, range(len(m)), src, front, naive) + list(commits)
+        graph.add(RenderPass("planar", "scene", tuple(reads), writes, data))
 
+    def _add_main(
+        self, graph: RenderGraph, scene: FrameScene, camera: ViewCamera, visible: np.ndarray,
+        final: np.ndarray, front: str, commits: tuple[str, ...], mirror_key: bytes,
+    ) -> None:  # fmt: skip
+        """The player's view."""
+        naive = self.method == "naive"
+        m = scene.mirrors
         # The main pass's views and draws, like the captures, are reused while
         # the camera, the mirrors, what they sample and the objects stay put.
         key = (
@@ -226,14 +254,8 @@ class Planner:
                 ),
             )
         data = memo[1]
-        graph.add(
-            RenderPass(
-                "main", "scene", tuple(reads(np.flatnonzero(visible), final)), ("frame",), data
-            )
-        )
-
-        self._add_commit_and_swap(graph, m, faces, committed, flipped, front, naive)
-        return graph
+        reads = self._reads(scene, np.flatnonzero(visible), final, front, naive) + list(commits)
+        graph.add(RenderPass("main", "scene", tuple(reads), ("frame",), data))
 
     def _add_commit_and_swap(self, graph, m, faces, committed, flipped, front, naive) -> None:
         """After the recursive capture: the budget mirrors' faces copied from
@@ -341,7 +363,7 @@ class Planner:
         return planes
 
     def _cones(
-        self, scene: FrameScene, camera: Camera, capture: np.ndarray, planar_rows, mirror_key: bytes
+        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, planar_rows, mirror_key: bytes
     ) -> tuple:
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py).
@@ -423,7 +445,7 @@ class Planner:
         return views, keep
 
     @staticmethod
-    def _planar_views(scene: FrameScene, camera: Camera, rows: np.ndarray) -> Views:
+    def _planar_views(scene: FrameScene, camera: ViewCamera, rows: np.ndarray) -> Views:
         m = scene.mirrors
         refl = np.stack([reflect_matrix(m.center[i], m.normal[i]) for i in rows])
         eye = np.einsum("vij,j->vi", refl[:, :3, :3], camera.eye) + refl[:, :3, 3]

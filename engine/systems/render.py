@@ -30,8 +30,7 @@ from engine.render.budget import (
 )
 from engine.render.frame import CUBE_KINDS, KIND_CODES, FrameScene, LightTable
 from engine.render.graph import RenderPass
-from engine.render.planner import Camera as ViewCamera
-from engine.render.planner import Planner
+from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
 from engine.render.tables import ObjectTables, mirror_table
