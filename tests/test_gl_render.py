@@ -122,3 +122,53 @@ def test_a_scene_without_lights_or_textures_gets_a_program_without_them(tmp_path
     assert "u_light_vec" not in prog and "u_textures" not in prog  # compiled away
     assert np.allclose(pixel(img, 0.5, 0.5), [0.2, 0.6, 0.4], atol=0.01)
     e.close()
+
+
+# One golden image per mirror kind: a lit, textured room, its mirror facing the
+# camera (a recursive one faces a second across the room; 12 frames let it settle).
+KIND_ROOM = {
+    "room": {"min": [-4, 0, -4], "max": [4, 3, 4], "texture": "builtin:grid"},
+    "sky": {"cubemap": "builtin:default"},
+    "ambient": 0.35,
+    "lights": [{"kind": "directional", "direction": [0.3, 1, 0.5], "intensity": 0.6},
+               {"kind": "point", "position": [1, 2.6, 1], "intensity": 0.8, "range": 10}],
+    "player": {"position": [0, 0, 3], "model": None},
+    "entities": [
+        {"mesh": "builtin:sphere", "position": [-1.5, 0.6, 2.2], "color": [0.9, 0.2, 0.2]},
+        {"mesh": "builtin:box", "position": [1.5, 0.5, 2.4], "rotation": [30, 0, 0],
+         "color": [0.9, 0.9, 0.9], "texture": "builtin:checker"},
+        {"mesh": "builtin:cylinder", "position": [2.8, 0.8, -1.5], "scale": [0.5, 1.6, 0.5],
+         "color": [0.2, 0.4, 0.9]},
+    ],
+}  # fmt: skip
+
+
+def kind_level(kind: str) -> dict:
+    mirror = {"name": kind, "position": [0, 1.5, -3.9], "size": [4.4, 2.4], "reflection": kind,
+              "resolution": 128}  # fmt: skip
+    if kind in ("dynamic", "recursive"):
+        mirror["parallax"] = "room"
+    mirrors = [mirror]
+    if kind == "recursive":
+        mirrors.append(
+            {**mirror, "name": "back", "position": [0, 1.5, 3.9], "rotation": [180, 0, 0]}
+        )
+    return {**KIND_ROOM, "mirrors": mirrors}
+
+
+@pytest.mark.parametrize("kind", ["static", "dynamic", "recursive", "planar"])
+def test_each_mirror_kind_matches_its_golden_image(tmp_path, gl_backend, kind):
+    e = engine_for(tmp_path, kind_level(kind), gl_backend, size=(240, 135))
+    e.set_view((0.5, 1.6, 1.0), (0, 1.4, -3.9), 60)
+    img = frame(e, steps=12)[..., :3]
+    e.close()
+    golden_path = GOLDEN / f"mirror_{kind}.png"
+    if not golden_path.exists():  # pragma: no cover - first run writes it, to be reviewed
+        Image.fromarray(img).save(golden_path)
+        pytest.skip("golden image written; look at it and commit it")
+    golden = np.asarray(Image.open(golden_path).convert("RGB"))
+    diff = np.abs(img.astype(int) - golden.astype(int))
+    # Measured: 0 run after run on llvmpipe; the bounds sit just above.
+    if diff.mean() > 0.05 or np.percentile(diff, 99.5) > 2:
+        save_failure(f"mirror-{kind}", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
+        pytest.fail(f"{kind} differs from golden: mean {diff.mean():.3f}, see tests/_failures/")

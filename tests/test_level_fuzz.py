@@ -8,8 +8,11 @@ and every result must either load or fail with one-line problems naming the file
 from __future__ import annotations
 
 import copy
+import itertools
 import json
+import math
 import os
+import random
 import signal
 from pathlib import Path
 from typing import Any
@@ -182,6 +185,53 @@ def workdir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return root
 
 
+def _numbers(value: Any) -> list[float]:
+    if isinstance(value, bool) or value is None or isinstance(value, str):
+        return []
+    if isinstance(value, (int, float)):
+        return [value]
+    items = value.values() if isinstance(value, dict) else value
+    return [x for v in items for x in _numbers(v)]
+
+
+def assert_within_limits(loaded: LoadedLevel, path: Path) -> None:
+    """What was accepted keeps every limit engine/level/schema.py documents."""
+    lv = loaded.level
+    assert path.stat().st_size <= schema.MAX_FILE_BYTES
+    for x in _numbers(lv.model_dump()):
+        assert math.isfinite(x) and abs(x) <= schema.MAX_MAGNITUDE, x
+    assert len(lv.mirrors) <= schema.MAX_MIRRORS and len(lv.entities) <= schema.MAX_ENTITIES
+    assert len(lv.lights) <= schema.MAX_LIGHTS
+    assert schema.mirrors_gpu_bytes(lv.mirrors) <= schema.CUBEMAP_BUDGET_BYTES
+    assert schema.MIN_CAPTURE_BUDGET_MS <= lv.capture_budget_ms <= schema.MAX_CAPTURE_BUDGET_MS
+    assert 0 < lv.player.speed <= schema.MAX_SPEED and abs(lv.player.pitch) <= 89
+    positive = [lv.player.eye_height, lv.player.radius]
+    colours = [lv.ambient]
+    boxes = [(lv.room.min, lv.room.max)] if lv.room else []
+    if lv.room:
+        colours += _numbers(lv.room.colors.model_dump())
+    for light in lv.lights:
+        positive.append(light.range)
+        colours += light.color
+    for e in lv.entities:
+        positive += [*e.scale, e.texture_repeat, e.shininess]
+        colours += [*e.color, e.specular]
+    for m in lv.mirrors:
+        assert schema.MIN_CUBE_RESOLUTION <= m.resolution <= schema.MAX_CUBE_RESOLUTION
+        positive += [*m.size, *m.scale]
+        colours += [*m.tint, m.reflectance]
+        if m.bump is not None:
+            assert 0 <= m.bump.amplitude <= 0.5
+        if isinstance(m.parallax, schema.AxisBox):
+            boxes.append((m.parallax.min, m.parallax.max))
+        elif isinstance(m.parallax, schema.OrientedBox):
+            positive += m.parallax.size
+    assert all(x >= schema.MIN_POSITIVE for x in positive), positive
+    assert all(0 <= x <= 1 for x in colours), colours
+    for lo, hi in boxes:
+        assert all(h - low >= schema.MIN_POSITIVE for low, h in zip(lo, hi)), (lo, hi)
+
+
 def _blocked(signum: int, frame: Any) -> None:
     raise TimeoutError("the loader blocked (a FIFO?)")
 
@@ -202,6 +252,7 @@ def _check(path: Path, check_files: bool) -> None:
             assert len(line) < 1000, line[:200]  # long values are cut
     else:
         assert isinstance(loaded, LoadedLevel)
+        assert_within_limits(loaded, path)
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
@@ -249,3 +300,60 @@ def test_binary_garbage_only_raises_level_error(workdir: Path, blob: bytes) -> N
     path = workdir / "blob.json"
     path.write_bytes(blob)
     _check(path, check_files=False)
+
+
+# Numbers at and just past the documented limits, put where numbers are: the
+# level stays well-typed, so whether it is accepted depends on the limits alone,
+# and what is accepted must keep them (a dropped bound lets 100000.5 through).
+_M, _P = schema.MAX_MAGNITUDE, schema.MIN_POSITIVE
+EDGES = [_M, -_M, _M * 1.000001, -_M * 1.000001, _P, _P * 0.99, 0.0, -0.0, 1.0, 1.0001,
+         -0.0001, 89.0, 89.001, schema.MAX_SPEED, schema.MAX_SPEED + 0.01,
+         schema.MIN_CAPTURE_BUDGET_MS * 0.99, schema.MAX_CAPTURE_BUDGET_MS * 1.001, 0.5, 0.5001,
+         schema.MIN_CUBE_RESOLUTION - 1, schema.MIN_CUBE_RESOLUTION, schema.MAX_CUBE_RESOLUTION,
+         schema.MAX_CUBE_RESOLUTION + 1, 3.5e38, 1e-39]  # fmt: skip
+
+
+def _numeric_slots(node: Any, name: str = "") -> list[tuple[str, Any, Any]]:
+    """(name, container, key) of every number; a list's items take the list's name."""
+    found = []
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in items:
+        here = key if isinstance(node, dict) else name
+        if type(value) in (int, float):
+            found.append((here, node, key))
+        elif isinstance(value, (dict, list)):
+            found += _numeric_slots(value, here)
+    return found
+
+
+def _with_defaults(doc: dict[str, Any]) -> dict[str, Any]:
+    """A level with the limited keys it leaves at their defaults written out."""
+    doc = copy.deepcopy(doc)
+    doc.setdefault("capture_budget_ms", schema.DEFAULT_CAPTURE_BUDGET_MS)
+    player = doc.setdefault("player", {})
+    player.setdefault("speed", 3.0)
+    player.setdefault("pitch", 0.0)
+    return doc
+
+
+def test_numbers_at_the_limits_are_accepted_only_within_them(workdir: Path) -> None:
+    # Every (key name, edge value) pair, in one slot of that name of every shipped
+    # level that has one (picked at random, seeded).
+    rng = random.Random(15)
+    path = workdir / "edge.json"
+    tried = 0
+    for base in map(_with_defaults, BASES):
+        names = sorted({n for n, _, _ in _numeric_slots(base)})
+        for name, edge in itertools.product(names, EDGES):
+            doc = copy.deepcopy(base)
+            _, container, key = rng.choice([s for s in _numeric_slots(doc) if s[0] == name])
+            container[key] = edge
+            path.write_text(json.dumps(doc), encoding="utf-8")
+            _check(path, check_files=False)
+            tried += 1
+        for extra in (0, 1):  # as many lights as allowed, and one more
+            if base.get("lights"):
+                doc = {**base, "lights": (base["lights"] * 17)[: schema.MAX_LIGHTS + extra]}
+                path.write_text(json.dumps(doc), encoding="utf-8")
+                _check(path, check_files=False)
+    assert tried > 1000
