@@ -276,7 +276,7 @@ class Bump(_Model):
     amplitude: Annotated[float, Strict(), AllowInfNan(False), Field(ge=0, le=0.5)]
     """How far the normal is bent."""
     frequency: tuple[NonNegFloat, NonNegFloat]
-    """Waves per metre along the mirror's local x and y."""
+    """Radians per metre along the mirror's local x and y (the phase of the sines)."""
     speed: Float = 0.0
     """Phase speed; 0 keeps the distortion still."""
 
