@@ -11,6 +11,7 @@ from functools import cache
 
 import numpy as np
 import pyrr
+from numpy.typing import ArrayLike
 
 F32 = np.float32
 
@@ -24,14 +25,14 @@ CUBE_UPS = np.array(
 )
 
 
-def normalize(v: np.ndarray, axis: int = -1) -> np.ndarray:
+def normalize(v: ArrayLike, axis: int = -1) -> np.ndarray:
     """Unit vectors along ``axis``; zero vectors stay zero instead of NaN."""
     v = np.asarray(v, dtype=F32)
     n = np.linalg.norm(v, axis=axis, keepdims=True)
     return np.where(n > 1e-20, v / np.maximum(n, 1e-20), 0.0).astype(F32)
 
 
-def rotation_ypr(angles_deg: np.ndarray) -> np.ndarray:
+def rotation_ypr(angles_deg: ArrayLike) -> np.ndarray:
     """Rotation matrices from ``[yaw, pitch, roll]`` degrees, shape (..., 3) -> (..., 3, 3).
 
     Yaw about +Y (counter-clockwise seen from above), then pitch about the
@@ -104,7 +105,7 @@ def perspective(fovy_deg: float, aspect: float, near: float, far: float) -> np.n
     return pyrr.matrix44.create_perspective_projection(fovy_deg, aspect, near, far, dtype=F32).T
 
 
-def look_at(eye: np.ndarray, target: np.ndarray, up: np.ndarray = (0, 1, 0)) -> np.ndarray:
+def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0, 1, 0)) -> np.ndarray:
     """View matrix of a camera at ``eye`` looking at ``target``."""
     eye, target, up = (np.asarray(v, dtype=F32) for v in (eye, target, up))
     forward = target - eye

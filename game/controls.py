@@ -179,7 +179,7 @@ def nearest_mirror(engine: Engine) -> int | None:
     if not rows or tf is None:
         return None
     player = next((p for _, p in esper.get_component(Player)), None)
-    eye = tf.position + np.float32([0, player.eye_height if player else 1.7, 0])
+    eye = tf.position + np.array([0, player.eye_height if player else 1.7, 0], np.float32)
     return min(rows, key=lambda r: float(np.linalg.norm(r[1].position - eye)))[0]
 
 

@@ -68,7 +68,7 @@ def _player(engine: Engine) -> tuple[Player, Transform] | None:
 def _axes(yaw: float) -> tuple[np.ndarray, np.ndarray]:
     """The player's forward and right on the floor plane (yaw 0 looks toward -Z)."""
     y = np.radians(yaw)
-    return F32([-np.sin(y), 0, -np.cos(y)]), F32([np.cos(y), 0, -np.sin(y)])
+    return np.array([-np.sin(y), 0, -np.cos(y)], F32), np.array([np.cos(y), 0, -np.sin(y)], F32)
 
 
 @dataclass
@@ -257,7 +257,7 @@ class Editor:
         name = next(f"mirror {i}" for i in range(1, MAX_MIRRORS + 2) if f"mirror {i}" not in taken)
         self.selected = esper.create_entity(
             Name(name),
-            Transform(pos.astype(F32), rotation_ypr([player.yaw, 0, 0]), F32([1, 1, 1])),
+            Transform(pos.astype(F32), rotation_ypr([player.yaw, 0, 0]), np.array([1, 1, 1], F32)),
             Mirror(size=NEW_SIZE, reflection="dynamic", parallax_mode="room" if room else "none"),
         )
         return f"placed {self.describe()}"
@@ -272,7 +272,7 @@ class Editor:
                 return _NOTHING
             e, tf, _ = cur
             ahead, side = _axes(found[0].yaw if found else 0.0)
-            tf.position[:] = tf.position + side * right + ahead * forward + F32([0, up, 0])
+            tf.position[:] = tf.position + side * right + ahead * forward + np.array([0, up, 0], F32)
             esper.add_component(e, tf)
             return self.describe()
 
@@ -652,7 +652,7 @@ def mirror_spec(
                 fields[key] = value
         return MirrorSpec(**fields, **_shape_update(m, None))
     update: dict = {}
-    if not np.allclose(F32(original.position), tf.position, atol=1e-4):
+    if not np.allclose(np.array(original.position, F32), tf.position, atol=1e-4):
         update["position"] = _round(tf.position, 4)
     if not np.allclose(rotation_ypr(original.rotation), tf.rotation, atol=1e-4):
         update["rotation"] = _angles(tf.rotation)

@@ -126,7 +126,7 @@ def mirror_corners(mirror) -> np.ndarray:
     """(4,3) world corners of a level's mirror spec, counter-clockwise from its front."""
     r = rotation_ypr(np.float32(mirror.rotation))
     hw, hh = mirror.size[0] / 2, mirror.size[1] / 2
-    local = np.float32([[-hw, -hh, 0], [hw, -hh, 0], [hw, hh, 0], [-hw, hh, 0]])
+    local = np.array([[-hw, -hh, 0], [hw, -hh, 0], [hw, hh, 0], [-hw, hh, 0]], np.float32)
     return local @ r.T + np.float32(mirror.position)
 
 

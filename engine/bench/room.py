@@ -83,7 +83,7 @@ def _quad(color, corner, eu, ev) -> tuple:
     pos = np.stack([corner, corner + eu, corner + eu + ev, corner + ev])
     n = np.cross(eu, ev)
     n /= np.linalg.norm(n)
-    uv = np.float64([[0, 0], [1, 0], [1, 1], [0, 1]])
+    uv = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], np.float64)
     return pos, np.tile(n, (4, 1)), uv, np.tile(color, (4, 1)), np.array([[0, 1, 2], [0, 2, 3]])
 
 
@@ -107,19 +107,19 @@ def room_mesh() -> MeshData:
 
 
 def box_color(i: int, j: int) -> np.ndarray:
-    return F32([0.2 + 0.6 * i / 7, 0.3, 0.2 + 0.6 * j / 7])
+    return np.array([0.2 + 0.6 * i / 7, 0.3, 0.2 + 0.6 * j / 7], F32)
 
 
 def sphere_center(k: int) -> np.ndarray:
     a = np.radians(22.5 + 45.0 * k)
-    return F32([5 * np.cos(a), 1.0, 5 * np.sin(a)])
+    return np.array([5 * np.cos(a), 1.0, 5 * np.sin(a)], F32)
 
 
 def mirror_frame(normal) -> np.ndarray:
     """Rotation with columns +X = T = (n_z, 0, -n_x), +Y = up, +Z = the normal."""
     n = normalize(F32(normal))
-    t = F32([n[2], 0.0, -n[0]])
-    return np.stack([t, F32([0, 1, 0]), n], axis=1).astype(F32)
+    t = np.array([n[2], 0.0, -n[0]], F32)
+    return np.stack([t, np.array([0, 1, 0], F32), n], axis=1).astype(F32)
 
 
 BENCH_CURVATURE = 0.3  # 1/m: the bench room's curved mirrors (``--shape cylinder``)
@@ -135,11 +135,11 @@ def mirror_placement(i: int) -> tuple[np.ndarray, np.ndarray, tuple[float, float
     """Centre, front normal and size of mirror ``i``: the table's, then the band's."""
     if i < len(MIRRORS):
         centre, normal = MIRRORS[i]
-        return F32(centre), F32(normal), MIRROR_SIZE
+        return np.array(centre, F32), np.array(normal, F32), MIRROR_SIZE
     wall, j = divmod(i - len(MIRRORS), EXTRA_PER_WALL)
-    normal = F32(EXTRA_WALLS[wall])
-    along = F32([normal[2], 0.0, -normal[0]])  # the wall's own +T (mirror_frame)
-    centre = -EXTRA_DEPTH * normal + (2.0 * j - 5.0) * along + F32([0, EXTRA_Y, 0])
+    normal = np.array(EXTRA_WALLS[wall], F32)
+    along = np.array([normal[2], 0.0, -normal[0]], F32)  # the wall's own +T (mirror_frame)
+    centre = -EXTRA_DEPTH * normal + (2.0 * j - 5.0) * along + np.array([0, EXTRA_Y, 0], F32)
     return centre.astype(F32), normal, EXTRA_SIZE
 
 
@@ -181,28 +181,28 @@ def build_bench_room(
     ref = resources.register_mesh(ROOM_REF, room_mesh())
     out = BenchRoom()
     out.environment = esper.create_entity(
-        c.Environment(ambient=0.4, sky=None, clear_color=F32([0, 0, 0]))
+        c.Environment(ambient=0.4, sky=None, clear_color=np.array([0, 0, 0], F32))
     )
     out.light = esper.create_entity(
-        c.Light("directional", normalize(F32(LIGHT_DIR)), F32([1, 1, 1]), intensity=0.6)
+        c.Light("directional", normalize(np.array(LIGHT_DIR, F32)), np.array([1, 1, 1], F32), intensity=0.6)
     )
     out.room = esper.create_entity(
         c.Name("room"),
         c.Transform(),
         c.Mesh(ref),
-        c.Material(F32([1, 1, 1]), specular=0.0),
-        c.RoomBounds(F32(ROOM_MIN), F32(ROOM_MAX)),
+        c.Material(np.array([1, 1, 1], F32), specular=0.0),
+        c.RoomBounds(np.array(ROOM_MIN, F32), np.array(ROOM_MAX, F32)),
     )
     for i in range(8):
         for j in range(8):
             comps = [
                 c.Name(f"box{i}{j}"),
-                c.Transform(F32([-3.5 + i, 0.5, -3.5 + j]), scale=F32([BOX_EDGE] * 3)),
+                c.Transform(np.array([-3.5 + i, 0.5, -3.5 + j], F32), scale=np.array([BOX_EDGE] * 3, F32)),
                 c.Mesh("builtin:box"),
                 c.Material(box_color(i, j), specular=0.0),
             ]
             if moving:
-                comps.append(c.Spin(F32([0, 1, 0]), MOVING_SPIN))
+                comps.append(c.Spin(np.array([0, 1, 0], F32), MOVING_SPIN))
             out.boxes.append(esper.create_entity(*comps))
     for k, color in enumerate(SPHERE_COLORS):
         out.spheres.append(
@@ -210,7 +210,7 @@ def build_bench_room(
                 c.Name(f"sphere{k}"),
                 c.Transform(sphere_center(k)),
                 c.Mesh("builtin:sphere"),
-                c.Material(F32(color), specular=0.0),
+                c.Material(np.array(color, F32), specular=0.0),
             )
         )
     for i in range(mirrors):
@@ -218,14 +218,14 @@ def build_bench_room(
         out.mirrors.append(
             esper.create_entity(
                 c.Name(f"mirror{i}"),
-                c.Transform(centre, mirror_frame(normal), F32([1, 1, 1])),
+                c.Transform(centre, mirror_frame(normal), np.array([1, 1, 1], F32)),
                 c.Mirror(
                     size=size,
                     reflection="recursive",
                     resolution=cube,
                     parallax_mode=parallax,
                     update=update,
-                    tint=F32([1, 1, 1]),
+                    tint=np.array([1, 1, 1], F32),
                     reflectance=1.0,
                     shape=shape,
                     curvature=_curvature(shape, size),
@@ -235,16 +235,16 @@ def build_bench_room(
     for k, pos in enumerate(extra_box_positions(extra_boxes)):
         comps = [
             c.Name(f"extra{k}"),
-            c.Transform(pos, scale=F32([EXTRA_EDGE] * 3)),
+            c.Transform(pos, scale=np.array([EXTRA_EDGE] * 3, F32)),
             c.Mesh("builtin:box"),
-            c.Material(F32([0.5, 0.5, 0.5]), specular=0.0),
+            c.Material(np.array([0.5, 0.5, 0.5], F32), specular=0.0),
         ]
         if moving:
-            comps.append(c.Spin(F32([0, 1, 0]), MOVING_SPIN))
+            comps.append(c.Spin(np.array([0, 1, 0], F32), MOVING_SPIN))
         out.extra.append(esper.create_entity(*comps))
-    eye = F32(EYE)
+    eye = np.array(EYE, F32)
     out.camera = esper.create_entity(
-        c.Camera(fov_y=FOV_Y, near=NEAR, far=FAR, position=eye, target=eye + F32([0, 0, -1]))
+        c.Camera(fov_y=FOV_Y, near=NEAR, far=FAR, position=eye, target=eye + np.array([0, 0, -1], F32))
     )
     return out
 

@@ -276,7 +276,7 @@ def sway_camera(run: _Run) -> None:
     run.frame += 1
     yaw = np.radians(SWAY_DEGREES) * np.sin(run.frame * 0.37)
     cam = esper.component_for_entity(run.room.camera, Camera)
-    cam.target = cam.position + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)])
+    cam.target = cam.position + np.array([np.sin(yaw), 0.0, -np.cos(yaw)], np.float32)
 
 
 def _interleaved(

@@ -67,7 +67,7 @@ class GLBackend:
         self._frame_no = 0
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
         self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
-        corners = np.float32([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1])
+        corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], np.float32)
         self.quad = self.ctx.buffer(corners.tobytes())
         self.pools: dict[str, LayeredPool] = {}
         self.frame: FrameTarget | None = None

@@ -44,10 +44,10 @@ def mirror_component(
     p = spec.parallax
     box, mode = None, "none"
     if isinstance(p, AxisBox):
-        lo, hi = F32(p.min), F32(p.max)
+        lo, hi = np.array(p.min, F32), np.array(p.max, F32)
         box, mode = c.ParallaxBox((lo + hi) / 2, (hi - lo) / 2), "box"
     elif isinstance(p, OrientedBox):
-        box = c.ParallaxBox(F32(p.center), F32(p.size) / 2, rotation_ypr(p.rotation))
+        box = c.ParallaxBox(np.array(p.center, F32), np.array(p.size, F32) / 2, rotation_ypr(p.rotation))
         mode = "box"
     elif p in ("room", "depth"):
         mode = p
@@ -63,7 +63,7 @@ def mirror_component(
         parallax_mode=mode,
         bump=bump,
         update=spec.update,
-        tint=F32(spec.tint),
+        tint=np.array(spec.tint, F32),
         reflectance=spec.reflectance,
         shape=spec.shape,
         curvature=spec.curvature,
@@ -81,7 +81,7 @@ def _mirror_mesh(spec: MirrorSpec, loaded: LoadedLevel | None, resources: Resour
     if resources is not None:
         half, radius = mesh_extent(resources.mesh(ref).positions, spec.scale)
     extent = (float(half[0]), float(half[1]), float(radius))
-    return {"mesh": ref, "mesh_scale": F32(spec.scale), "mesh_extent": extent}
+    return {"mesh": ref, "mesh_scale": np.array(spec.scale, F32), "mesh_extent": extent}
 
 
 def spawn_mirror(
@@ -92,7 +92,7 @@ def spawn_mirror(
 ) -> int:
     return esper.create_entity(
         c.Name(spec.name or f"mirror{index}"),
-        c.Transform(F32(spec.position), rotation_ypr(spec.rotation), F32([1, 1, 1])),
+        c.Transform(np.array(spec.position, F32), rotation_ypr(spec.rotation), np.array([1, 1, 1], F32)),
         mirror_component(spec, loaded, resources),
     )
 
@@ -109,10 +109,10 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
     esper.create_entity(env)
     for light in lv.lights:
         vec = (
-            normalize(F32(light.direction)) if light.kind == "directional" else F32(light.position)
+            normalize(np.array(light.direction, F32)) if light.kind == "directional" else np.array(light.position, F32)
         )
         esper.create_entity(
-            c.Light(light.kind, vec, F32(light.color), light.intensity, light.range)
+            c.Light(light.kind, vec, np.array(light.color, F32), light.intensity, light.range)
         )
 
     if lv.room is not None:
@@ -126,29 +126,29 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
             c.Name("room"),
             c.Transform(),
             c.Mesh(ref),
-            c.Material(F32([1, 1, 1]), texture=_texture(r.texture, loaded), specular=0.05),
-            c.RoomBounds(F32(r.min), F32(r.max)),
+            c.Material(np.array([1, 1, 1], F32), texture=_texture(r.texture, loaded), specular=0.05),
+            c.RoomBounds(np.array(r.min, F32), np.array(r.max, F32)),
         )
 
     for i, e in enumerate(lv.entities):
         comps: list = [
             c.Name(e.name or f"entity{i}"),
-            c.Transform(F32(e.position), rotation_ypr(e.rotation), F32(e.scale)),
+            c.Transform(np.array(e.position, F32), rotation_ypr(e.rotation), np.array(e.scale, F32)),
             c.Mesh(_mesh(e.mesh, loaded)),
             c.Material(
-                F32(e.color), _texture(e.texture, loaded), e.specular, e.shininess,
+                np.array(e.color, F32), _texture(e.texture, loaded), e.specular, e.shininess,
                 uv_scale=e.texture_repeat,
             ),
         ]
         if e.collide:
             mesh = resources.mesh(comps[2].ref)
             lo, hi = mesh.positions.min(axis=0), mesh.positions.max(axis=0)
-            rot = np.abs(rotation_ypr(e.rotation)) * F32(e.scale)[None, :]
+            rot = np.abs(rotation_ypr(e.rotation)) * np.array(e.scale, F32)[None, :]
             half = rot @ ((hi - lo) / 2)
-            offset = rotation_ypr(e.rotation) @ (((hi + lo) / 2) * F32(e.scale))
+            offset = rotation_ypr(e.rotation) @ (((hi + lo) / 2) * np.array(e.scale, F32))
             comps.append(c.Collider(half.astype(F32), offset.astype(F32)))
         if e.spin is not None:
-            comps.append(c.Spin(F32(e.spin.axis), e.spin.speed))
+            comps.append(c.Spin(np.array(e.spin.axis, F32), e.spin.speed))
         out.entities.append(esper.create_entity(*comps))
 
     p = lv.player
@@ -159,11 +159,11 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
         c.Name("player"),
         player,
         c.Intent(),
-        c.Transform(F32(p.position), rotation_ypr([p.yaw, 0, 0])),
+        c.Transform(np.array(p.position, F32), rotation_ypr([p.yaw, 0, 0])),
     )
     if p.model is not None:
         esper.add_component(out.player, c.Mesh(_mesh(p.model, loaded)))
-        esper.add_component(out.player, c.Material(F32([1, 1, 1]), specular=0.1))
+        esper.add_component(out.player, c.Material(np.array([1, 1, 1], F32), specular=0.1))
         esper.add_component(out.player, c.PlayerModel(out.player))
     out.camera = esper.create_entity(c.Camera(follow=out.player))
 

@@ -54,8 +54,8 @@ MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
 # clear and the objects in it drawn again (measured on the bench room, see
 # docs/performance.md).
 WINDOW_COST = 0.02
-NO_PLANES = np.tile(np.float32([0, 0, 0, 1]), (4, 1))  # four planes that clip nothing
-_SIGNS = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])  # rectangle corners, in order
+NO_PLANES = np.tile(np.array([0, 0, 0, 1], np.float32), (4, 1))  # four planes that clip nothing
+_SIGNS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)  # rectangle corners, in order
 _NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
 _PAIR_I, _PAIR_J = np.triu_indices(4, 1)  # the six pairs of four planes
 
@@ -247,14 +247,14 @@ def widen_cone(
     cos = np.einsum("...kj,...j->...k", unit, axis)
     none = ~valid.any(axis=-1)  # a viewer that sees none of the mirror: still nothing
     wide = (np.where(valid, cos, 1.0) < 0.35).any(axis=-1) & ~none
-    helper = np.where(np.abs(axis[..., :1]) < 0.9, np.float32([1, 0, 0]), np.float32([0, 1, 0]))
+    helper = np.where(np.abs(axis[..., :1]) < 0.9, np.array([1, 0, 0], np.float32), np.array([0, 1, 0], np.float32))
     e1 = _cross(axis, helper)
     e1 /= np.maximum(np.linalg.norm(e1, axis=-1, keepdims=True), 1e-12)
     e2 = _cross(axis, e1)
     t = unit / np.where(np.abs(cos) > 1e-6, cos, 1e-6)[..., None]  # on the tangent plane
     r2 = np.where(valid, np.einsum("...kj,...kj->...k", t, t) - 1.0, 0.0).max(axis=-1)
     grow = (angle * (1.0 + r2))[..., None, None, None]
-    square = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    square = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)
     offsets = square[:, 0, None] * e1[..., None, :] + square[:, 1, None] * e2[..., None, :]
     out = t[..., :, None, :] + grow * offsets[..., None, :, :]  # (...,K,4,3)
     out = out.reshape(*dirs.shape[:-2], 4 * dirs.shape[-2], 3).astype(np.float32)
@@ -342,8 +342,8 @@ def clipped_cone(
 # Cube face f looks along axis A[f][0] with sign S[f]; its image spans the other two.
 FACE_AXES = ((0, 1, 2), (0, 1, 2), (1, 0, 2), (1, 0, 2), (2, 0, 1), (2, 0, 1))
 FACE_SIGN = (1.0, -1.0, 1.0, -1.0, 1.0, -1.0)
-FULL = np.float32([-1, 1, -1, 1])
-EMPTY = np.float32([np.inf, -np.inf, np.inf, -np.inf])
+FULL = np.array([-1, 1, -1, 1], np.float32)
+EMPTY = np.array([np.inf, -np.inf, np.inf, -np.inf], np.float32)
 
 
 _A = np.asarray(FACE_AXES)  # (6,3)
@@ -429,7 +429,7 @@ def merge_windows(pair_mirror: np.ndarray, rects: np.ndarray, per_window: float)
     win[g_of, np.arange(len(key)) - start[g_of]] = r
     pairs = np.triu(np.ones((k, k), bool), 1)
     rows = np.arange(len(groups))
-    flip = np.float32([-1, 1, -1, 1])  # lower bounds negated: a merge is a maximum
+    flip = np.array([-1, 1, -1, 1], np.float32)  # lower bounds negated: a merge is a maximum
     if not np.isfinite(per_window):  # one bounding box per face
         win = (win * flip).max(axis=1, keepdims=True) * flip
         k = 1

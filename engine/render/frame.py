@@ -39,8 +39,8 @@ CUBE_KIND_NAMES = tuple(k.name.lower() for k in CUBE_KINDS)
 POOL_SOURCE = {"dynamic": Source.DYNAMIC, "rec0": Source.REC0, "rec1": Source.REC1}
 # Every capture's projection (the depth march turns its depths back into metres with these).
 CAPTURE_NEAR, CAPTURE_FAR = 0.05, 100.0
-NO_PLANE = np.float32([0, 0, 0, 1])  # a clip plane every point passes
-FULL_RECT = np.float32([0, 0, 1, 1])  # a view's whole target
+NO_PLANE = np.array([0, 0, 0, 1], np.float32)  # a clip plane every point passes
+FULL_RECT = np.array([0, 0, 1, 1], np.float32)  # a view's whole target
 
 
 @dataclass(eq=False)

@@ -35,8 +35,8 @@ class MovementSystem(esper.Processor):
             tf.rotation[:] = rotation_ypr([player.yaw, 0.0, 0.0])
             speed = player.speed * (player.run_multiplier if intent.run else 1.0)
             yaw = np.radians(player.yaw)
-            forward = np.float32([-np.sin(yaw), 0.0, -np.cos(yaw)])
-            right = np.float32([np.cos(yaw), 0.0, -np.sin(yaw)])
+            forward = np.array([-np.sin(yaw), 0.0, -np.cos(yaw)], np.float32)
+            right = np.array([np.cos(yaw), 0.0, -np.sin(yaw)], np.float32)
             delta = (right * intent.move[0] + forward * intent.move[1]) * speed * dt
             distance = float(np.linalg.norm(delta))
             if not np.isfinite(distance):

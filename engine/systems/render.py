@@ -110,16 +110,16 @@ class RenderSystem(esper.Processor):
             if cam.follow is not None and esper.entity_exists(cam.follow):
                 p = esper.component_for_entity(cam.follow, Player)
                 t = esper.component_for_entity(cam.follow, Transform)
-                eye = t.position + np.float32([0, p.eye_height, 0])
+                eye = t.position + np.array([0, p.eye_height, 0], np.float32)
                 view = view_from_rotation(eye, rotation_ypr([p.yaw, p.pitch, 0]))
                 return ViewCamera(view, proj, eye.astype(np.float32), cam.follow)
             target = cam.target if cam.target is not None else cam.position + [0, 0, -1]
-            key = np.float32([*cam.position, *target]).tobytes()
+            key = np.array([*cam.position, *target], np.float32).tobytes()
             if self._look_at[0] != key:  # a fixed camera: the same matrix every frame
                 self._look_at = key, look_at(cam.position, target)
             fixed = ViewCamera(self._look_at[1], proj, cam.position.astype(np.float32))
             return self._hide_body_around(fixed)
-        eye = np.float32([0, 1.7, 5])
+        eye = np.array([0, 1.7, 5], np.float32)
         return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
 
     def _hide_body_around(self, camera: ViewCamera) -> ViewCamera:

@@ -64,5 +64,5 @@ def run(args: argparse.Namespace) -> int:
 
 def _distinct(eye: tuple[float, float, float], target: tuple[float, float, float]) -> bool:
     """Whether the camera has a direction (float32 must tell the points apart)."""
-    a, b = np.float32(eye), np.float32(target)
+    a, b = np.array(eye, np.float32), np.array(target, np.float32)
     return bool(np.linalg.norm(b - a) > 1e-6 * max(1.0, float(np.abs(a).max())))
