@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import IntEnum
+from typing import Any
 
 import numpy as np
 
@@ -68,6 +69,9 @@ class ObjectTable:
         )  # fmt: skip
 
 
+_FILLED: Any = None  # a field default that __post_init__ fills in
+
+
 @dataclass(eq=False)
 class MirrorTable:
     """Every mirror, one row each (vectorised visibility and shader upload)."""
@@ -89,16 +93,18 @@ class MirrorTable:
     bump: np.ndarray  # (M,4): amplitude, freq x, freq y, phase (radians)
     tint: np.ndarray  # (M,4): rgb tint, reflectance
     update: list[str]
+    # These default to None, which __post_init__ replaces with per-row defaults; so
+    # they are typed as what every reader sees (_FILLED: an untyped None default).
     # (M,) bool: depth parallax (march the capture's depths; the box is the fallback)
-    depth: np.ndarray | None = None
+    depth: np.ndarray = _FILLED
     # The surface (engine/shapes.py): (M,) int32 SHAPE_CODES as drawn (0 flat);
     # (M,) float32 the largest angle of its normals from ``normal`` (radians; pi:
     # every way); (M,) float32 a radius about ``center`` holding the surface; and
     # per mirror the key of its mesh ("" for the flat quad).
-    shape: np.ndarray | None = None
-    spread: np.ndarray | None = None
-    bound: np.ndarray | None = None
-    geometry: list[str] | None = None
+    shape: np.ndarray = _FILLED
+    spread: np.ndarray = _FILLED
+    bound: np.ndarray = _FILLED
+    geometry: list[str] = _FILLED
 
     def __post_init__(self) -> None:
         m = len(self.entity)
