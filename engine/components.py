@@ -109,7 +109,7 @@ class Bump:
 
 
 Reflection = Literal["static", "dynamic", "recursive", "planar"]
-UpdateMode = Literal["always", "once", "auto"]
+UpdateMode = Literal["always", "once", "auto", "budget"]
 REFLECTIONS: tuple[Reflection, ...] = ("static", "dynamic", "recursive", "planar")
 
 

@@ -20,7 +20,7 @@ import esper
 import numpy as np
 
 from engine.app import Engine
-from engine.components import REFLECTIONS, Mirror, Name, Player, RoomBounds, Transform
+from engine.components import REFLECTIONS, Mirror, Name, Player, Reflection, RoomBounds, Transform
 from engine.render.frame import CUBE_KIND_NAMES
 from engine.shapes import effective
 
@@ -183,7 +183,7 @@ def nearest_mirror(engine: Engine) -> int | None:
     return min(rows, key=lambda r: float(np.linalg.norm(r[1].position - eye)))[0]
 
 
-def next_kind(kind: str) -> str:
+def next_kind(kind: Reflection) -> Reflection:
     """static -> dynamic -> recursive -> planar -> static."""
     return REFLECTIONS[(REFLECTIONS.index(kind) + 1) % len(REFLECTIONS)]
 

@@ -50,12 +50,18 @@ def _round(values, digits: int) -> tuple[float, ...]:
     return tuple(round(float(v), digits) + 0.0 for v in values)  # + 0.0: no "-0"
 
 
-def _angles(rotation: np.ndarray) -> tuple[float, ...]:
+def _round3(values, digits: int) -> tuple[float, float, float]:
+    """:func:`_round` of a 3-vector, typed as one (what OrientedBox takes)."""
+    x, y, z = _round(values, digits)
+    return x, y, z
+
+
+def _angles(rotation: np.ndarray) -> tuple[float, float, float]:
     """[yaw, pitch, roll] of a rotation matrix, rounded, yaw in (-180, 180]."""
     yaw, pitch, roll = (float(a) for a in ypr_from_rotation(rotation))
     yaw = (yaw + 180.0) % 360.0 - 180.0
     yaw = 180.0 if yaw == -180.0 else yaw
-    return _round((yaw, pitch, roll), 3)
+    return _round3((yaw, pitch, roll), 3)
 
 
 def _player(engine: Engine) -> tuple[Player, Transform] | None:
@@ -159,7 +165,7 @@ class Editor:
 
     def _snapshot(self) -> Snapshot:
         rows = controls.mirrors(self.engine)
-        comps = [copy.deepcopy(esper.components_for_entity(e)) for e, _, _ in rows]
+        comps: list[tuple] = [copy.deepcopy(esper.components_for_entity(e)) for e, _, _ in rows]
         ids = [e for e, _, _ in rows]
         return comps, ids.index(self.selected) if self.selected in ids else None
 
@@ -683,8 +689,8 @@ def _parallax(mode: str, m: Mirror, original: MirrorSpec | None):
     if box is None:
         return "none"
     return OrientedBox(
-        center=_round(box.center, 4),
-        size=_round(box.half_size * 2, 4),
+        center=_round3(box.center, 4),
+        size=_round3(box.half_size * 2, 4),
         rotation=_angles(box.rotation),
     )
 
