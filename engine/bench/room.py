@@ -134,8 +134,8 @@ def _curvature(shape: str, size: tuple[float, float]) -> float:
 def mirror_placement(i: int) -> tuple[np.ndarray, np.ndarray, tuple[float, float]]:
     """Centre, front normal and size of mirror ``i``: the table's, then the band's."""
     if i < len(MIRRORS):
-        centre, normal = MIRRORS[i]
-        return np.array(centre, F32), np.array(normal, F32), MIRROR_SIZE
+        at, facing = MIRRORS[i]
+        return np.array(at, F32), np.array(facing, F32), MIRROR_SIZE
     wall, j = divmod(i - len(MIRRORS), EXTRA_PER_WALL)
     normal = np.array(EXTRA_WALLS[wall], F32)
     along = np.array([normal[2], 0.0, -normal[0]], F32)  # the wall's own +T (mirror_frame)
@@ -158,7 +158,7 @@ def build_bench_room(
     moving: bool = False,
     resources: Resources | None = None,
     cube: int = 256,
-    update: str = "always",
+    update: c.UpdateMode = "always",
     extra_boxes: int = 0,
     parallax: str = "none",
     shape: str = "flat",

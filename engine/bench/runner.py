@@ -36,15 +36,21 @@ import time
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from functools import partial
+from typing import TYPE_CHECKING, cast
 
 import numpy as np
 
 from engine.app import Engine
 from engine.bench.progress import Progress
-from engine.bench.room import MAX_MIRRORS, build_bench_room, scene_counts
+from engine.bench.room import MAX_MIRRORS, BenchRoom, build_bench_room, scene_counts
+from engine.components import UpdateMode
 from engine.errors import FunhouseError
 from engine.level.schema import MAX_CAPTURE_BUDGET_MS, MIN_CAPTURE_BUDGET_MS
 from engine.render.quality import CHOICES as QUALITY_CHOICES
+
+if TYPE_CHECKING:  # moderngl is imported only when a GL bench runs
+    from engine.gl.backend import GLBackend
+    from engine.render.backend import Backend
 
 METHODS = ("naive", "default")
 UPDATES = ("always", "auto", "budget")
@@ -62,7 +68,7 @@ class BenchOptions:
     warmup: int = 30
     size: tuple[int, int] = (1280, 720)
     cube: int = 256
-    update: str = "always"
+    update: UpdateMode = "always"  # checked against UPDATES below
     moving: bool = False
     sway: bool = False  # the camera turns every frame (see sway_camera)
     passes: bool = False
@@ -172,14 +178,14 @@ class _Run:
     method: str
     engine: Engine
     probe: FrameProbe
-    backend: object
+    backend: Backend
     samples: dict[str, list[float]] = field(default_factory=dict)
     stale: list[int] = field(default_factory=list)  # budget mirrors' face ages, every frame
     pass_gpu: list[dict[str, float]] = field(default_factory=list)
     pass_submit: list[dict[str, float]] = field(default_factory=list)
     pass_sync: list[dict[str, float]] = field(default_factory=list)
     profiler: cProfile.Profile | None = None
-    room: object = None  # the BenchRoom (its camera entity); None for a level
+    room: BenchRoom | None = None  # its camera entity; None for a level
     ident: dict = field(default_factory=dict)  # what names this run in its JSON line
     sway: bool = False
     frame: int = 0
@@ -217,7 +223,7 @@ def _new_run(
     method: str,
     mirrors: int,
     opts: BenchOptions,
-    backend,
+    backend: Backend,
     extra_boxes: int = 0,
     parallax: str = "none",
     shape: str = "flat",
@@ -248,7 +254,7 @@ def _new_run(
     return _Run(method, engine, probe, backend, room=room, sway=opts.sway, ident=ident)
 
 
-def _new_level_run(path: str, method: str, opts: BenchOptions, backend) -> _Run:
+def _new_level_run(path: str, method: str, opts: BenchOptions, backend: Backend) -> _Run:
     """A level file in its own engine, seen from the player's eyes or ``opts.eye``."""
     from engine.level.loader import load_level
 
@@ -275,6 +281,7 @@ def sway_camera(run: _Run) -> None:
     run.engine.world.activate()
     run.frame += 1
     yaw = np.radians(SWAY_DEGREES) * np.sin(run.frame * 0.37)
+    assert run.room is not None  # swaying is for the bench room
     cam = esper.component_for_entity(run.room.camera, Camera)
     cam.target = cam.position + np.array([np.sin(yaw), 0.0, -np.cos(yaw)], np.float32)
 
@@ -320,26 +327,32 @@ def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) ->
             run.add(budget_spent_ms=budget.spent_ms, budget_faces=float(budget.faces))
 
 
+def _gl(run: _Run) -> GLBackend:
+    """The run's backend as the GL one (the GL-only measurements)."""
+    return cast("GLBackend", run.backend)
+
+
 def _gl_frame(run: _Run, finish: bool, record: bool) -> None:
-    _frame(run, record, run.backend.ctx.finish if finish else run.backend.read_frame)
+    gl = _gl(run)
+    _frame(run, record, gl.ctx.finish if finish else gl.read_frame)
 
 
 def _measure_passes(runs: list[_Run], frames: int, bar: Progress | None = None) -> None:
     """Untimed frames with timer queries, then with a finish after every pass."""
     for run in runs:
-        run.backend.profile = True
+        _gl(run).profile = True
         run.probe.time_passes = True
     # Queries are collected one frame late: frame k's times appear after frame k + 1.
     _interleaved(runs, 1, lambda r: _gl_frame(r, False, False), bar)
 
     def profiled(run: _Run) -> None:
         _gl_frame(run, False, False)
-        run.pass_gpu.append(dict(run.backend.last_pass_ms))
+        run.pass_gpu.append(dict(_gl(run).last_pass_ms))
         run.pass_submit.append({k: v * 1e3 for k, v in run.probe.pass_wall.items()})
 
     _interleaved(runs, frames, profiled, bar)
     for run in runs:
-        run.backend.profile = False
+        _gl(run).profile = False
         run.probe.sync_passes = True
 
     def synced(run: _Run) -> None:

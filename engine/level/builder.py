@@ -77,7 +77,8 @@ def _mirror_mesh(spec: MirrorSpec, loaded: LoadedLevel | None, resources: Resour
     if spec.shape != "mesh" or spec.mesh is None:
         return {}
     ref = spec.mesh if loaded is None else _mesh(spec.mesh, loaded)
-    half, radius = (0.0, 0.0), 0.0
+    half: tuple[float, float] | np.ndarray = (0.0, 0.0)
+    radius = 0.0
     if resources is not None:
         half, radius = mesh_extent(resources.mesh(ref).positions, spec.scale)
     extent = (float(half[0]), float(half[1]), float(radius))
