@@ -108,7 +108,7 @@ def _colors(geom, n: int) -> np.ndarray:
     """Vertex colours, else a material's flat colour, else white (RGB 0..1)."""
     visual = getattr(geom, "visual", None)
     kind = getattr(visual, "kind", None)
-    if kind in ("vertex", "face"):
+    if visual is not None and kind in ("vertex", "face"):  # (kind is None without one)
         rgba = np.asarray(visual.vertex_colors)
         if rgba.shape[0] == n:
             return rgba[:, :3].astype(np.float64) / 255.0

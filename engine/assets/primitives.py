@@ -11,6 +11,7 @@ import builtins
 from collections.abc import Callable, Mapping, Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .data import MeshData
 
@@ -40,9 +41,9 @@ def _part(mesh: MeshData) -> tuple:
 
 
 def _patch(
-    corner: Sequence[float],
-    edge_u: Sequence[float],
-    edge_v: Sequence[float],
+    corner: ArrayLike,
+    edge_u: ArrayLike,
+    edge_v: ArrayLike,
     nu: int = 1,
     nv: int = 1,
     color: Sequence[float] = WHITE,
@@ -56,8 +57,8 @@ def _patch(
     corner, eu, ev = (np.asarray(a, dtype=np.float64) for a in (corner, edge_u, edge_v))
     normal = np.cross(eu, ev)
     normal /= np.linalg.norm(normal)
-    fu, fv = np.meshgrid(np.linspace(0, 1, nu + 1), np.linspace(0, 1, nv + 1))
-    fu, fv = fu.ravel(), fv.ravel()
+    grid_u, grid_v = np.meshgrid(np.linspace(0, 1, nu + 1), np.linspace(0, 1, nv + 1))
+    fu, fv = grid_u.ravel(), grid_v.ravel()
     pos = corner + fu[:, None] * eu + fv[:, None] * ev
     uv = np.stack([fu * uv_scale[0] + uv_offset[0], fv * uv_scale[1] + uv_offset[1]], axis=1)
     j, i = np.meshgrid(np.arange(nv), np.arange(nu), indexing="ij")

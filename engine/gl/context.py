@@ -12,7 +12,8 @@ REQUIRED = (4, 3)  # shader storage buffers, multi-draw indirect, texture views
 def headless_context() -> moderngl.Context:
     """A standalone OpenGL 4.x core context through EGL (no display needed)."""
     try:
-        ctx = moderngl.create_standalone_context(backend="egl", require=430)
+        # moderngl's stub types every **settings value as a dict; backend is a str
+        ctx = moderngl.create_standalone_context(backend="egl", require=430)  # type: ignore[arg-type]
     except Exception as exc:  # moderngl raises plain Exception subclasses here
         raise GLUnavailableError(
             f"no OpenGL {REQUIRED[0]}.{REQUIRED[1]} context through EGL "

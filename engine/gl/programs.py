@@ -53,7 +53,10 @@ def build(
         "fragment_shader": load_source(frag, folder, defines),
     }
     try:
-        prog = ctx.program(**{k: v.text for k, v in stages.items()})
+        prog = ctx.program(
+            vertex_shader=stages["vertex_shader"].text,
+            fragment_shader=stages["fragment_shader"].text,
+        )
     except moderngl.Error as exc:
         raise ShaderError(explain(str(exc), stages)) from None
     bound = BOUND_INPUTS.get(vert, ())

@@ -202,12 +202,12 @@ def _check_assets(loaded: LoadedLevel, file: str) -> list[Problem]:
             if key not in seen:  # many entities may share one file: load it once
                 loader = load_model if kind == "mesh" else load_image
                 seen[key] = _try_load(partial(loader, roots=[loaded.base_dir, *roots]), resolved)
-            message = seen[key]
-            if message is not None:
+            problem = seen[key]
+            if problem is not None:
                 named = shown(str(resolved))
-                if message.startswith(named):  # name the file as the level does
-                    message = shown(ref) + message[len(named) :]
-                problems.append(Problem(file, json_path, message))
+                if problem.startswith(named):  # name the file as the level does
+                    problem = shown(ref) + problem[len(named) :]
+                problems.append(Problem(file, json_path, problem))
         except AssetError as exc:
             problems.append(Problem(file, json_path, str(exc)))
         except Exception as exc:  # a loader bug must not hide behind a traceback

@@ -157,10 +157,10 @@ class RoomColors(_Model):
 
     floor: Color = (0.7, 0.7, 0.7)
     ceiling: Color = (0.9, 0.9, 0.9)
-    minus_x: Color = Field((0.3, 0.3, 0.8), alias="-x")
-    plus_x: Color = Field((0.8, 0.8, 0.3), alias="+x")
-    minus_z: Color = Field((0.8, 0.3, 0.3), alias="-z")
-    plus_z: Color = Field((0.3, 0.8, 0.3), alias="+z")
+    minus_x: Color = Field(default=(0.3, 0.3, 0.8), alias="-x")
+    plus_x: Color = Field(default=(0.8, 0.8, 0.3), alias="+x")
+    minus_z: Color = Field(default=(0.8, 0.3, 0.3), alias="-z")
+    plus_z: Color = Field(default=(0.3, 0.8, 0.3), alias="+z")
 
 
 class Room(_Model):

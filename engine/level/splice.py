@@ -172,11 +172,12 @@ def splice_mirrors(text: str, old: list[dict], entries: list[Entry]) -> str | No
         elif entry.value == old[k]:
             piece = text[spans[k][0] : spans[k][1]]
         else:
-            piece = None
+            edited = None
             if text[spans[k][0]] == "{":
-                piece = _edit_object(text, scan(text, spans[k][0], 1), old[k], entry.value)
-            if piece is None:
-                piece = _emit(entry.value, _indent_at(text, spans[k][0]))
+                edited = _edit_object(text, scan(text, spans[k][0], 1), old[k], entry.value)
+            if edited is None:
+                edited = _emit(entry.value, _indent_at(text, spans[k][0]))
+            piece = edited
         if n == 0:
             pieces.append(lead)
         elif k is not None and prev is not None and k == prev + 1:

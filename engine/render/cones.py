@@ -375,7 +375,7 @@ def pair_face_rects(edges: np.ndarray, valid: np.ndarray | None = None) -> np.nd
     """
     none = np.zeros(len(edges), bool)
     if valid is not None:  # missing edges repeat one the viewer has
-        none = ~valid.any(axis=1)
+        none = np.logical_not(valid.any(axis=1))
         first = edges[np.arange(len(edges)), valid.argmax(axis=1)]
         edges = np.where(valid[..., None], edges, first[:, None, :])
     major = _S[None, :, None] * np.take(edges, _A[:, 0], axis=2).transpose(0, 2, 1)  # (P,6,K)

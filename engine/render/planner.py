@@ -350,7 +350,7 @@ class Planner:
         return out
 
     @staticmethod
-    def _res(m, i: int, which: str, naive: bool) -> list[str]:
+    def _res(m, i: int | np.integer, which: str, naive: bool) -> list[str]:
         return cube_resources(m.names[i], int(m.kind[i]), which, naive)
 
     @staticmethod
@@ -428,7 +428,8 @@ class Planner:
             given = np.concatenate([given[whole], np.ones(len(sel), bool)])
             given_rect = np.concatenate([given_rect[whole], windows.rect[sel]])
             order = np.lexsort((f_idx, r_idx))
-            r_idx, f_idx, given, given_rect = (a[order] for a in (r_idx, f_idx, given, given_rect))
+            r_idx, f_idx = r_idx[order], f_idx[order]
+            given, given_rect = given[order], given_rect[order]
         owners = rows[r_idx]
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         view = cube[r_idx, f_idx]

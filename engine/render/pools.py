@@ -12,7 +12,8 @@ import numpy as np
 
 from engine.render.frame import MirrorKind
 
-POOL_OF_KIND = {MirrorKind.DYNAMIC: "dynamic", MirrorKind.RECURSIVE: "recursive",
+# keyed by int: the tables hold kinds as plain int32 codes
+POOL_OF_KIND: dict[int, str] = {MirrorKind.DYNAMIC: "dynamic", MirrorKind.RECURSIVE: "recursive",
                 MirrorKind.PLANAR: "planar"}  # fmt: skip
 
 

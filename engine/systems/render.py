@@ -117,7 +117,9 @@ class RenderSystem(esper.Processor):
             key = np.array([*cam.position, *target], np.float32).tobytes()
             if self._look_at[0] != key:  # a fixed camera: the same matrix every frame
                 self._look_at = key, look_at(cam.position, target)
-            fixed = ViewCamera(self._look_at[1], proj, cam.position.astype(np.float32))
+            fixed_view = self._look_at[1]
+            assert fixed_view is not None  # set above, the first frame
+            fixed = ViewCamera(fixed_view, proj, cam.position.astype(np.float32))
             return self._hide_body_around(fixed)
         eye = np.array([0, 1.7, 5], np.float32)
         return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
