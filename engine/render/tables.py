@@ -10,6 +10,7 @@ every frame.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TypeVar
 
 import esper
 import numpy as np
@@ -29,6 +30,8 @@ from engine.render.frame import KIND_CODES, MirrorTable, ObjectTable
 from engine.resources import Resources
 from engine.shapes import SHAPE_CODES, effective, geometry_key, sagitta
 from engine.shapes import spread as shape_spread
+
+_T = TypeVar("_T")
 
 
 @dataclass
@@ -56,9 +59,11 @@ class ObjectTables:
         c = self._c
         if rows is not c.rows:
             self._rebuild(rows)
-        table = c.table
+        table, meshes, textures = c.table, c.meshes, c.textures
+        assert table is not None and meshes is not None and textures is not None  # built above
         if c.moving:
-            idx = c.moving_rows
+            idx, local_spheres = c.moving_rows, c.local_spheres
+            assert idx is not None and local_spheres is not None  # built with c.moving
             tf = [t for _, t in c.moving]
             model = trs(
                 np.array([t.position for t in tf]),
@@ -67,13 +72,13 @@ class ObjectTables:
             )
             table.model[idx] = model
             table.normal[idx] = normal_matrices(model)
-            table.sphere[idx] = _world_spheres(model, c.local_spheres[idx])
+            table.sphere[idx] = _world_spheres(model, local_spheres[idx])
         if self.previous_model is None or len(self.previous_model) != len(table):
-            changed = np.ones(len(table), bool)
+            changed = np.ones(len(table), np.bool_)
         else:
             changed = np.any(table.model != self.previous_model, axis=(1, 2))
         self.previous_model = table.model.copy() if c.moving or changed.any() else table.model
-        return table, c.meshes, c.textures, changed
+        return table, meshes, textures, changed
 
     def _rebuild(self, rows: list) -> None:
         c = self._c
@@ -104,10 +109,9 @@ class ObjectTables:
         order = np.argsort(np.array(mesh_ids, np.int64), kind="stable")
         inv = np.empty(n, np.int64)
         inv[order] = np.arange(n)
-        ent, mesh_ids, colors, mats, hidden, pos, rot, scl, local = (
-            [seq[i] for i in order]
-            for seq in (ent, mesh_ids, colors, mats, hidden, pos, rot, scl, local)
-        )
+        ent, mesh_ids, colors = _take(ent, order), _take(mesh_ids, order), _take(colors, order)
+        mats, hidden, pos = _take(mats, order), _take(hidden, order), _take(pos, order)
+        rot, scl, local = _take(rot, order), _take(scl, order), _take(local, order)
         moving = [(int(inv[r]), t) for r, t in moving]
         model = trs(
             np.array(pos).reshape(n, 3), np.array(rot).reshape(n, 3, 3), np.array(scl).reshape(n, 3)
@@ -128,6 +132,10 @@ class ObjectTables:
         c.meshes = list(meshes)
         c.textures = list(textures)
         self.previous_model = None
+
+
+def _take(seq: list[_T], order: np.ndarray) -> list[_T]:
+    return [seq[i] for i in order]
 
 
 def _world_spheres(model: np.ndarray, local: np.ndarray) -> np.ndarray:
@@ -154,13 +162,19 @@ def mirror_table(time: float, room_box: tuple | None) -> MirrorTable:
         box = x.parallax
         if x.parallax_mode in ("room", "depth") and room_box is not None:
             lo, hi = (np.asarray(v, np.float32) for v in room_box)
-            box_c.append((lo + hi) / 2), box_r.append(np.eye(3)), box_h.append((hi - lo) / 2)
+            box_c.append((lo + hi) / 2)
+            box_r.append(np.eye(3))
+            box_h.append((hi - lo) / 2)
             box_on.append(True)
         elif box is not None and x.parallax_mode != "none":
-            box_c.append(box.center), box_r.append(box.rotation), box_h.append(box.half_size)
+            box_c.append(box.center)
+            box_r.append(box.rotation)
+            box_h.append(box.half_size)
             box_on.append(True)
         else:
-            box_c.append(np.zeros(3)), box_r.append(np.eye(3)), box_h.append(np.ones(3))
+            box_c.append(np.zeros(3))
+            box_r.append(np.eye(3))
+            box_h.append(np.ones(3))
             box_on.append(False)
     bump = np.array(
         [
