@@ -52,7 +52,7 @@ DEPTH_TOL_REL = 0.05
 DEPTH_REACH = 0.995  # search to this fraction of the box's distance; the box is the rest
 
 
-def _shader_defines() -> dict[str, object]:
+def _shader_defines() -> dict[str, int | str]:
     return {
         "DEPTH_STEPS": DEPTH_STEPS, "DEPTH_REFINE": DEPTH_REFINE,
         "DEPTH_TOL_ABS": f"{DEPTH_TOL_ABS:.6f}", "DEPTH_TOL_REL": f"{DEPTH_TOL_REL:.6f}",

@@ -131,7 +131,7 @@ class GLBackend:
         key = (source, bump, parallax, lod0, curved)
         vao = self._mirror_vaos.get(key)
         if vao is None:
-            defines = {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0}
+            defines: dict[str, int | str] = {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0}
             if curved:
                 defines["MIRROR_CURVED"] = 1
             if parallax == 2:
@@ -205,6 +205,7 @@ class GLBackend:
     def _filter_textures(self, quality: Quality) -> None:
         """Sampler state of the level's textures at ``quality`` (see engine.render.quality)."""
         mip = moderngl.LINEAR_MIPMAP_LINEAR if quality.trilinear else moderngl.LINEAR_MIPMAP_NEAREST
+        assert self.textures is not None  # (load_textures made them)
         self.textures.filter = (mip, moderngl.LINEAR)
         self.textures.anisotropy = quality.anisotropy
 
@@ -243,7 +244,8 @@ class GLBackend:
             padded = np.zeros((MAX_LIGHTS, 4), np.float32)  # GL wants the whole uniform array
             padded[: len(order)] = rows[order]
             if name in prog:  # (as long as the variant uses: it may use fewer lights)
-                prog[name].write(padded[: prog[name].array_length].tobytes())
+                u = _uniform(prog, name)
+                u.write(padded[: u.array_length].tobytes())
         uniforms = {
             "u_has_sky": scene.sky is not None,
             "u_back_color": BACK_COLOR,
@@ -255,7 +257,8 @@ class GLBackend:
             for vao in self._mirror_vaos.values():
                 for name, value in uniforms.items():
                     _set(vao.program, name, value)
-        self._scene_clear = tuple(float(c) for c in scene.clear_color[:3]) + (1.0,)
+        r, g, b = (float(c) for c in scene.clear_color[:3])
+        self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
 
     def _scene_variant(self, scene: FrameScene, point: np.ndarray) -> moderngl.Program:
         """The scene program for this scene's lights (``point``: which of the
@@ -280,6 +283,7 @@ class GLBackend:
             gl.bind_texture(UNITS[name], target, pool.color if pool else 0)
             if name != "planar":  # the capture's depths (depth parallax)
                 gl.bind_texture(UNITS[f"{name}_depth"], target, pool.depth if pool else 0)
+        assert self.sky_tex is not None and self.textures is not None  # (loaded with the level)
         self.sky_tex.use(UNITS["sky"])
         self.textures.use(UNITS["textures"])
 
@@ -323,9 +327,10 @@ class GLBackend:
             self.stats.faces += len(np.unique(data.views.layer))
         t = data.target
         if t.kind == "frame":
-            self.frame.fbo.use()
+            fbo = self._frame_target().fbo
+            fbo.use()
             self.ctx.viewport = (0, 0, *t.size)
-            self.frame.fbo.clear(*self._scene_clear, depth=1.0)
+            fbo.clear(*self._scene_clear, depth=1.0)
             self._draw(data, scene)
             return
         pool = self.pools[t.pool]
@@ -350,7 +355,7 @@ class GLBackend:
                 self._draw(data, scene, (v, v + 1), scissor=pool.size)
         if t.face < 0:
             pool.build_mips()  # on the GPU: glGenerateMipmap after the capture
-        self.frame.fbo.use()  # hand the binding back to moderngl (we bound ours raw)
+        self._frame_target().fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
     def _views_bytes(self, views: Views) -> bytes:
         hit = self._packed.get(id(views))
@@ -368,8 +373,8 @@ class GLBackend:
         for k in range(1, 5):
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         clear = self.programs["clear"]
-        clear["u_view_offset"].value = lo
-        clear["u_color"].value = self._scene_clear
+        _uniform(clear, "u_view_offset").value = lo
+        _uniform(clear, "u_color").value = self._scene_clear
         self._vaos["clear"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
         for k in range(1, 5):
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
@@ -469,7 +474,7 @@ class GLBackend:
             self.stats.instances += len(inst)
         if data.draw_sky:
             ctx.depth_func = "<="
-            self.programs["sky"]["u_view_offset"].value = lo
+            _uniform(self.programs["sky"], "u_view_offset").value = lo
             self._vaos["sky"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
             self.stats.draw_calls += 1
         for k in clips:
@@ -532,16 +537,22 @@ class GLBackend:
             self._queries = []
 
     # -- output -----------------------------------------------------------------
+    def _frame_target(self) -> FrameTarget:
+        """The frame's target, which begin_frame makes before any pass runs."""
+        assert self.frame is not None, "no frame begun"
+        return self.frame
+
     def read_frame(self) -> np.ndarray:
         """The frame as (H, W, 4) uint8, top row first: a new array each call.
 
         Read into one buffer kept for the frame's size, then flipped in one copy:
         a fresh ``bytes`` per read and a copy of it cost 2.4 ms a frame at
         1280x720 on this machine, this 0.55 ms (the bench reads every frame)."""
-        w, h = self.frame.size
+        frame = self._frame_target()
+        w, h = frame.size
         if self._readback is None or len(self._readback) != w * h * 4:
             self._readback = bytearray(w * h * 4)
-        self.frame.fbo.read_into(self._readback, components=4)
+        frame.fbo.read_into(self._readback, components=4)
         return np.frombuffer(self._readback, np.uint8).reshape(h, w, 4)[::-1].copy()
 
     def reload_shaders(self) -> tuple[bool, str | None]:
@@ -559,6 +570,7 @@ class GLBackend:
         with ``depth`` its depth buffer as (6, H, W) float32 0..1 (tests, tools)."""
         p = self.pools[pool]
         w, h = p.size
+        layers: np.ndarray
         if depth:
             raw = gl.get_texture_image(p.depth, gl.GL_DEPTH_COMPONENT, gl.GL_FLOAT, w * h * 4 * p.layers)
             layers = np.frombuffer(raw, np.float32).reshape(p.layers, h, w)
@@ -687,9 +699,16 @@ def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
     return " ".join(parts), names
 
 
+def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
+    """``prog[name]`` as the uniform it is (moderngl types members as any kind)."""
+    member = prog[name]
+    assert isinstance(member, moderngl.Uniform), name
+    return member
+
+
 def _set(prog: moderngl.Program, name: str, value) -> None:
     if name in prog:
-        prog[name].value = value
+        _uniform(prog, name).value = value
 
 
 def _filter_views(inst, cmds, mirrors, lo: int, hi: int):

@@ -7,6 +7,7 @@ in use and the error (file:line: message) is kept for the HUD and console.
 from __future__ import annotations
 
 import contextlib
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -95,7 +96,7 @@ class ProgramSet:
     def __getitem__(self, name: str) -> moderngl.Program:
         return self.programs[name]
 
-    def variant(self, name: str, defines: dict[str, int]) -> moderngl.Program:
+    def variant(self, name: str, defines: Mapping[str, int | str]) -> moderngl.Program:
         """``name`` built with ``defines`` added (cached until the files change):
         one program per scene setup, its loops and branches fixed at compile
         time. A variant that fails to build falls back to the plain program,
