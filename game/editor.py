@@ -278,7 +278,8 @@ class Editor:
                 return _NOTHING
             e, tf, _ = cur
             ahead, side = _axes(found[0].yaw if found else 0.0)
-            tf.position[:] = tf.position + side * right + ahead * forward + np.array([0, up, 0], F32)
+            lift = np.array([0, up, 0], F32)
+            tf.position[:] = tf.position + side * right + ahead * forward + lift
             esper.add_component(e, tf)
             return self.describe()
 

@@ -184,7 +184,12 @@ def build_bench_room(
         c.Environment(ambient=0.4, sky=None, clear_color=np.array([0, 0, 0], F32))
     )
     out.light = esper.create_entity(
-        c.Light("directional", normalize(np.array(LIGHT_DIR, F32)), np.array([1, 1, 1], F32), intensity=0.6)
+        c.Light(
+            "directional",
+            normalize(np.array(LIGHT_DIR, F32)),
+            np.array([1, 1, 1], F32),
+            intensity=0.6,
+        )
     )
     out.room = esper.create_entity(
         c.Name("room"),
@@ -197,7 +202,9 @@ def build_bench_room(
         for j in range(8):
             comps = [
                 c.Name(f"box{i}{j}"),
-                c.Transform(np.array([-3.5 + i, 0.5, -3.5 + j], F32), scale=np.array([BOX_EDGE] * 3, F32)),
+                c.Transform(
+                    np.array([-3.5 + i, 0.5, -3.5 + j], F32), scale=np.array([BOX_EDGE] * 3, F32)
+                ),
                 c.Mesh("builtin:box"),
                 c.Material(box_color(i, j), specular=0.0),
             ]
@@ -244,7 +251,9 @@ def build_bench_room(
         out.extra.append(esper.create_entity(*comps))
     eye = np.array(EYE, F32)
     out.camera = esper.create_entity(
-        c.Camera(fov_y=FOV_Y, near=NEAR, far=FAR, position=eye, target=eye + np.array([0, 0, -1], F32))
+        c.Camera(
+            fov_y=FOV_Y, near=NEAR, far=FAR, position=eye, target=eye + np.array([0, 0, -1], F32)
+        )
     )
     return out
 

@@ -131,7 +131,9 @@ class GLBackend:
         key = (source, bump, parallax, lod0, curved)
         vao = self._mirror_vaos.get(key)
         if vao is None:
-            defines: dict[str, int | str] = {"MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0}
+            defines: dict[str, int | str] = {
+                "MIRROR_BUMP": bump, "MIRROR_PARALLAX": parallax, "MIRROR_LOD0": lod0
+            }
             if curved:
                 defines["MIRROR_CURVED"] = 1
             if parallax == 2:

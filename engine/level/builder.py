@@ -47,7 +47,9 @@ def mirror_component(
         lo, hi = np.array(p.min, F32), np.array(p.max, F32)
         box, mode = c.ParallaxBox((lo + hi) / 2, (hi - lo) / 2), "box"
     elif isinstance(p, OrientedBox):
-        box = c.ParallaxBox(np.array(p.center, F32), np.array(p.size, F32) / 2, rotation_ypr(p.rotation))
+        box = c.ParallaxBox(
+            np.array(p.center, F32), np.array(p.size, F32) / 2, rotation_ypr(p.rotation)
+        )
         mode = "box"
     elif p in ("room", "depth"):
         mode = p
@@ -93,7 +95,9 @@ def spawn_mirror(
 ) -> int:
     return esper.create_entity(
         c.Name(spec.name or f"mirror{index}"),
-        c.Transform(np.array(spec.position, F32), rotation_ypr(spec.rotation), np.array([1, 1, 1], F32)),
+        c.Transform(
+            np.array(spec.position, F32), rotation_ypr(spec.rotation), np.array([1, 1, 1], F32)
+        ),
         mirror_component(spec, loaded, resources),
     )
 
@@ -110,7 +114,9 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
     esper.create_entity(env)
     for light in lv.lights:
         vec = (
-            normalize(np.array(light.direction, F32)) if light.kind == "directional" else np.array(light.position, F32)
+            normalize(np.array(light.direction, F32))
+            if light.kind == "directional"
+            else np.array(light.position, F32)
         )
         esper.create_entity(
             c.Light(light.kind, vec, np.array(light.color, F32), light.intensity, light.range)
@@ -127,17 +133,24 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
             c.Name("room"),
             c.Transform(),
             c.Mesh(ref),
-            c.Material(np.array([1, 1, 1], F32), texture=_texture(r.texture, loaded), specular=0.05),
+            c.Material(
+                np.array([1, 1, 1], F32), texture=_texture(r.texture, loaded), specular=0.05
+            ),
             c.RoomBounds(np.array(r.min, F32), np.array(r.max, F32)),
         )
 
     for i, e in enumerate(lv.entities):
         comps: list = [
             c.Name(e.name or f"entity{i}"),
-            c.Transform(np.array(e.position, F32), rotation_ypr(e.rotation), np.array(e.scale, F32)),
+            c.Transform(
+                np.array(e.position, F32), rotation_ypr(e.rotation), np.array(e.scale, F32)
+            ),
             c.Mesh(_mesh(e.mesh, loaded)),
             c.Material(
-                np.array(e.color, F32), _texture(e.texture, loaded), e.specular, e.shininess,
+                np.array(e.color, F32),
+                _texture(e.texture, loaded),
+                e.specular,
+                e.shininess,
                 uv_scale=e.texture_repeat,
             ),
         ]

@@ -247,7 +247,8 @@ def widen_cone(
     cos = np.einsum("...kj,...j->...k", unit, axis)
     none = ~valid.any(axis=-1)  # a viewer that sees none of the mirror: still nothing
     wide = (np.where(valid, cos, 1.0) < 0.35).any(axis=-1) & ~none
-    helper = np.where(np.abs(axis[..., :1]) < 0.9, np.array([1, 0, 0], np.float32), np.array([0, 1, 0], np.float32))
+    x_axis, y_axis = np.array([1, 0, 0], np.float32), np.array([0, 1, 0], np.float32)
+    helper = np.where(np.abs(axis[..., :1]) < 0.9, x_axis, y_axis)
     e1 = _cross(axis, helper)
     e1 /= np.maximum(np.linalg.norm(e1, axis=-1, keepdims=True), 1e-12)
     e2 = _cross(axis, e1)
