@@ -45,13 +45,7 @@ from engine.render.frame import (
     Views,
 )
 from engine.render.graph import RenderGraph, RenderPass
-from engine.render.visibility import (
-    draw_list,
-    mirror_sees,
-    mirrors_in_view,
-    needed_faces,
-    sample_reach,
-)
+from engine.render.visibility import MirrorFacts, draw_list
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
@@ -117,12 +111,13 @@ class Planner:
         scene: FrameScene,
         camera: ViewCamera,
         capture: np.ndarray,
-        visible: np.ndarray,
+        facts: MirrorFacts,
         front: str = "rec0",
         face_mask: np.ndarray | None = None,
     ) -> RenderGraph:
-        """``capture``: mirrors re-rendered this frame; ``visible``: mirrors the
-        main view shows, directly or through other mirrors; ``front``: the
+        """``capture``: mirrors re-rendered this frame; ``facts``: this frame's
+        mirror facts (visibility.py; ``facts.needed``: the mirrors the main view
+        shows, directly or through other mirrors); ``front``: the
         recursive buffer holding last frame's images; ``face_mask`` (M,6): the
         only faces of the captured mirrors to render (the capture budget's
         choice; the others keep their last image). What every pass shares is
@@ -137,7 +132,8 @@ class Planner:
         graph.add_history(
             r for i in np.flatnonzero(kind == REC) for r in self._res(m, i, "front", naive)
         )
-        faces = needed_faces(m) if len(m) and not naive else np.ones((len(m), 6), bool)
+        visible = facts.needed
+        faces = facts.faces if len(m) and not naive else np.ones((len(m), 6), bool)
         if face_mask is not None:
             faces = faces & face_mask
             capture = capture & faces.any(axis=1)
@@ -159,11 +155,11 @@ class Planner:
         mirror_key = _mirror_key(m)
         cones = None
         if self.clip_cones and not naive and capture.any():
-            cones = self._cones(scene, camera, capture, planar_rows, mirror_key)
+            cones = self._cones(scene, camera, capture, planar_rows, mirror_key, facts)
         if scene.objects_changed or scene.objects is not self._objects_seen:
             self._objects_epoch += 1
             self._objects_seen = scene.objects
-        self._add_captures(graph, scene, capture, faces, front, mirror_key, cones)
+        self._add_captures(graph, scene, capture, faces, front, mirror_key, cones, facts.reach)
         if len(planar_rows):
             self._add_planar(graph, scene, camera, planar_rows, final, front, commits)
         self._add_main(graph, scene, camera, visible, final, front, commits, mirror_key)
@@ -172,7 +168,7 @@ class Planner:
 
     def _add_captures(
         self, graph: RenderGraph, scene: FrameScene, capture: np.ndarray, faces: np.ndarray,
-        front: str, mirror_key: bytes, cones: tuple | None,
+        front: str, mirror_key: bytes, cones: tuple | None, reach: np.ndarray,
     ) -> None:  # fmt: skip
         """The capture passes: the dynamic pool's, then the recursive back buffer's."""
         naive = self.method == "naive"
@@ -197,7 +193,9 @@ class Planner:
             )  # fmt: skip
             memo = self._capture_memo.get(pool)
             if memo is None or memo[0] != key:
-                memo = key, self._capture_passes(scene, pool, k, rows, faces, src, cones, front)
+                memo = key, self._capture_passes(
+                    scene, pool, k, rows, faces, src, cones, front, reach
+                )
                 self._capture_memo[pool] = memo
             for render_pass in memo[1]:
                 graph.add(render_pass)
@@ -289,11 +287,13 @@ class Planner:
                 )
             )
 
-    def _capture_passes(self, scene, pool, k, rows, faces, src, cones, front) -> list[RenderPass]:
+    def _capture_passes(
+        self, scene, pool, k, rows, faces, src, cones, front, reach
+    ) -> list[RenderPass]:
         """The capture pass of one cube pool (or, naive, one pass per face)."""
         m = scene.mirrors
         naive = self.method == "naive"
-        views, keep = self._capture_views(scene, rows, faces, not naive, cones)
+        views, keep = self._capture_views(scene, rows, faces, not naive, reach, cones)
         res = int(scene.pool_resolution.get(pool, 256))
         chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
         passes = []
@@ -363,8 +363,9 @@ class Planner:
         return planes
 
     def _cones(
-        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, planar_rows, mirror_key: bytes
-    ) -> tuple:
+        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, planar_rows,
+        mirror_key: bytes, facts: MirrorFacts,
+    ) -> tuple:  # fmt: skip
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py).
 
@@ -380,24 +381,25 @@ class Planner:
         key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key, cost])
         if key == self._cone_key:
             return self._cone_value
-        in_view = mirrors_in_view(m, view_proj, camera.eye)
         planar_eyes = {}
         for p in planar_rows.tolist():
             refl = reflect_matrix(m.center[p], m.normal[p])
             planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
         value = sampled_windows(
-            m, rows, in_view, camera.eye, mirror_sees(m), planar_eyes,
-            frustum_planes(view_proj)[0], sample_reach(m), self.window_cost,
+            m, rows, facts.in_view, camera.eye, facts.sees, planar_eyes,
+            frustum_planes(view_proj)[0], facts.reach, self.window_cost,
         )  # fmt: skip
         self._cone_key, self._cone_value = key, value
         return value
 
     @staticmethod
     def _capture_views(
-        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, limit: bool, cones=None
-    ) -> tuple[Views, np.ndarray | None]:
+        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, limit: bool, reach: np.ndarray,
+        cones=None,
+    ) -> tuple[Views, np.ndarray | None]:  # fmt: skip
         """Cube-face cameras of the mirrors ``rows``, for their needed faces, and
-        which objects each may draw (None: no limit beyond culling).
+        which objects each may draw (None: no limit beyond culling). ``reach``:
+        the frame's ``MirrorFacts.reach``.
 
         With ``limit``, each view renders only the window of its face that its
         mirror can sample: the front hemisphere of a flat mirror (within the
@@ -435,7 +437,7 @@ class Planner:
         view = cube[r_idx, f_idx]
         cone, keep, rect = None, None, None
         if limit:
-            wins = hemisphere_windows(m.normal[owners], f_idx, sample_reach(m)[owners])
+            wins = hemisphere_windows(m.normal[owners], f_idx, reach[owners])
             wins[given] = given_rect[given]
             cone = window_planes(m.center[owners], f_idx, wins)
             keep = spheres_in_cones(cone, scene.objects.sphere)

@@ -6,6 +6,8 @@ frame does not grow with entities x faces.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
@@ -87,12 +89,16 @@ def mirror_sees(mirrors: MirrorTable) -> np.ndarray:
     return sees
 
 
-def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
-    """Mirrors seen directly, or through a chain of mirrors that reflect others."""
+def mirrors_needed(
+    mirrors: MirrorTable, seen: np.ndarray, sees: np.ndarray | None = None
+) -> np.ndarray:
+    """Mirrors seen directly, or through a chain of mirrors that reflect others
+    (``sees``: :func:`mirror_sees`, computed here when not given)."""
     needed = seen.copy()
     if not needed.any():
         return needed
-    sees = mirror_sees(mirrors)
+    if sees is None:
+        sees = mirror_sees(mirrors)
     reflects_others = mirrors.kind != MirrorKind.STATIC
     frontier = needed & reflects_others
     while frontier.any():
@@ -100,6 +106,41 @@ def mirrors_needed(mirrors: MirrorTable, seen: np.ndarray) -> np.ndarray:
         needed |= new
         frontier = new & reflects_others
     return needed
+
+
+@dataclass(frozen=True, eq=False)
+class MirrorFacts:
+    """What one frame knows about its mirrors, computed once (in
+    ``RenderSystem.render_frame``) and handed to the capture policy, the
+    capture budget and the planner.
+
+    ``in_view`` (M,): in the camera's frustum, front toward it
+    (:func:`mirrors_in_view`); ``needed`` (M,): seen directly or through other
+    mirrors (:func:`mirrors_needed`); ``sees`` (M,M): ``sees[i, j]`` when j can
+    appear in i (:func:`mirror_sees`); ``faces`` (M,6): the cube faces each can
+    ever sample (:func:`needed_faces`); ``reach`` (M,): how far behind its
+    plane each samples (:func:`sample_reach`).
+    """
+
+    in_view: np.ndarray
+    needed: np.ndarray
+    sees: np.ndarray
+    faces: np.ndarray
+    reach: np.ndarray
+
+    @staticmethod
+    def of(mirrors: MirrorTable, view_proj: np.ndarray, eye: np.ndarray) -> MirrorFacts:
+        """The facts of ``mirrors`` seen by a camera (``view_proj``, ``eye``)."""
+        in_view = mirrors_in_view(mirrors, view_proj, eye)
+        sees = mirror_sees(mirrors)
+        empty = len(mirrors) == 0
+        return MirrorFacts(
+            in_view=in_view,
+            needed=mirrors_needed(mirrors, in_view, sees),
+            sees=sees,
+            faces=np.ones((0, 6), bool) if empty else needed_faces(mirrors),
+            reach=np.zeros(0, np.float32) if empty else sample_reach(mirrors),
+        )
 
 
 def cube_faces_visible(

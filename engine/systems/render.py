@@ -34,7 +34,7 @@ from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
 from engine.render.tables import ObjectTables, mirror_table
-from engine.render.visibility import mirror_sees, mirrors_in_view, mirrors_needed, needed_faces
+from engine.render.visibility import MirrorFacts
 from engine.resources import Resources
 
 
@@ -213,8 +213,9 @@ class RenderSystem(esper.Processor):
         self._pool_shape = shape
 
     # -- which mirrors to capture -------------------------------------------
-    def capture_mask(self, scene: FrameScene, needed: np.ndarray) -> np.ndarray:
-        """Apply each mirror's ``update`` policy to the mirrors someone sees."""
+    def capture_mask(self, scene: FrameScene, facts: MirrorFacts) -> np.ndarray:
+        """Apply each mirror's ``update`` policy to the mirrors someone sees
+        (``facts.needed``)."""
         m = scene.mirrors
         is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])  # (np.isin is slow)
         cap = np.zeros(len(m), bool)
@@ -225,7 +226,7 @@ class RenderSystem(esper.Processor):
             [m.center, m.normal, m.half_size, m.bump[:, :3], m.tint, m.box_center, m.box_half,
              m.spread[:, None], m.bound[:, None]]  # fmt: skip
         )
-        sees = mirror_sees(m)
+        sees, needed = facts.sees, facts.needed
         f = self.frame
         ents = m.entity.tolist()
         moved = np.zeros(len(m), bool)
@@ -262,7 +263,7 @@ class RenderSystem(esper.Processor):
         return cap
 
     def _budget_faces(
-        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, direct: np.ndarray
+        self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, facts: MirrorFacts
     ) -> np.ndarray | None:
         """(M,6) the faces to render of the mirrors captured this frame: all of
         them but for ``update: "budget"`` mirrors, whose faces the capture
@@ -273,14 +274,14 @@ class RenderSystem(esper.Processor):
             self.budget_report = None
             return None
         env = next((e for _, e in esper.get_component(Environment)), Environment())
-        sees = mirror_sees(m)
+        sees, direct = facts.sees, facts.in_view
         view_proj = camera.proj @ camera.view
         coverage = screen_coverage(m, camera.proj, camera.eye, direct, sees)
         share = camera_face_share(
             m, np.flatnonzero(direct & budgeted), camera.eye, frustum_planes(view_proj)[0]
         )
         until = np.array([self._dirty_until.get(int(e), -1) for e in m.entity], np.int64)
-        faces = needed_faces(m)
+        faces = facts.faces
         is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])
         # A mirror showing a live cube settles one bounce per render of its face.
         bounces = np.where((sees & is_cube[None, :]).any(axis=1), bounces_to_settle(m.tint[:, 3]), 1)
@@ -312,11 +313,10 @@ class RenderSystem(esper.Processor):
         scene = self.build_scene()
         camera = self.main_camera()
         m = scene.mirrors
-        direct = mirrors_in_view(m, camera.proj @ camera.view, camera.eye)
-        needed = mirrors_needed(m, direct)
-        capture = self.capture_mask(scene, needed)
-        face_mask = self._budget_faces(scene, camera, capture, direct)
-        graph = self.planner.plan(scene, camera, capture, needed, self.front, face_mask)
+        facts = MirrorFacts.of(m, camera.proj @ camera.view, camera.eye)  # once a frame
+        capture = self.capture_mask(scene, facts)
+        face_mask = self._budget_faces(scene, camera, capture, facts)
+        graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
         passes = graph.compile()
         self.backend.begin_frame(scene, self.resources)
         for p in passes:
@@ -326,6 +326,6 @@ class RenderSystem(esper.Processor):
         self.backend.end_frame()
         captured = [m.names[i] for i in np.flatnonzero(capture)]
         self._captured_once.update(int(m.entity[i]) for i in np.flatnonzero(capture))
-        self.report = FrameReport(passes, captured, [m.names[i] for i in np.flatnonzero(needed)])
+        self.report = FrameReport(passes, captured, [m.names[i] for i in np.flatnonzero(facts.needed)])
         self.frame += 1
         return scene
