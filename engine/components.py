@@ -109,7 +109,7 @@ class Bump:
 
 
 Reflection = Literal["static", "dynamic", "recursive", "planar"]
-UpdateMode = Literal["always", "once", "auto", "budget"]
+UpdateMode = Literal["always", "once", "auto", "budget"]  # engine.render.frame.Update (a test checks)
 REFLECTIONS: tuple[Reflection, ...] = ("static", "dynamic", "recursive", "planar")
 
 

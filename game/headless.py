@@ -8,6 +8,7 @@ from PIL import Image
 
 from engine.app import Engine
 from engine.level.loader import load_level
+from engine.render.frame import Update
 
 RECURSIVE_FRAMES = 10
 BUDGET_FRAMES = 60  # a capture budget renders a few faces a frame: let them settle
@@ -19,7 +20,7 @@ nested mirror is black until this many frames have filled it in."""
 def default_frames(level) -> int:
     """1; RECURSIVE_FRAMES for a level with recursive mirrors; BUDGET_FRAMES
     for one with mirrors on the capture budget."""
-    if any(m.update == "budget" and m.reflection in ("dynamic", "recursive") for m in level.mirrors):
+    if any(m.update == Update.BUDGET and m.reflection in ("dynamic", "recursive") for m in level.mirrors):
         return BUDGET_FRAMES
     return RECURSIVE_FRAMES if any(m.reflection == "recursive" for m in level.mirrors) else 1
 

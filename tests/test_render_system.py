@@ -272,3 +272,15 @@ def test_main_pass_follows_the_camera_and_the_objects_while_its_plan_is_reused(m
     e.set_view((1, 1.6, 2), (0, 1.6, -5), 60)
     after = [main().view_proj for _ in range(2)]
     assert all(not np.allclose(a, before) for a in after)
+
+
+def test_update_modes_have_one_owner():
+    """The level's and the components' ``update`` spellings are frame.Update's."""
+    from typing import get_args
+
+    from engine.components import UpdateMode
+    from engine.level.schema import MirrorSpec
+    from engine.render.frame import UPDATE_MODES
+
+    assert set(get_args(UpdateMode)) == set(UPDATE_MODES)
+    assert set(get_args(MirrorSpec.model_fields["update"].annotation)) == set(UPDATE_MODES)

@@ -46,7 +46,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from engine.render.frame import CUBE_KINDS, MirrorTable
+from engine.render.frame import CUBE_KINDS, MirrorTable, captures_every_frame
 
 MARGIN_TEXELS = 2.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
@@ -70,9 +70,8 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def cone_eligible(m: MirrorTable) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones: the
     windows assume a flat rectangle (no bump, no curved shape)."""
-    always = np.array([u == "always" for u in m.update], bool)
     flat = (m.bump[:, 0] <= 0) & (m.shape == 0)
-    return always & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
+    return captures_every_frame(m) & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
 
 
 def sampled_windows(

@@ -8,7 +8,7 @@ about OpenGL, so the null backend and the tests use the same data.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import IntEnum
+from enum import Enum, IntEnum
 from typing import Any
 
 import numpy as np
@@ -32,6 +32,36 @@ class Source(IntEnum):
     REC0 = 2
     REC1 = 3
     PLANAR = 4
+
+
+class Update(str, Enum):
+    """A mirror's ``update`` policy (``MirrorTable.update``, a level's ``update``):
+    the one owner of the modes. Which mirrors a frame captures is decided by
+    ``RenderSystem.capture_mask`` with the predicates below."""
+
+    ALWAYS = "always"  # captured every frame someone sees it
+    ONCE = "once"  # captured once, at load (again only if its pool is reallocated)
+    AUTO = "auto"  # captured while what it shows moves or settles
+    BUDGET = "budget"  # a candidate every frame; its faces chosen by the capture budget
+
+
+UPDATE_MODES = tuple(u.value for u in Update)  # as a level spells them
+
+
+def update_is(mirrors: MirrorTable, mode: Update) -> np.ndarray:
+    """(M,) bool: the mirrors whose ``update`` is ``mode``."""
+    return np.array([u == mode for u in mirrors.update], bool)
+
+
+def captures_every_frame(mirrors: MirrorTable) -> np.ndarray:
+    """(M,) bool: ``update: "always"``, whole cubes re-captured every frame
+    someone sees them (so a capture may be clipped to this frame's viewers)."""
+    return update_is(mirrors, Update.ALWAYS)
+
+
+def on_budget(mirrors: MirrorTable) -> np.ndarray:
+    """(M,) bool: ``update: "budget"``, whose faces the capture budget chooses."""
+    return update_is(mirrors, Update.BUDGET)
 
 
 KIND_CODES = {k.name.lower(): k for k in MirrorKind}  # a level's ``reflection`` -> its code

@@ -43,6 +43,7 @@ from engine.render.frame import (
     SwapData,
     Target,
     Views,
+    on_budget,
 )
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.visibility import MirrorFacts, draw_list
@@ -140,7 +141,7 @@ class Planner:
         # A recursive mirror on the capture budget renders a few faces a frame:
         # they are committed (copied) from back to front after the capture, and
         # its buffers are not flipped, so front always holds all its faces.
-        budgeted = np.array([u == "budget" for u in m.update], bool) & (kind == REC)
+        budgeted = on_budget(m) & (kind == REC)
         committed, flipped = capture & budgeted, capture & (kind == REC) & ~budgeted
         commits = tuple(f"commit:{m.names[i]}" for i in np.flatnonzero(committed))
 

@@ -28,7 +28,15 @@ from engine.render.budget import (
     camera_face_share,
     screen_coverage,
 )
-from engine.render.frame import CUBE_KINDS, KIND_CODES, FrameScene, LightTable
+from engine.render.frame import (
+    CUBE_KINDS,
+    KIND_CODES,
+    FrameScene,
+    LightTable,
+    Update,
+    on_budget,
+    update_is,
+)
 from engine.render.graph import RenderPass
 from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
@@ -249,16 +257,11 @@ class RenderSystem(esper.Processor):
                 break
             until = grown
         self._dirty_until.update(zip(ents, until.tolist()))
-        for i, e in enumerate(ents):
-            if not is_cube[i]:
-                continue
-            mode = m.update[i]
-            if mode == "once":
-                cap[i] = e not in self._captured_once
-            elif mode == "auto":
-                cap[i] = needed[i] and until[i] >= f
-            else:  # always; budget: a candidate, its faces chosen in _budget_faces
-                cap[i] = needed[i]
+        # once: until first captured; auto: while unsettled; always and budget
+        # (a candidate, its faces chosen in _budget_faces): whenever needed.
+        not_yet = np.array([e not in self._captured_once for e in ents], bool)
+        once, auto = update_is(m, Update.ONCE), update_is(m, Update.AUTO)
+        cap = is_cube & np.where(once, not_yet, needed & (~auto | (until >= f)))
         self._forget_dead(set(m.entity.tolist()))
         return cap
 
@@ -269,7 +272,7 @@ class RenderSystem(esper.Processor):
         them but for ``update: "budget"`` mirrors, whose faces the capture
         budget chooses (engine/render/budget.py). None without budget mirrors."""
         m = scene.mirrors
-        budgeted = np.array([u == "budget" for u in m.update], bool) & capture
+        budgeted = on_budget(m) & capture
         if not budgeted.any():
             self.budget_report = None
             return None
