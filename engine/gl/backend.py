@@ -61,9 +61,11 @@ class GLBackend:
         self.curved_indirect = GrowingBuffer(self.ctx)
         self._curved_ids = np.zeros(0, np.int64)  # per mirror row: its mesh, -1 the quad
         self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
-        # Packed views of the passes of the last frames, by identity: a pass the
-        # planner reused (nothing moved; recursive pools alternate) is not packed again.
-        self._packed: dict[int, tuple[Views, bytes, int]] = {}
+        # Packed views of the passes of the last frames, keyed by the Views object
+        # itself (eq=False: hashed by identity, and held here, so no other object
+        # can take its place): a pass the planner reused (nothing moved; recursive
+        # pools alternate) is not packed again. Several kept, aged out (not a Memo).
+        self._packed: dict[Views, tuple[bytes, int]] = {}
         self._frame_no = 0
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
         self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
@@ -216,7 +218,7 @@ class GLBackend:
         self._collect_queries()
         self.stats = FrameStats()
         self._frame_no += 1
-        old = [k for k, (_, _, used) in self._packed.items() if used < self._frame_no - 2]
+        old = [k for k, (_, used) in self._packed.items() if used < self._frame_no - 2]
         for k in old:
             del self._packed[k]
         self.meshes.ensure(scene.meshes, resources)
@@ -360,9 +362,9 @@ class GLBackend:
         self._frame_target().fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
     def _views_bytes(self, views: Views) -> bytes:
-        hit = self._packed.get(id(views))
-        packed = hit[1] if hit is not None and hit[0] is views else views_bytes(views)
-        self._packed[id(views)] = views, packed, self._frame_no
+        hit = self._packed.get(views)
+        packed = hit[0] if hit is not None else views_bytes(views)
+        self._packed[views] = packed, self._frame_no
         return packed
 
     def _clear_windows(self, lo: int, hi: int) -> None:

@@ -46,6 +46,7 @@ from engine.render.frame import (
     on_budget,
 )
 from engine.render.graph import RenderGraph, RenderPass
+from engine.render.memo import Memo
 from engine.render.visibility import MirrorFacts, draw_list
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
@@ -100,11 +101,13 @@ class Planner:
         self.method = method
         self.clip_cones = True  # see cones.py; off only to measure what it saves
         self.window_cost = WINDOW_COST  # see merge_windows; inf: one window per face
-        self._cone_key: bytes = b""  # the inputs of the last windows computed (see _cones)
-        self._cone_value: tuple = ()
-        self._capture_memo: dict[str, tuple] = {}  # pool -> (inputs, passes), see plan
+        # Last frames' answers, kept while their inputs are the same (memo.py):
+        # the cones' windows (until the camera or the mirrors change, see _cones),
+        # each pool's capture passes and, per front buffer, the main pass's data.
+        self._windows: Memo[tuple] = Memo()
+        self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
         self._objects_epoch = 0  # bumps whenever the object table changes
-        self._main_memo: dict[str, tuple] = {}  # front -> (inputs, the main pass's data)
+        self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         self._objects_seen: object = None
 
     def plan(
@@ -189,16 +192,14 @@ class Planner:
             # last frame's passes are drawn again (not planned again).
             key = (
                 naive, pool, front, rows.tobytes(), faces[rows].tobytes(), src.tobytes(),
-                mirror_key, self._cone_key if cones is not None else b"",
+                mirror_key, self._windows.key if cones is not None else b"",
                 self._objects_epoch, scene.sky is not None, scene.pool_resolution.get(pool),
             )  # fmt: skip
-            memo = self._capture_memo.get(pool)
-            if memo is None or memo[0] != key:
-                memo = key, self._capture_passes(
-                    scene, pool, k, rows, faces, src, cones, front, reach
-                )
-                self._capture_memo[pool] = memo
-            for render_pass in memo[1]:
+            memo = self._capture_passes_of.setdefault(pool, Memo())
+            passes = memo.get(
+                key, self._capture_passes, scene, pool, k, rows, faces, src, cones, front, reach
+            )
+            for render_pass in passes:
                 graph.add(render_pass)
 
     def _add_planar(
@@ -237,22 +238,20 @@ class Planner:
             camera.hide_for, final.tobytes(), mirror_key, self._objects_epoch,
             scene.sky is not None, scene.size, naive,
         )  # fmt: skip
-        memo = self._main_memo.get(front)  # one per buffer the mirrors sample
-        if memo is None or memo[0] != key:
+        def main_pass() -> ScenePassData:
             main = make_views(
                 camera.view[None], camera.proj, camera.eye[None], [0], -1, camera.hide_for
             )
-            memo = self._main_memo[front] = (
-                key,
-                ScenePassData(
-                    target=Target("frame", size=scene.size),
-                    views=main,
-                    draws=draw_list(scene.objects, m, main, final),
-                    draw_sky=scene.sky is not None,
-                    per_object_draws=naive,
-                ),
+            return ScenePassData(
+                target=Target("frame", size=scene.size),
+                views=main,
+                draws=draw_list(scene.objects, m, main, final),
+                draw_sky=scene.sky is not None,
+                per_object_draws=naive,
             )
-        data = memo[1]
+
+        # one per buffer the mirrors sample
+        data = self._main_pass_of.setdefault(front, Memo()).get(key, main_pass)
         reads = self._reads(scene, np.flatnonzero(visible), final, front, naive) + list(commits)
         graph.add(RenderPass("main", "scene", tuple(reads), ("frame",), data))
 
@@ -380,18 +379,18 @@ class Planner:
         camera_key = (np.ascontiguousarray(a).tobytes() for a in (view_proj, camera.eye))
         cost = np.float64(self.window_cost).tobytes()
         key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key, cost])
-        if key == self._cone_key:
-            return self._cone_value
-        planar_eyes = {}
-        for p in planar_rows.tolist():
-            refl = reflect_matrix(m.center[p], m.normal[p])
-            planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
-        value = sampled_windows(
-            m, rows, facts.in_view, camera.eye, facts.sees, planar_eyes,
-            frustum_planes(view_proj)[0], facts.reach, self.window_cost,
-        )  # fmt: skip
-        self._cone_key, self._cone_value = key, value
-        return value
+
+        def windows() -> tuple:
+            planar_eyes = {}
+            for p in planar_rows.tolist():
+                refl = reflect_matrix(m.center[p], m.normal[p])
+                planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
+            return sampled_windows(
+                m, rows, facts.in_view, camera.eye, facts.sees, planar_eyes,
+                frustum_planes(view_proj)[0], facts.reach, self.window_cost,
+            )  # fmt: skip
+
+        return self._windows.get(key, windows)
 
     @staticmethod
     def _capture_views(
