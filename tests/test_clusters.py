@@ -11,8 +11,8 @@ from engine.assets.data import MeshData
 from engine.assets.primitives import box, player, sphere
 from engine.bench.room import room_mesh
 from engine.math3d import frustum_planes, look_at, normal_matrices, perspective, rotation_ypr, trs
+from engine.render.cluster_culling import cluster_commands, cluster_visible, view_planes
 from engine.render.frame import ObjectTable, Views
-from engine.render.meshlets import cluster_commands, cluster_visible, view_planes
 
 
 def test_clusters_hold_every_triangle_once_in_contiguous_ranges():

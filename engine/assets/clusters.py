@@ -10,7 +10,8 @@ then split at the median along the longest extent until each holds at most
 ``MAX_TRIANGLES``. Each cluster keeps a bounding sphere (culled against a
 view's planes) and a cone holding its faces' normals (culled when every face
 is turned away from the eye). The index list is reordered so each cluster is
-one contiguous range: one indirect draw record.
+one contiguous range: one indirect draw record. Each view draws only the
+clusters it can show (engine/render/cluster_culling.py).
 """
 
 from __future__ import annotations

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
+from engine.render.cluster_culling import WHOLE, cluster_commands, view_planes
 from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
 from engine.render.frame import DrawList, MirrorKind, MirrorTable, ObjectTable, Views
-from engine.render.meshlets import WHOLE, cluster_commands, view_planes
 
 
 def _face_directions(n: int = 9) -> np.ndarray:
@@ -195,7 +195,7 @@ def draw_list(
     (its sampled cone, see cones.py). Object rows are sorted by mesh (see
     tables.py), so object-major order groups instances by mesh with no sort here.
     ``clusters`` (per mesh, or None): draw only the clusters of each instance
-    that its view can show (meshlets.py).
+    that its view can show (cluster_culling.py).
     """
     n = len(objects)
     behind = behind_plane  # (the cube-face path folds it into its culling)

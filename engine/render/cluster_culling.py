@@ -1,4 +1,4 @@
-"""Per-view culling of mesh clusters (engine/assets/clusters.py).
+"""Per-view culling of mesh clusters (made by engine/assets/clusters.py).
 
 After whole objects are culled, each (object, view) instance of a clustered
 mesh is split into its clusters that the view can show: inside the view's
@@ -21,7 +21,7 @@ WHOLE = -1  # a command's index count: the whole mesh
 
 
 def view_planes(views: Views, behind_plane: np.ndarray | None = None) -> np.ndarray:
-    """(V,L,4) unit planes a view's geometry must be inside: its frustum, its
+    """(V,L,4) unit planes a view's clusters must be inside: its frustum, its
     window (Views.cone) and, for a capture, its mirror's plane."""
     parts = [frustum_planes(views.view_proj), views.cone.astype(np.float32)]
     if behind_plane is not None:
@@ -69,7 +69,8 @@ def cluster_commands(
     clusters: list[MeshClusters | None],
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Instances (K,2) and commands (C,4: mesh, instances, first index, index
-    count or WHOLE) from instances grouped by mesh (``mesh_ids``, ``counts``)."""
+    count or WHOLE) from instances grouped by mesh (``mesh_ids``, ``counts``),
+    each instance of a clustered mesh drawn as the clusters its view can show."""
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     inst_parts, cmd_parts = [], []
     for mesh, start, count in zip(mesh_ids.tolist(), starts.tolist(), counts.tolist()):
