@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import esper
 import numpy as np
 
-from engine.components import Camera, Player, Transform
+from engine.components import VIEW_FAR, VIEW_NEAR, Camera, Player, Transform
 from engine.ecs.world import World
 from engine.input import InputState
 from engine.level.builder import Spawned, build_level
@@ -94,7 +94,7 @@ class Engine:
         w, h = self.size
         eye = np.float32(eye)
         self.render.camera_override = ViewCamera(
-            look_at(eye, np.float32(target)), perspective(fov_y, w / h, 0.05, 100.0), eye
+            look_at(eye, np.float32(target)), perspective(fov_y, w / h, VIEW_NEAR, VIEW_FAR), eye
         )
 
     def set_fov(self, fov_y: float) -> None:

@@ -14,6 +14,10 @@ import numpy as np
 
 from engine.level.schema import DEFAULT_CAPTURE_BUDGET_MS
 
+VIEW_NEAR, VIEW_FAR = 0.05, 100.0
+"""The clip planes of a view camera (the player's, a fixed camera, --eye); the
+captures' own are ``engine.render.frame.CAPTURE_NEAR`` and ``CAPTURE_FAR``."""
+
 
 def _vec(*v: float) -> np.ndarray:
     return np.array(v, dtype=np.float32)
@@ -78,8 +82,8 @@ class Camera:
     """A camera; with ``follow`` set it sits at that player's eyes."""
 
     fov_y: float = 60.0
-    near: float = 0.05
-    far: float = 100.0
+    near: float = VIEW_NEAR
+    far: float = VIEW_FAR
     follow: int | None = None
     position: np.ndarray = field(default_factory=lambda: _vec(0, 1.7, 0))
     target: np.ndarray | None = None  # look-at target (render --eye/--target)

@@ -19,6 +19,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFilter
 
 from engine.app import Engine
+from engine.components import VIEW_FAR, VIEW_NEAR
 from engine.level.loader import LoadedLevel, load_level
 from engine.math3d import look_at, perspective, rotation_ypr
 from engine.paths import levels_dir
@@ -119,7 +120,7 @@ def figure(name: str) -> Figure:
 def view_proj(eye, target, fov: float, size: tuple[int, int]) -> np.ndarray:
     """The same view-projection :meth:`Engine.set_view` uses."""
     w, h = size
-    return perspective(fov, w / h, 0.05, 100.0) @ look_at(np.float32(eye), np.float32(target))
+    return perspective(fov, w / h, VIEW_NEAR, VIEW_FAR) @ look_at(np.float32(eye), np.float32(target))
 
 
 def mirror_corners(mirror) -> np.ndarray:

@@ -101,16 +101,16 @@ def test_viewers_far_apart_on_a_face_get_a_window_each_and_close_ones_share_one(
     apart = rects_on_face(2, [-0.9, -0.6, -0.9, -0.6], [0.6, 0.9, 0.6, 0.9])
     got = merge_windows(np.array([0, 0]), apart, per_window=0.02)
     assert got.face.tolist() == [2, 2] and got.mirror.tolist() == [0, 0]
-    assert np.allclose(sorted(got.rect.tolist()), sorted(apart[:, 2].tolist()))
+    assert np.allclose(sorted(got.bounds.tolist()), sorted(apart[:, 2].tolist()))
     # One box for both would cost 0.81 of the face; two windows 2 x 0.0225 + 2 x 0.02.
     # Overlapping most of each other: 2 x (0.16 + 0.02) for two, 0.25 + 0.02 for one.
     close = rects_on_face(2, [-0.5, 0.3, -0.5, 0.3], [-0.3, 0.5, -0.3, 0.5])
     got = merge_windows(np.array([0, 0]), close, per_window=0.02)
-    assert got.rect.tolist() == [[-0.5, 0.5, -0.5, 0.5]]
+    assert got.bounds.tolist() == [[-0.5, 0.5, -0.5, 0.5]]
     # inf: one window per face, whatever it costs; other mirrors' faces stay apart.
     got = merge_windows(np.array([0, 0, 1]), np.concatenate([apart, apart[:1]]), np.inf)
     assert got.mirror.tolist() == [0, 1] and got.face.tolist() == [2, 2]
-    assert np.allclose(got.rect[0], [-0.9, 0.9, -0.9, 0.9])
+    assert np.allclose(got.bounds[0], [-0.9, 0.9, -0.9, 0.9])
 
 
 @settings(max_examples=60, deadline=None)
@@ -130,11 +130,11 @@ def test_merged_windows_hold_every_viewers_window(boxes, cost):
     got = merge_windows(mirror, rects, cost)
     for p, (m, face, *_) in enumerate(boxes):
         r = rects[p, face]
-        mine = got.rect[(got.mirror == m) & (got.face == face)]
+        mine = got.bounds[(got.mirror == m) & (got.face == face)]
         held = ((mine[:, [0, 2]] <= r[[0, 2]]) & (mine[:, [1, 3]] >= r[[1, 3]])).all(axis=1)
         assert held.any(), (r, mine)
     # Never more windows than viewers, and one per face when a window costs too much.
     pairs = {(b[0], b[1]) for b in boxes}
-    assert len(got.rect) <= len(boxes)
+    assert len(got.bounds) <= len(boxes)
     if cost == np.inf:
-        assert len(got.rect) == len(pairs)
+        assert len(got.bounds) == len(pairs)

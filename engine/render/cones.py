@@ -359,7 +359,8 @@ class FaceWindows(NamedTuple):
 
     mirror: np.ndarray  # (W,) int64 mirror row
     face: np.ndarray  # (W,) int64 cube face
-    rect: np.ndarray  # (W,4) u0, u1, v0, v1 in the face's image plane, -1..1
+    bounds: np.ndarray  # (W,4) u0, u1, v0, v1 in the face's image plane, -1..1 (not a
+    # Views.rect, which is x0, y0, x1, y1 in 0..1 of a target: window_rects converts)
 
 
 def pair_face_rects(edges: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:

@@ -428,7 +428,7 @@ class Planner:
             r_idx = np.concatenate([r_idx[whole], w_row[sel]])
             f_idx = np.concatenate([f_idx[whole], windows.face[sel]])
             given = np.concatenate([given[whole], np.ones(len(sel), bool)])
-            given_rect = np.concatenate([given_rect[whole], windows.rect[sel]])
+            given_rect = np.concatenate([given_rect[whole], windows.bounds[sel]])
             order = np.lexsort((f_idx, r_idx))
             r_idx, f_idx = r_idx[order], f_idx[order]
             given, given_rect = given[order], given_rect[order]

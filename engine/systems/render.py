@@ -9,6 +9,8 @@ import esper
 import numpy as np
 
 from engine.components import (
+    VIEW_FAR,
+    VIEW_NEAR,
     Camera,
     Environment,
     Light,
@@ -130,7 +132,7 @@ class RenderSystem(esper.Processor):
             fixed = ViewCamera(fixed_view, proj, cam.position.astype(np.float32))
             return self._hide_body_around(fixed)
         eye = np.array([0, 1.7, 5], np.float32)
-        return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, 0.05, 100), eye)
+        return ViewCamera(look_at(eye, eye - [0, 0, 1]), perspective(60, aspect, VIEW_NEAR, VIEW_FAR), eye)
 
     def _hide_body_around(self, camera: ViewCamera) -> ViewCamera:
         """A free camera inside a player's body does not draw that body, as the
