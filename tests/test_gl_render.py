@@ -4,11 +4,14 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import esper
 import numpy as np
 import pytest
 from PIL import Image
 
 from engine.app import Engine
+from engine.components import Light
+from engine.gl.lights import SETTLE_FRAMES, LightBaker
 from engine.level.loader import load_level
 from engine.paths import levels_dir
 from tests.conftest import save_failure
@@ -101,7 +104,7 @@ def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_bac
     for name in ("variant", "generic"):
         e = Engine(gl_backend, size=(320, 180))
         if name == "generic":
-            gl_backend._scene_variant = lambda scene, point: gl_backend.programs["scene"]
+            gl_backend._scene_variant = lambda scene, point, baked=None: gl_backend.programs["scene"]
         e.load(level)
         shots[name] = frame(e, steps=3)[..., :3].astype(int)
         e.close()
@@ -111,6 +114,60 @@ def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_bac
     if diff.max() > 1:
         save_failure("variant", variant=shots["variant"], generic=shots["generic"])
     assert diff.max() <= 1
+
+
+def test_baked_lights_render_what_the_light_uniforms_do(gl_backend):
+    # The showcase (a directional and a point light, shiny and textured objects)
+    # with its lights compiled in as constants and read from uniforms: the
+    # same pixels, and the baked program really has no light uniforms left.
+    level = load_level(levels_dir() / "showcase.json")
+    shots = {}
+    for bake in (True, False):
+        gl_backend.light_baker = LightBaker(enabled=bake)
+        e = Engine(gl_backend, size=(320, 180))
+        e.load(level)
+        shots[bake] = frame(e, steps=3)[..., :3].astype(int)
+        prog = gl_backend.scene_program
+        assert gl_backend.light_baker.baked is bake
+        assert ("u_light_col" in prog) is not bake and ("u_ambient" in prog) is not bake
+        e.close()
+    gl_backend.light_baker = LightBaker()
+    assert shots[True].std() > 10  # a real picture
+    diff = np.abs(shots[True] - shots[False])
+    if diff.max() > 0:
+        save_failure("baked", baked=shots[True], uniforms=shots[False])
+    assert diff.max() == 0
+
+
+def test_a_light_that_changes_every_frame_is_drawn_as_it_is_without_a_program_a_frame(
+    tmp_path, gl_backend
+):
+    # A game animating its light: every frame must show the light's colour of
+    # that frame, and after the first change the lights come from uniforms (no
+    # program compiled per frame); once they hold still they are baked again.
+    data = {"ambient": 0.0, "lights": [{"kind": "directional", "direction": [0, 0, 1], "intensity": 1.0}],
+            "player": {"model": None},
+            "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 1, 1],
+                          "specular": 0}]}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend, size=(64, 36))
+    e.set_view((0, 1.7, 3), (0, 1.7, 0))
+    frame(e, steps=SETTLE_FRAMES)  # the level's lights, held still: baked
+    assert gl_backend.light_baker.baked
+    e.world.activate()
+    light = next(c for _, c in esper.get_component(Light))
+    programs = set()
+    for k, level in enumerate((0.2, 0.5, 0.8, 0.3)):
+        light.intensity = level
+        img = frame(e)
+        np.testing.assert_allclose(pixel(img, 0.5, 0.5), [level] * 3, atol=2 / 255)
+        programs.add(id(gl_backend.scene_program))
+        assert gl_backend.light_baker.baked is (k == 0)  # the first change is baked at once
+    assert len(programs) == 2  # one baked program, then the uniforms' one
+    for _ in range(SETTLE_FRAMES):
+        img = frame(e)
+    assert gl_backend.light_baker.baked
+    np.testing.assert_allclose(pixel(img, 0.5, 0.5), [0.3] * 3, atol=2 / 255)
+    e.close()
 
 
 def test_a_scene_without_lights_or_textures_gets_a_program_without_them(tmp_path, gl_backend):

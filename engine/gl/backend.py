@@ -10,6 +10,8 @@ from engine.gl import rawgl as gl
 from engine.gl.context import has_layer_export, headless_context
 from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
+from engine.gl.lights import KEEP as KEEP_BAKED
+from engine.gl.lights import LightBaker
 from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
 from engine.gl.programs import ProgramSet, mirror_program
 from engine.gl.targets import FrameTarget, LayeredPool
@@ -50,7 +52,9 @@ class GLBackend:
         self.programs = ProgramSet(self.ctx)
         self.programs.load_all()
         self.scene_program = self.programs["scene"]  # this scene's variant (begin_frame)
-        self._scene_defines: dict[str, int] = {}
+        self._scene_defines: dict[str, int | str] = {}
+        self.light_baker = LightBaker()  # the lights as constants while they hold still
+        self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
         self._mirror_uniforms: dict[str, object] = {}
         self.meshes = MeshBuffers(self.ctx)
         self.instances = GrowingBuffer(self.ctx)
@@ -241,7 +245,8 @@ class GLBackend:
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
         lt = scene.lights
         order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:MAX_LIGHTS]  # directional first
-        prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5)
+        baked = self.light_baker.defines(lt.ambient, lt.vectors[order], lt.colors[order])
+        prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5, baked)
         _set(prog, "u_ambient", float(lt.ambient))
         _set(prog, "u_light_count", len(order))
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
@@ -264,18 +269,28 @@ class GLBackend:
         r, g, b = (float(c) for c in scene.clear_color[:3])
         self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
 
-    def _scene_variant(self, scene: FrameScene, point: np.ndarray) -> moderngl.Program:
+    def _scene_variant(
+        self, scene: FrameScene, point: np.ndarray, baked: dict[str, str] | None = None
+    ) -> moderngl.Program:
         """The scene program for this scene's lights (``point``: which of the
         uploaded ones are point lights) and materials: how many directional and
         point lights, whether anything shines or is textured
-        (shaders/lighting.glsl); built once per setup."""
+        (shaders/lighting.glsl), and ``baked``: the light values themselves
+        (engine/gl/lights.py); built once per setup."""
         mat = scene.objects.material
         self._scene_defines = {
             "DIRECTIONAL_LIGHTS": int((~point).sum()),
             "POINT_LIGHTS": int(point.sum()),
             "SPECULAR": int((mat[:, 0] > 0).any()),
             "TEXTURED": int((mat[:, 2] >= 0).any()),
+            **(baked or {}),
         }
+        if baked:
+            if self._scene_defines in self._baked:
+                self._baked.remove(self._scene_defines)
+            self._baked.append(self._scene_defines)
+            while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their program
+                self.programs.drop_variant("scene", self._baked.pop(0))
         return self.programs.variant("scene", self._scene_defines)
 
     def _bind_samplers(self, writing: str = "") -> None:

@@ -113,6 +113,12 @@ class ProgramSet:
             self.variants[key] = prog
         return prog
 
+    def drop_variant(self, name: str, defines: Mapping[str, int | str]) -> None:
+        """Release one variant (one no frame will ask for again)."""
+        prog = self.variants.pop((name, tuple(sorted(defines.items()))), None)
+        if prog is not None and prog not in self.programs.values():
+            prog.release()
+
     def drop_variants(self) -> None:
         for prog in self.variants.values():
             if prog not in self.programs.values():
