@@ -152,3 +152,31 @@ def test_budget_mirrors_settle_on_what_always_renders_after_things_move(tmp_path
     assert np.abs(always[-2] - settled).max() == 0  # always itself stands still by then
     assert np.abs(budget[MOVE_AGAIN + 2] - settled).max() > 2  # the budget was behind
     assert_same_from("budget", budget, [settled] * len(budget), len(budget) - 10)
+
+
+def test_a_recursive_pair_swaps_every_frame_so_each_frame_adds_a_bounce(tmp_path):
+    """On the null backend: each frame a recursive mirror captures into the
+    buffer the camera did not see last frame, which becomes the front the next
+    frame samples; the pools alternate strictly, ``always`` every frame and
+    ``auto`` for every frame it is unsettled. A swap skipped every other frame
+    (the images above cannot see it: the reference shares the swap) fails here."""
+    from engine.render.null_backend import NullBackend
+    from tests.helpers import engine_for
+
+    for update in ("always", "auto"):
+        data = level(update, "always")
+        data["mirrors"] = data["mirrors"][:2]  # the facing pair
+        engine = engine_for(tmp_path, data, NullBackend(), size=SIZE)
+        try:
+            engine.set_view(EYE, TARGET, 60.0)
+            written = []
+            for _ in range(engine.render.settle_frames + 1):
+                engine.step()
+                capture = next(p for p in engine.backend.last if p.name == "capture:recursive")
+                assert "cube:west:front" in capture.reads and "cube:east:front" in capture.reads
+                assert [p.name for p in engine.backend.last][-1] == "swap:recursive"
+                written.append(capture.target)
+                assert engine.render.front == capture.target.split(":")[1], update
+            assert all(a != b for a, b in zip(written, written[1:])), (update, written)
+        finally:
+            engine.close()

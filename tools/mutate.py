@@ -29,7 +29,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # Tests per package: those that exercise it on the null backend. GL and window
 # tests are left out (a forked worker cannot share the EGL context; they are slow).
 TESTS: dict[str, list[str]] = {
-    "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py"],
+    "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py",
+                "test_main_camera.py", "test_frame_scene.py"],
     "render": ["test_render_system.py", "test_bench.py", "test_budget.py", "test_cones.py",
                "test_graph.py", "test_quality.py", "test_clusters.py", "test_parallax_windows.py",
                "test_depth_march.py", "test_gpu_memory.py", "test_systems.py"],

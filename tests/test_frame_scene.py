@@ -1,0 +1,320 @@
+"""What the render system hands a backend each frame, on the null backend: the
+lights, sky, clear colour, clock and pools of ``FrameScene`` (a GL backend
+draws exactly these), and which mirrors it captures frame after frame."""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+import pytest
+
+from engine.components import Environment, Transform
+from engine.render.frame import KIND_CODES, FrameScene
+from engine.render.null_backend import NullBackend
+from tests.helpers import engine_for
+
+ROOM = {"min": [-6, 0, -4], "max": [6, 4, 8], "texture": "builtin:checker"}
+
+
+class SceneBackend(NullBackend):
+    """The null backend, keeping the scene of each frame it was handed."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.scenes: list[FrameScene] = []
+
+    def begin_frame(self, scene, resources) -> None:
+        assert resources is not None
+        self.scenes.append(scene)
+        super().begin_frame(scene, resources)
+
+
+def mirror(name, position, yaw, reflection, **kw):
+    return {"name": name, "position": position, "rotation": [yaw, 0, 0], "size": [2, 2],
+            "reflection": reflection, **kw}  # fmt: skip
+
+
+@pytest.fixture
+def make(tmp_path):
+    engines = []
+
+    def build(data):
+        backend = SceneBackend()
+        e = engine_for(tmp_path, {"room": ROOM, "player": {"position": [0, 0, 3]}, **data}, backend)
+        engines.append(e)
+        return e, backend
+
+    yield build
+    for e in engines:
+        e.close()
+
+
+LIGHTS = [
+    {"kind": "directional", "direction": [0, 3, 4], "color": [1, 0.5, 0.25], "intensity": 2},
+    {"kind": "point", "position": [1, 2, -3], "color": [0.2, 0.4, 1], "intensity": 0.5,
+     "range": 7},
+]  # fmt: skip
+
+
+def test_the_levels_lights_ambient_and_sky_reach_the_backend(make, tmp_path):
+    e, backend = make({"lights": LIGHTS, "ambient": 0.45, "sky": {"cubemap": "builtin:default"}})
+    e.step()
+    scene = backend.scenes[-1]
+    assert scene.lights.ambient == pytest.approx(0.45)
+    # a directional light: the unit direction toward it, w 0; a point light: where it is, w 1
+    np.testing.assert_allclose(scene.lights.vectors, [[0, 0.6, 0.8, 0], [1, 2, -3, 1]], atol=1e-6)
+    # colour times intensity, then the range over which a point light fades (20 by default)
+    np.testing.assert_allclose(
+        scene.lights.colors, [[2, 1, 0.5, 20], [0.1, 0.2, 0.5, 7]], atol=1e-6
+    )
+    assert scene.sky == "builtin:default"
+    assert scene.base_dir == str(tmp_path)  # where the level's relative files are
+    assert scene.size == (160, 90)
+    assert "builtin:checker" in scene.textures  # the room's texture
+
+
+def test_a_level_without_lights_hands_an_empty_light_table(make):
+    e, backend = make({})
+    e.step()
+    lights = backend.scenes[-1].lights
+    assert lights.vectors.shape == (0, 4) and lights.colors.shape == (0, 4)
+    assert lights.ambient == pytest.approx(0.3)  # the documented default
+    assert backend.scenes[-1].sky is None
+
+
+def test_the_clear_colour_and_the_clock_are_the_environments(make):
+    e, backend = make({})
+    e.world.activate()
+    env = next(x for _, x in esper.get_component(Environment))
+    env.clear_color = np.float32([0.2, 0.3, 0.4])
+    for _ in range(3):
+        e.step()
+    scene = backend.scenes[-1]
+    np.testing.assert_allclose(scene.clear_color, [0.2, 0.3, 0.4])
+    assert scene.time == pytest.approx(3 / 60)  # three fixed steps: the bumps' phase
+
+
+def test_a_world_without_an_environment_renders_with_the_defaults(make):
+    e, backend = make({"ambient": 0.9})
+    e.world.activate()
+    for ent, _ in list(esper.get_component(Environment)):
+        esper.delete_entity(ent, immediate=True)
+    e.render.render_frame()
+    scene = backend.scenes[-1]
+    assert scene.lights.ambient == pytest.approx(0.3) and scene.sky is None
+    np.testing.assert_allclose(scene.clear_color, [0.05, 0.05, 0.08])
+
+
+def test_a_room_parallax_mirror_is_handed_the_rooms_box(make):
+    e, backend = make({"mirrors": [mirror("west", [-5.9, 1.6, 0], 90, "dynamic", parallax="room")]})
+    e.step()
+    m = backend.scenes[-1].mirrors
+    np.testing.assert_allclose(m.box_center[0], [0, 2, 2])  # the room's centre
+    np.testing.assert_allclose(m.box_half[0], [6, 2, 6])  # and half its size
+
+
+def test_each_cube_pool_is_sized_by_its_largest_mirror_and_counts_its_mirrors(make):
+    e, backend = make({"mirrors": [
+        mirror("d1", [-5.9, 1.6, 0], 90, "dynamic", resolution=64),
+        mirror("d2", [5.9, 1.6, 0], -90, "dynamic", resolution=128),
+        mirror("r1", [0, 1.6, -3.9], 0, "recursive", resolution=32),
+        mirror("r2", [0, 1.6, 7.9], 180, "recursive", resolution=32),
+        mirror("r3", [-3, 1.6, -3.9], 0, "recursive", resolution=32),
+        mirror("glass", [3, 1.6, -3.9], 0, "planar"),
+        mirror("window", [-5.9, 1.6, 4], 90, "static"),
+    ]})  # fmt: skip
+    e.step()
+    scene = backend.scenes[-1]
+    res, cap = scene.pool_resolution, scene.pool_capacity
+    assert res == {"dynamic": 128, "rec0": 32, "rec1": 32, "planar": 0}
+    assert cap["dynamic"] == 2 and cap["rec0"] == cap["rec1"] == 3 and cap["planar"] >= 1
+    m = scene.mirrors
+    slot = dict(zip(m.names, m.slot.tolist()))
+    assert sorted(slot[n] for n in ("d1", "d2")) == [0, 1]  # one layer each in its pool
+    assert sorted(slot[n] for n in ("r1", "r2", "r3")) == [0, 1, 2]
+    assert slot["window"] == -1  # no cube of its own
+    assert m.kind[m.names.index("window")] == KIND_CODES["static"]
+
+
+def test_each_mesh_is_handed_its_clusters_also_after_the_tables_change(make):
+    e, backend = make({"entities": [{"mesh": "builtin:sphere", "position": [0, 1, 0]}]})
+    e.step()
+    scene = backend.scenes[-1]
+    assert len(scene.clusters) == len(scene.meshes) >= 2  # the room and the sphere
+    sphere = scene.meshes.index("builtin:sphere")
+    assert len(scene.clusters[sphere]) > 1  # a sphere is cut into clusters to cull
+    e.world.activate()
+    from engine.components import Material, Mesh
+
+    esper.create_entity(Transform(np.float32([1, 1, 0])), Mesh("builtin:box"),
+                        Material(np.float32([1, 0, 0])))  # fmt: skip
+    e.step()
+    scene = backend.scenes[-1]
+    assert "builtin:box" in scene.meshes
+    assert len(scene.clusters) == len(scene.meshes)
+    for ref, clusters in zip(scene.meshes, scene.clusters):  # each its own mesh's
+        assert len(clusters) == len(e.resources.mesh(ref).clusters()), ref
+
+
+# -- which mirrors are captured, frame after frame -------------------------------
+
+STILL_BALL = {
+    "mesh": "builtin:sphere",
+    "position": [-3, 1.6, 3],
+    "spin": {"axis": [0, 1, 0], "speed": 0},
+}  # fmt: skip  (re-read every frame)
+
+
+def captures(e, frames: int) -> list[list[str]]:
+    out = []
+    for _ in range(frames):
+        e.step()
+        out.append(sorted(e.render.report.captured))
+    return out
+
+
+def move(e, entity: int, position) -> None:
+    e.world.activate()
+    esper.component_for_entity(entity, Transform).position[:] = np.float32(position)
+
+
+@pytest.mark.parametrize("settle", [12, 5])
+def test_auto_captures_on_the_change_and_settle_frames_after_it_then_stops(make, settle):
+    """docs/testing.md: ``auto`` keeps capturing ``settle_frames`` frames after any change."""
+    e, _ = make({"mirrors": [mirror("a", [0, 1.6, -3.9], 0, "dynamic", update="auto")],
+                 "entities": [STILL_BALL]})  # fmt: skip
+    e.render.settle_frames = settle
+    seen = captures(e, settle + 5)
+    assert [bool(c) for c in seen] == [True] * (settle + 1) + [False] * 4  # frame 0 is a change
+    move(e, e.spawned.entities[0], [-2, 1.6, 0])  # in front of it
+    seen = captures(e, settle + 5)
+    assert [bool(c) for c in seen] == [True] * (settle + 1) + [False] * 4
+
+
+def _spread_level():
+    # "a" in the middle of the room, facing +X: the room's -X half is behind it.
+    # "b" on the +X wall faces it: each sees the other.
+    return {
+        "mirrors": [mirror("a", [0, 1.6, 0], 90, "dynamic", update="auto"),
+                    mirror("b", [5.9, 1.6, 0], -90, "dynamic", update="auto")],
+        "entities": [STILL_BALL],
+        "player": {"position": [3, 0, 4], "yaw": 30},
+    }  # fmt: skip
+
+
+def test_a_change_seen_only_by_another_mirror_spreads_to_the_mirror_showing_it(make):
+    e, _ = make(_spread_level())
+    assert captures(e, 14)[-1] == []  # all settled
+    # behind "a" (it cannot show it), in front of "b": "b" changes, and "a" shows "b"
+    move(e, e.spawned.entities[0], [-3, 1.6, 2])
+    after = captures(e, 14)
+    assert after[:13] == [["a", "b"]] * 13 and after[13] == []
+
+
+def test_a_change_behind_a_mirror_leaves_it_settled_one_poking_through_does_not(make):
+    data = _spread_level()
+    data["mirrors"] = data["mirrors"][:1]  # "a" alone
+    e, _ = make(data)
+    assert captures(e, 14)[-1] == []
+    ball = e.spawned.entities[0]
+    move(e, ball, [-1.5, 1.6, 1])  # the whole ball (radius 0.5) behind its plane
+    assert captures(e, 2) == [[], []]
+    move(e, ball, [-0.3, 1.6, 1])  # its centre behind, its front through the plane
+    assert captures(e, 1) == [["a"]]
+
+
+def test_a_mirror_moved_in_place_is_captured_again_with_the_mirrors_that_show_it(make):
+    e, _ = make(_spread_level())
+    assert captures(e, 14)[-1] == []
+    b = next(ent for ent, _ in _mirrors(e) if _name(ent) == "b")
+    move(e, b, [5.9, 1.8, 0.5])  # in place: no structure change, no object change
+    after = captures(e, 14)
+    assert after[:13] == [["a", "b"]] * 13 and after[13] == []
+    # the same mirror moved while an object also changes elsewhere (behind both)
+    a = next(ent for ent, _ in _mirrors(e) if _name(ent) == "a")
+    move(e, a, [0, 1.6, 0.3])
+    move(e, e.spawned.entities[0], [-3, 1.6, -3])  # behind "a"; "b" shows "a" anyway
+    assert captures(e, 1) == [["a", "b"]]
+
+
+def _mirrors(e):
+    from engine.components import Mirror
+
+    e.world.activate()
+    return list(esper.get_component(Mirror))
+
+
+def _name(ent: int) -> str:
+    from engine.components import Name
+
+    return esper.component_for_entity(ent, Name).value
+
+
+def test_a_once_mirror_is_captured_again_when_its_pool_is_reallocated(make):
+    """A pool that changes size loses its images: its ``once`` mirrors must be
+    captured again, and only the mirrors of that pool."""
+    e, _ = make({"mirrors": [
+        mirror("once", [0, 1.6, -3.9], 0, "dynamic", update="once", resolution=64),
+        mirror("rec", [-5.9, 1.6, 0], 90, "recursive", update="once", resolution=64),
+    ]})  # fmt: skip
+    assert captures(e, 3) == [["once", "rec"], [], []]
+    # a bigger dynamic mirror joins: the dynamic pool grows to 128 px faces
+    from engine.components import Mirror, Name
+
+    e.world.activate()
+    spec = esper.component_for_entity(
+        next(ent for ent, _ in _mirrors(e) if _name(ent) == "once"), Mirror
+    )
+    from dataclasses import replace
+
+    esper.create_entity(Name("big"), Transform(np.float32([5.9, 1.6, 0]), rotation=np.float32(
+        [[0, 0, -1], [0, 1, 0], [1, 0, 0]])), replace(spec, resolution=128))  # fmt: skip
+    assert captures(e, 3) == [["big", "once"], [], []]  # "rec" keeps its cube
+
+
+# -- the capture budget's choice and its report -----------------------------------
+
+
+def _budget_run(make, mirrors: list[dict], frames: int):
+    """Renders per (pass, layer) over ``frames`` still frames, checking each
+    frame's report: the faces chosen, their estimated cost, their ages."""
+    e, backend = make({"mirrors": mirrors, "capture_budget_ms": 1000.0,
+                       "player": {"position": [0, 0, 6], "yaw": 0}})  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0
+    per_face = 20.0 * 64**2 / 1e6  # ms: the llvmpipe-rated cost of a 64 px face
+    renders: dict[tuple[str, int], int] = {}
+    report = None
+    for k in range(frames):
+        e.step()
+        report = e.render.budget_report
+        layers = [(p.name, layer) for p in backend.last if p.name.startswith("capture")
+                  for layer in p.layers]  # fmt: skip
+        if report is not None:
+            assert report.faces == len(layers)
+            assert report.spent_ms == pytest.approx(report.faces * per_face)
+            if k <= 12:  # unsettled: every seen face rendered this very frame
+                assert report.staleness == (0.0, 0)
+        for key in layers:
+            renders[key] = renders.get(key, 0) + 1
+    return renders, report
+
+
+def test_each_budget_face_is_rendered_through_the_settling_then_for_its_bounces(make):
+    """After a change a budget mirror is unsettled for ``settle_frames`` (12):
+    each of its faces is rendered every frame; then each face of a mirror that
+    shows a live cube gets ``bounces_to_settle(reflectance)`` more renders (one
+    light bounce a render); a face of a mirror showing no cube, one."""
+    from engine.render.budget import bounces_to_settle
+
+    def m(name, position, yaw, kind):
+        return mirror(name, position, yaw, kind, update="budget", reflectance=0.5, resolution=64)
+
+    need = int(bounces_to_settle(np.array([0.5]))[0])
+    assert need > 1
+    alone, report = _budget_run(make, [m("north", [0, 1.6, -3.9], 0, "dynamic")], 40)
+    assert len(alone) == 5 and set(alone.values()) == {12 + 1}  # 5 faces (not the wall's)
+    assert report.faces == 0 and report.staleness == (27.0, 27)  # last rendered at frame 12
+    pair, _ = _budget_run(make, [m("west", [-5.9, 1.6, 0], 90, "recursive"),
+                              m("east", [5.9, 1.6, 0], -90, "recursive"),
+                              m("north", [0, 1.6, -3.9], 0, "dynamic")], 40)  # fmt: skip
+    assert len(pair) == 15 and set(pair.values()) == {12 + need}, pair
