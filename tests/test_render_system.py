@@ -195,6 +195,20 @@ def test_planar_mirror_renders_a_mirrored_pass_before_main(make):
     assert "planar:glass" in by_name(backend)["main"].reads
 
 
+def test_a_planar_mirror_seen_only_through_a_cube_mirror_renders_no_planar_pass(make):
+    # Behind the player: the cube mirror in front shows it, but a capture draws
+    # planar mirrors as the sky, so the full-screen mirrored pass is for nobody.
+    front = mirror("front", [0, 1.6, -5.9], 0, "dynamic")
+    glass = mirror("glass", [0, 1.6, 5.9], 180, "planar")
+    e, backend = make([front, glass])
+    e.step()
+    assert [p.name for p in backend.last] == ["capture:dynamic", "main"]
+    assert not any(r.startswith("planar:") for p in backend.last for r in p.reads)
+    e.set_view((0, 1.7, 0), (0, 1.7, 5))  # turned round to face it: drawn again
+    e.step()
+    assert "planar" in by_name(backend) and "planar:glass" in by_name(backend)["main"].reads
+
+
 def test_main_pass_draws_near_objects_first_and_the_enclosing_room_last(make):
     """Front to back, so the depth test rejects hidden pixels before shading."""
     far_box = {"mesh": "builtin:box", "position": [0, 0.5, -4]}

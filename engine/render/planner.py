@@ -155,7 +155,11 @@ class Planner:
             Source.SKY,
         )  # fmt: skip
 
-        planar_rows = np.flatnonzero(visible & (kind == PLANAR) & (m.slot >= 0))
+        # A planar mirror's image is drawn for the main view only, in its screen
+        # rect (mirrors inside captures show planar ones as the sky): rendered
+        # while it is in view, not while it is seen only through another mirror.
+        planar_rows = np.flatnonzero(facts.in_view & (kind == PLANAR) & (m.slot >= 0))
+        visible = visible & ((kind != PLANAR) | facts.in_view)
         mirror_key = _mirror_key(m)
         cones = None
         if self.clip_cones and not naive and capture.any():
