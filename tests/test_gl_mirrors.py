@@ -334,3 +334,47 @@ def test_a_planar_mirror_does_not_reflect_what_is_behind_it(tmp_path, gl_backend
         save_failure("planar-clip", behind=behind, empty=empty)
     assert redness(behind) == 0, "the box behind the planar mirror shows in it"
     assert np.array_equal(behind, empty)
+
+
+def test_a_planar_mirror_renders_its_mirrored_pass_only_inside_its_rect_on_screen(
+    tmp_path, gl_backend, monkeypatch
+):
+    # A small planar mirror off to the side of a textured room: the mirrored
+    # pass draws (and culls its objects to) the mirror's rectangle on screen,
+    # padded, and the picture is the one the whole-screen pass gives.
+    import engine.render.planner as planner
+
+    data = {"room": {"min": [-6, 0, -6], "max": [6, 4, 6], "texture": "builtin:grid"},
+            "player": {"position": [0, 0, 3], **NO_BODY},
+            "entities": [box([-2, 0.5, 1], [0.9, 0.3, 0.2]), box([3, 0.5, 1], [0.2, 0.9, 0.3])],
+            "mirrors": [{"name": "glass", "position": [-2.5, 1.6, -5.9], "size": [1.5, 1.2],
+                         "reflection": "planar"}]}  # fmt: skip
+    shots, passes = {}, {}
+    windows, execute = planner.planar_windows, gl_backend.execute
+
+    def recording(name):
+        def run(render_pass, scene):
+            if render_pass.name == "planar":
+                passes[name] = render_pass.data
+            execute(render_pass, scene)
+        return run
+
+    for name in ("windowed", "whole"):
+        if name == "whole":  # the pass as it was: every pixel of the screen
+            monkeypatch.setattr(planner, "planar_windows", lambda c, mvp, vp, size, w: windows(
+                c, mvp, vp, size, np.ones(len(c), bool)))  # fmt: skip
+        monkeypatch.setattr(gl_backend, "execute", recording(name))
+        e = engine_for(tmp_path, data, gl_backend, size=(320, 180))
+        e.step()
+        shots[name] = gl_backend.read_frame()[..., :3].astype(int)
+        e.close()
+    x0, y0, x1, y1 = passes["windowed"].views.rect[0]
+    assert 0 < x0 < x1 < 0.5 and 0.2 < y0 < y1 < 0.9  # left of centre, a fraction of it
+    assert (x1 - x0) * (y1 - y0) < 0.1
+    assert list(passes["whole"].views.rect[0]) == [0, 0, 1, 1]
+    drawn = {k: len(p.draws.instances) for k, p in passes.items()}
+    assert drawn["windowed"] < drawn["whole"]  # the green box is outside the rect
+    diff = np.abs(shots["windowed"] - shots["whole"])
+    if diff.max() > 1:
+        save_failure("planar-window", windowed=shots["windowed"], whole=shots["whole"])
+    assert shots["windowed"].std() > 10 and diff.max() <= 1

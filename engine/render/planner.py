@@ -47,6 +47,7 @@ from engine.render.frame import (
 )
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.memo import Memo
+from engine.render.planar_windows import planar_windows
 from engine.render.visibility import MirrorFacts, draw_list
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
@@ -216,10 +217,11 @@ class Planner:
         clusters = None if naive else scene.clusters  # the report's method draws whole meshes
         src = np.where(m.kind == PLANAR, Source.SKY, final)
         pv = self._planar_views(scene, camera, planar_rows)
+        keep = None if naive else spheres_in_cones(pv.cone, scene.objects.sphere)
         data = ScenePassData(
             target=Target("planar", "planar", scene.size),
             views=pv,
-            draws=draw_list(scene.objects, m, pv, src, clusters=clusters),
+            draws=draw_list(scene.objects, m, pv, src, keep=keep, clusters=clusters),
             draw_sky=scene.sky is not None,
             per_object_draws=naive,
             mirrored=True,
@@ -458,7 +460,17 @@ class Planner:
         eye = np.einsum("vij,j->vi", refl[:, :3, :3], camera.eye) + refl[:, :3, 3]
         n = m.normal[rows]
         clip = np.hstack([n, -np.einsum("vj,vj->v", n, m.center[rows])[:, None]])
-        return make_views(camera.view[None] @ refl, camera.proj, eye, m.slot[rows], rows, -1, clip)
+        view = camera.view[None] @ refl
+        hw, hh = m.half_size[rows, 0, None], m.half_size[rows, 1, None]
+        right, up = m.right[rows] * hw, m.up[rows] * hh
+        corners = m.center[rows][:, None] + np.stack(
+            [-right - up, right - up, right + up, -right + up], axis=1
+        )
+        cone, rect = planar_windows(
+            corners, camera.proj @ camera.view, camera.proj[None] @ view, scene.size,
+            m.bump[rows, 0] > 0,
+        )  # fmt: skip
+        return make_views(view, camera.proj, eye, m.slot[rows], rows, -1, clip, cone, rect)
 
 
 def _mirror_key(m) -> bytes:
