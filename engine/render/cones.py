@@ -74,6 +74,14 @@ def cone_eligible(m: MirrorTable) -> np.ndarray:
     return captures_every_frame(m) & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
 
 
+def cone_inputs(m: MirrorTable) -> bytes:
+    """What :func:`viewer_face_rects` reads of the mirrors, as bytes: a key for
+    reusing its answer while the viewers and these stay the same."""
+    arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.resolution, m.box_enabled,
+              m.box_center, m.box_half, m.box_rotation)  # fmt: skip
+    return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
+
+
 def sampled_windows(
     m: MirrorTable,
     rows: np.ndarray,
@@ -105,6 +113,8 @@ def sampled_windows(
     n = len(m)
     ok = np.zeros(n, bool)
     ok[rows] = cone_eligible(m)[rows]
+    if not ok.any():  # nothing to clip (budget, bumped, depth mirrors): no windows
+        return ok, merge_windows(np.zeros(0, np.int64), np.zeros((0, 6, 4), np.float32), per_window)
     cube = np.isin(m.kind, CUBE_KINDS)
     reach = np.zeros(n, np.float32) if reach is None else reach
     cam = np.flatnonzero(ok & in_view)
@@ -147,6 +157,8 @@ def viewer_face_rects(
     per cube face as :func:`pair_face_rects` gives them. A viewer of a
     parallax-corrected mirror gives one row per face of the box
     (:func:`box_face_cones`), the others one row each."""
+    if not len(pair_mirror):  # (no viewer: the arithmetic below costs ~1 ms on nothing)
+        return pair_mirror, np.zeros((0, 6, 4), np.float32)
     dirs, valid = clipped_cone(m, pair_mirror, pair_eye, planes)
     boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
@@ -183,6 +195,7 @@ def box_face_cones(
     filtering margin, angularly, around the capture point.
     """
     n = len(pair_mirror)
+    dirs, valid = _valid_first(dirs, valid)
     c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
     dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
     apex = pair_eye - 2.0 * dist[:, None] * nrm
@@ -190,39 +203,52 @@ def box_face_cones(
     half = m.box_half[pair_mirror]
     lp = np.einsum("pj,pja->pa", apex - m.box_center[pair_mirror], rot)  # box frame
     ld = np.einsum("pkj,pja->pka", dirs, rot)  # (P,K,3)
-    gen = np.zeros((n, 6, 4, 3), np.float32)
-    gen_valid = np.zeros((n, 6, 4), bool)
+    # All six faces at once (P,6,...): face f's axis _A[f, 0] with sign _S[f],
+    # its plane spanned by the other two (b, e).
     big = np.float32(np.inf)
-    for f, (a, s) in enumerate((ax, sign) for ax in range(3) for sign in (1.0, -1.0)):
-        b, e = (x for x in range(3) if x != a)
-        sa = s * ld[..., a]  # (P,K)
-        toward = (sa > 1e-6) & valid
-        away = valid & ~toward
-        some = toward.any(axis=1)
-        t = (s * half[:, a, None] - lp[:, a, None]) / np.where(toward, ld[..., a], 1.0)
-        hit = lp[:, None, :] + t[..., None] * ld  # (P,K,3) on the face's plane
-        pair = toward[:, :, None] & away[:, None, :]  # (P,K,K): where the cone crosses d_a = 0
-        bounds = []
-        for k in (b, e):
-            par = ld[:, :, None, k] * -sa[:, None, :] + ld[:, None, :, k] * sa[:, :, None]
-            lo = np.where(toward, hit[..., k], big).min(axis=1)
-            hi = np.where(toward, hit[..., k], -big).max(axis=1)
-            lo = np.where((pair & (par < -1e-9)).any(axis=(1, 2)), -big, lo)
-            hi = np.where((pair & (par > 1e-9)).any(axis=(1, 2)), big, hi)
-            bounds += [np.maximum(lo, -half[:, k]), np.minimum(hi, half[:, k])]
-        lo_b, hi_b, lo_e, hi_e = bounds
-        real = some & (lo_b <= hi_b) & (lo_e <= hi_e)
-        corners = np.zeros((n, 4, 3), np.float32)
-        corners[:, :, a] = (s * half[:, a])[:, None]
-        corners[:, :, b] = np.stack([lo_b, hi_b, hi_b, lo_b], 1)
-        corners[:, :, e] = np.stack([lo_e, lo_e, hi_e, hi_e], 1)
-        corners = np.where(real[:, None, None], corners, 0.0)
-        world = np.einsum("pka,pja->pkj", corners, rot)
-        gen[:, f] = world + (m.box_center[pair_mirror] - c)[:, None, :]
-        gen_valid[:, f] = real[:, None]
+    ldt = ld.transpose(0, 2, 1)  # (P,3,K)
+    la, lb, le = ldt[:, _A[:, 0]], ldt[:, _A[:, 1]], ldt[:, _A[:, 2]]  # (P,6,K)
+    sa = _S[None, :, None] * la
+    toward = (sa > 1e-6) & valid[:, None, :]
+    away = valid[:, None, :] & ~toward
+    some = toward.any(axis=2)
+    t = (_S * half[:, _A[:, 0]] - lp[:, _A[:, 0]])[..., None] / np.where(toward, la, 1.0)
+    pair = toward[..., :, None] & away[..., None, :]  # (P,6,K,K): the cone crosses d_a = 0
+    bounds = []
+    for k, lk in ((1, lb), (2, le)):
+        hit = lp[:, _A[:, k], None] + t * lk  # (P,6,K) on the face's plane
+        par = lk[..., :, None] * -sa[..., None, :] + lk[..., None, :] * sa[..., :, None]
+        lo = np.where(toward, hit, big).min(axis=2)
+        hi = np.where(toward, hit, -big).max(axis=2)
+        lo = np.where((pair & (par < -1e-9)).any(axis=(2, 3)), -big, lo)
+        hi = np.where((pair & (par > 1e-9)).any(axis=(2, 3)), big, hi)
+        bounds += [np.maximum(lo, -half[:, _A[:, k]]), np.minimum(hi, half[:, _A[:, k]])]
+    lo_b, hi_b, lo_e, hi_e = bounds
+    real = some & (lo_b <= hi_b) & (lo_e <= hi_e)  # (P,6)
+    # Corners in the face's (a, b, e) order, then put back in x, y, z order.
+    along = np.broadcast_to((_S * half[:, _A[:, 0]])[..., None], (n, 6, 4))
+    by_face = np.stack(
+        [along, np.stack([lo_b, hi_b, hi_b, lo_b], -1), np.stack([lo_e, lo_e, hi_e, hi_e], -1)], -1
+    )  # (P,6,4,3)
+    corners = np.take_along_axis(by_face, _XYZ[None, :, None, :], axis=-1).astype(np.float32)
+    corners = np.where(real[..., None, None], corners, 0.0)
+    world = np.einsum("pka,pja->pkj", corners.reshape(n, 24, 3), rot).reshape(n, 6, 4, 3)
+    gen = (world + (m.box_center[pair_mirror] - c)[:, None, None, :]).astype(np.float32)
+    gen_valid = np.repeat(real[..., None], 4, axis=2)
     res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
     margin = np.broadcast_to((MARGIN_TEXELS * 2.0 / res)[:, None], (n, 6))
     return widen_cone(gen, gen_valid, margin)
+
+
+def _valid_first(dirs: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``dirs`` (P,K,3) with each row's valid ones first, cut to the most any row
+    has: the same cone in fewer columns (what uses them takes minima, maxima
+    and any over the valid ones, in no particular order)."""
+    k = max(int(valid.sum(axis=1).max(initial=0)), 1)
+    if k >= valid.shape[1]:
+        return dirs, valid
+    order = np.argsort(~valid, axis=1, kind="stable")[:, :k]
+    return np.take_along_axis(dirs, order[..., None], axis=1), np.take_along_axis(valid, order, axis=1)
 
 
 def widen_cone(
@@ -348,6 +374,7 @@ EMPTY = np.array([np.inf, -np.inf, np.inf, -np.inf], np.float32)
 
 _A = np.asarray(FACE_AXES)  # (6,3)
 _S = np.asarray(FACE_SIGN, np.float32)  # (6,)
+_XYZ = np.argsort(_A, axis=1)  # (6,3): where x, y, z stand in a face's (axis, u, v) order
 # Per face: its axis (with sign), then the two axes its image spans (u, v).
 _BASIS = (
     np.eye(3, dtype=np.float32)[_A] * np.stack([_S, np.ones(6), np.ones(6)], 1)[..., None]

@@ -30,6 +30,7 @@ from engine.render.budget import (
     camera_face_share,
     screen_coverage,
 )
+from engine.render.cones import cone_inputs
 from engine.render.frame import (
     CUBE_KINDS,
     KIND_CODES,
@@ -40,6 +41,7 @@ from engine.render.frame import (
     update_is,
 )
 from engine.render.graph import RenderPass
+from engine.render.memo import Memo
 from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
@@ -108,6 +110,7 @@ class RenderSystem(esper.Processor):
         kind = "software" if is_software(backend.quality.renderer) else "gpu"
         self.budget = CaptureBudget(MS_PER_MPIXEL[kind])
         self.budget_report: BudgetReport | None = None  # the last frame's, with budget mirrors
+        self._share: Memo[np.ndarray] = Memo()  # the camera's share of each face (_budget_faces)
 
     # -- camera -----------------------------------------------------------
     def main_camera(self) -> ViewCamera:
@@ -282,9 +285,11 @@ class RenderSystem(esper.Processor):
         sees, direct = facts.sees, facts.in_view
         view_proj = camera.proj @ camera.view
         coverage = screen_coverage(m, camera.proj, camera.eye, direct, sees)
-        share = camera_face_share(
-            m, np.flatnonzero(direct & budgeted), camera.eye, frustum_planes(view_proj)[0]
-        )
+        # The camera's windows change only when it or the mirrors move: reused
+        # while neither does (a player standing still, a fixed camera).
+        rows, planes = np.flatnonzero(direct & budgeted), frustum_planes(view_proj)[0]
+        key = (camera.eye.tobytes(), planes.tobytes(), rows.tobytes(), cone_inputs(m))
+        share = self._share.get(key, camera_face_share, m, rows, camera.eye, planes)
         until = np.array([self._dirty_until.get(int(e), -1) for e in m.entity], np.int64)
         faces = facts.faces
         is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])
