@@ -38,6 +38,7 @@ from engine.render.frame import (
     CommitData,
     FrameScene,
     MirrorKind,
+    MirrorTable,
     ScenePassData,
     Source,
     SwapData,
@@ -107,6 +108,7 @@ class Planner:
         # each pool's capture passes and, per front buffer, the main pass's data.
         self._windows: Memo[tuple] = Memo()
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
+        self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
         self._objects_epoch = 0  # bumps whenever the object table changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         self._objects_seen: object = None
@@ -194,16 +196,21 @@ class Planner:
             )
             # The capture passes depend on the mirrors, their windows and the
             # objects, not on the camera otherwise: while none of those changed,
-            # last frame's passes are drawn again (not planned again).
+            # last frame's passes are drawn again (not planned again). Their views
+            # (the cube-face cameras and windows) do not depend on the objects:
+            # kept while only objects move (spinning boxes), the same in either
+            # recursive buffer.
+            windows_key = self._windows.key if cones is not None else b""
+            views_key = (naive, rows.tobytes(), faces[rows].tobytes(), mirror_key, windows_key)
             key = (
-                naive, pool, front, rows.tobytes(), faces[rows].tobytes(), src.tobytes(),
-                mirror_key, self._windows.key if cones is not None else b"",
-                self._objects_epoch, scene.sky is not None, scene.pool_resolution.get(pool),
+                *views_key, pool, front, src.tobytes(), self._objects_epoch,
+                scene.sky is not None, scene.pool_resolution.get(pool),
             )  # fmt: skip
             memo = self._capture_passes_of.setdefault(pool, Memo())
             passes = memo.get(
-                key, self._capture_passes, scene, pool, k, rows, faces, src, cones, front, reach
-            )
+                key, self._capture_passes, scene, pool, k, rows, faces, src, cones, front, reach,
+                views_key,
+            )  # fmt: skip
             for render_pass in passes:
                 graph.add(render_pass)
 
@@ -294,12 +301,16 @@ class Planner:
             )
 
     def _capture_passes(
-        self, scene, pool, k, rows, faces, src, cones, front, reach
+        self, scene, pool, k, rows, faces, src, cones, front, reach, views_key
     ) -> list[RenderPass]:
         """The capture pass of one cube pool (or, naive, one pass per face)."""
         m = scene.mirrors
         naive = self.method == "naive"
-        views, keep = self._capture_views(scene, rows, faces, not naive, reach, cones)
+        views = self._capture_views_of.setdefault(int(k), Memo()).get(
+            views_key, self._capture_views, m, rows, faces, not naive, reach, cones
+        )
+        # which objects each view may draw: those in its window (None: no limit)
+        keep = None if naive else spheres_in_cones(views.cone, scene.objects.sphere)
         res = int(scene.pool_resolution.get(pool, 256))
         chunks = [[v] for v in range(len(views))] if naive else [np.arange(len(views))]
         passes = []
@@ -400,12 +411,11 @@ class Planner:
 
     @staticmethod
     def _capture_views(
-        scene: FrameScene, rows: np.ndarray, faces: np.ndarray, limit: bool, reach: np.ndarray,
+        m: MirrorTable, rows: np.ndarray, faces: np.ndarray, limit: bool, reach: np.ndarray,
         cones=None,
-    ) -> tuple[Views, np.ndarray | None]:  # fmt: skip
-        """Cube-face cameras of the mirrors ``rows``, for their needed faces, and
-        which objects each may draw (None: no limit beyond culling). ``reach``:
-        the frame's ``MirrorFacts.reach``.
+    ) -> Views:  # fmt: skip
+        """Cube-face cameras of the mirrors ``rows``, for their needed faces.
+        ``reach``: the frame's ``MirrorFacts.reach``.
 
         With ``limit``, each view renders only the window of its face that its
         mirror can sample: the front hemisphere of a flat mirror (within the
@@ -417,7 +427,6 @@ class Planner:
         culling here) and as a rectangle of the face (``Views.rect``: the
         scissor when faces are drawn one at a time).
         """
-        m = scene.mirrors
         cube = cube_face_views_batch(m.center[rows])  # (R,6,4,4)
         need = faces[rows]
         r_idx, f_idx = np.nonzero(need)
@@ -441,17 +450,15 @@ class Planner:
         owners = rows[r_idx]
         proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
         view = cube[r_idx, f_idx]
-        cone, keep, rect = None, None, None
+        cone, rect = None, None
         if limit:
             wins = hemisphere_windows(m.normal[owners], f_idx, reach[owners])
             wins[given] = given_rect[given]
             cone = window_planes(m.center[owners], f_idx, wins)
-            keep = spheres_in_cones(cone, scene.objects.sphere)
             rect = window_rects(proj @ view, m.center[owners], f_idx, wins)
-        views = make_views(
+        return make_views(
             view, proj, m.center[owners], 6 * m.slot[owners] + f_idx, owners, cone=cone, rect=rect
         )
-        return views, keep
 
     @staticmethod
     def _planar_views(scene: FrameScene, camera: ViewCamera, rows: np.ndarray) -> Views:
