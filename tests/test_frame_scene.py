@@ -95,7 +95,8 @@ def test_the_clear_colour_and_the_clock_are_the_environments(make):
 
 
 def test_a_world_without_an_environment_renders_with_the_defaults(make):
-    e, backend = make({"ambient": 0.9})
+    budget = mirror("a", [0, 1.6, -3.9], 0, "dynamic", update="budget", resolution=64)
+    e, backend = make({"ambient": 0.9, "mirrors": [budget], "capture_budget_ms": 50})
     e.world.activate()
     for ent, _ in list(esper.get_component(Environment)):
         esper.delete_entity(ent, immediate=True)
@@ -103,6 +104,7 @@ def test_a_world_without_an_environment_renders_with_the_defaults(make):
     scene = backend.scenes[-1]
     assert scene.lights.ambient == pytest.approx(0.3) and scene.sky is None
     np.testing.assert_allclose(scene.clear_color, [0.05, 0.05, 0.08])
+    assert e.render.budget_report.faces == 5  # the default budget: its five faces (not the wall)
 
 
 def test_a_room_parallax_mirror_is_handed_the_rooms_box(make):
@@ -221,6 +223,11 @@ def test_a_change_behind_a_mirror_leaves_it_settled_one_poking_through_does_not(
     assert captures(e, 2) == [[], []]
     move(e, ball, [-0.3, 1.6, 1])  # its centre behind, its front through the plane
     assert captures(e, 1) == [["a"]]
+    assert captures(e, 13)[-1] == []
+    # the mirror moved in place while the ball moves behind it, in the same frame
+    move(e, ball, [-1.5, 1.6, 1])
+    move(e, next(ent for ent, _ in _mirrors(e) if _name(ent) == "a"), [0, 1.7, 0])
+    assert captures(e, 1) == [["a"]]
 
 
 def test_a_mirror_moved_in_place_is_captured_again_with_the_mirrors_that_show_it(make):
@@ -312,9 +319,101 @@ def test_each_budget_face_is_rendered_through_the_settling_then_for_its_bounces(
     need = int(bounces_to_settle(np.array([0.5]))[0])
     assert need > 1
     alone, report = _budget_run(make, [m("north", [0, 1.6, -3.9], 0, "dynamic")], 40)
+    # a mirror showing only a dynamic cube shows a live cube; one showing a static, not
+    facing, _ = _budget_run(make, [m("n", [0, 1.6, -3.9], 0, "dynamic"),
+                                   m("s", [0, 1.6, 7.9], 180, "dynamic")], 40)  # fmt: skip
+    assert len(facing) == 10 and set(facing.values()) == {12 + need}, facing
+    window, _ = _budget_run(make, [m("n", [0, 1.6, -3.9], 0, "dynamic"),
+                                   mirror("s", [0, 1.6, 7.9], 180, "static")], 40)  # fmt: skip
+    assert len(window) == 5 and set(window.values()) == {12 + 1}, window
     assert len(alone) == 5 and set(alone.values()) == {12 + 1}  # 5 faces (not the wall's)
     assert report.faces == 0 and report.staleness == (27.0, 27)  # last rendered at frame 12
     pair, _ = _budget_run(make, [m("west", [-5.9, 1.6, 0], 90, "recursive"),
                               m("east", [5.9, 1.6, 0], -90, "recursive"),
                               m("north", [0, 1.6, -3.9], 0, "dynamic")], 40)  # fmt: skip
     assert len(pair) == 15 and set(pair.values()) == {12 + need}, pair
+
+
+def test_a_pool_resized_in_place_recaptures_its_settled_auto_mirrors(make):
+    """A cube pool that changes size (a mirror's resolution, or the quality's cube
+    sizes, changed at run time) loses its images: every ``auto`` mirror in it
+    must be captured again, though none moved."""
+    from engine.components import Mirror
+
+    e, _ = make({"mirrors": [
+        mirror("a", [0, 1.6, -3.9], 0, "dynamic", update="auto", resolution=64),
+        mirror("b", [-5.9, 1.6, 0], 90, "dynamic", update="auto", resolution=64),
+    ]})  # fmt: skip
+    assert captures(e, 14)[-1] == []
+    b = next(ent for ent, _ in _mirrors(e) if _name(ent) == "b")
+    esper.component_for_entity(b, Mirror).resolution = 128
+    assert captures(e, 1) == [["a", "b"]]
+
+
+def test_an_auto_mirrors_animated_bump_is_not_a_change(make):
+    """The bump's phase moves every frame, but the cube is captured flat: an
+    ``auto`` bumped mirror settles like a flat one."""
+    bumped = mirror("a", [0, 1.6, -3.9], 0, "dynamic", update="auto",
+                    bump={"amplitude": 0.05, "frequency": [4, 4], "speed": 2.0})  # fmt: skip
+    e, backend = make({"mirrors": [bumped]})
+    seen = captures(e, 16)
+    assert backend.scenes[-1].mirrors.bump[0, 3] != backend.scenes[-2].mirrors.bump[0, 3]
+    assert [bool(c) for c in seen] == [True] * 13 + [False] * 3
+
+
+def test_the_budget_report_is_none_without_budget_mirrors_and_empty_before_a_frame(make):
+    e, _ = make({"mirrors": [mirror("a", [0, 1.6, -3.9], 0, "dynamic")]})
+    assert e.render.budget_report is None and e.render.report.pass_names == []
+    e.step()
+    assert e.render.budget_report is None and e.render.report.captured == ["a"]
+
+
+def test_a_face_never_rendered_counts_as_old_as_the_run(make):
+    """With a budget too small for every face, the report's worst staleness of
+    a face not rendered yet is the frames run so far (not a sentinel)."""
+    e, _ = make({"mirrors": [mirror("a", [0, 1.6, -3.9], 0, "dynamic", update="budget",
+                                    resolution=64)],
+                 "capture_budget_ms": 0.1})  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0 * 64  # one 64 px face costs 5 ms: one a frame
+    for k in range(3):
+        e.step()
+        assert e.render.budget_report.faces == 1
+        assert e.render.budget_report.staleness[1] == k + 1
+
+
+@pytest.mark.parametrize("renderer, kind", [("llvmpipe (LLVM 17.0.6, 256 bits)", "software"),
+                                            ("NVIDIA H100/PCIe/SSE2", "gpu")])  # fmt: skip
+def test_the_budget_rates_faces_at_the_renderers_speed(tmp_path, renderer, kind):
+    from engine.render.budget import MS_PER_MPIXEL
+    from engine.render.quality import choose
+    from engine.resources import Resources
+    from engine.systems.render import RenderSystem
+
+    backend = NullBackend()
+    backend.quality = choose("auto", renderer)
+    system = RenderSystem(backend, Resources(tmp_path))
+    assert system.budget.ms_per_mpixel == MS_PER_MPIXEL[kind]
+    assert MS_PER_MPIXEL["software"] > 10 * MS_PER_MPIXEL["gpu"]  # llvmpipe: far slower
+
+
+def test_a_ball_mirror_is_touched_by_a_change_behind_its_centre(make):
+    """A ball reflects all around: an object moving 2 m behind its centre's
+    plane still shows in it (a flat mirror there is left settled, above)."""
+    ball = mirror("ball", [0, 1.6, 0], 0, "dynamic", update="auto", shape="ball",
+                  size=[1, 1])  # fmt: skip
+    e, _ = make({"mirrors": [ball], "entities": [STILL_BALL]})
+    assert captures(e, 14)[-1] == []
+    move(e, e.spawned.entities[0], [0, 1.6, -2.0])
+    assert captures(e, 1) == [["ball"]]
+
+
+def test_the_report_lists_the_mirrors_seen_directly_or_through_another(make):
+    """``report.visible`` (what the editor and the shipped-level check read): a
+    mirror in view, one seen only in it, and not one nobody can see."""
+    e, _ = make({"mirrors": [
+        mirror("ahead", [0, 1.6, -3.9], 0, "recursive"),
+        mirror("behind", [0, 1.6, 7.9], 180, "recursive"),  # behind the camera, in "ahead"
+        mirror("away", [-5.9, 1.6, 6], -90, "dynamic"),  # faces the wall: nobody sees it
+    ]})  # fmt: skip
+    e.step()
+    assert sorted(e.render.report.visible) == ["ahead", "behind"]

@@ -200,6 +200,7 @@ def test_a_free_camera_inside_the_players_body_does_not_draw_it(engine):
     assert hidden((-0.15, 1.0, 0.0), yaw=90) and not hidden((0.15, 1.0, 0.0), yaw=90)
     # twice the size: twice as wide and tall
     assert hidden((0.6, 3.0, 0.0), scale=2.0) and not hidden((0.6, 1.0, 0.0), scale=0.5)
+    assert hidden((0.0, 0.85, 0.0), scale=0.5) and not hidden((0.0, 0.95, 0.0), scale=0.5)
     # what the main pass draws: not the body from inside it, the body from outside
     tf.rotation[:], tf.scale[:] = rotation_ypr([0, 0, 0]), 1.0
     e.set_view((0, 1.0, 3), (0, 1.0, -5))
@@ -207,3 +208,18 @@ def test_a_free_camera_inside_the_players_body_does_not_draw_it(engine):
     e.set_view((0, 1.0, 5.5), (0, 1.0, -5))
     drawn_outside = {int(x) for d in main_pass(e).draws for x in d.entities}
     assert body not in drawn_inside and body in drawn_outside
+
+
+def test_a_reloaded_body_model_is_measured_anew(engine, monkeypatch):
+    """The body's box is cached per mesh; a reload that brings another model
+    under the same name (a hot-reloaded file) must not keep the old box."""
+    e = engine({"position": [0, 0, 3], "model": "builtin:player"})
+    e.set_view((0, 1.2, 3), (0, 1.2, -5))  # chest height: inside the player model
+    assert e.render.main_camera().hide_for == e.spawned.player
+    box = e.resources.mesh("builtin:box")  # 1 m cube about the feet: up to 0.5 m
+    real = e.resources.mesh
+    monkeypatch.setattr(
+        e.resources, "mesh", lambda ref: box if ref == "builtin:player" else real(ref)
+    )
+    e.world.activate()
+    assert e.render.main_camera().hide_for == -1  # 1.2 m is above the new, smaller body
