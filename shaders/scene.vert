@@ -8,7 +8,7 @@ in vec3 in_pos;
 in vec3 in_normal;
 in vec2 in_uv;
 in vec3 in_color;
-in ivec2 in_inst;  // (object row, view index)
+#include <instance>
 
 out vec3 v_world;
 out vec3 v_normal;
@@ -18,14 +18,15 @@ flat out vec4 v_material;  // per object, handed over flat: an SSBO read per
 flat out vec3 v_eye;       // fragment costs a CPU rasteriser a gather per pixel
 
 void main() {
-    ObjectData o = objects[in_inst.x];
     ViewData v = views[in_inst.y];
-    vec4 world = o.model * vec4(in_pos, 1.0);
+    mat4 model = mat4(vec4(in_model0, 0.0), vec4(in_model1, 0.0), vec4(in_model2, 0.0),
+                      vec4(in_model3, 1.0));
+    vec4 world = model * vec4(in_pos, 1.0);
     v_world = world.xyz;
-    v_normal = mat3(o.normal) * in_normal;
-    v_uv = in_uv * o.material.w;
-    v_color = in_color * o.color.rgb;
-    v_material = o.material;
+    v_normal = mat3(in_nmat0, in_nmat1, in_nmat2) * in_normal;
+    v_uv = in_uv * in_obj_material.w;
+    v_color = in_color * in_obj_color.rgb;
+    v_material = in_obj_material;
     v_eye = v.eye.xyz;
     gl_Position = v.view_proj * world;
     gl_ClipDistance[0] = dot(world.xyz, v.clip.xyz) + v.clip.w;

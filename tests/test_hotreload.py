@@ -238,11 +238,11 @@ def test_a_shader_edit_dropping_a_bound_input_keeps_the_last_good_programs(gl_co
     good = dict(backend.programs.programs)
     vert = shader_copy / "scene.vert"
     text = vert.read_text()
-    assert "in ivec2 in_inst;" in text
-    vert.write_text(text.replace("in ivec2 in_inst;", "const ivec2 in_inst = ivec2(0);"))
+    assert "in vec3 in_pos;" in text
+    vert.write_text(text.replace("in vec3 in_pos;", "const vec3 in_pos = vec3(0.0);"))
     bump_mtime(vert)
-    changed, error = backend.reload_shaders()  # it compiles; the engine binds in_inst
-    assert not changed and "scene.vert: no vertex input 'in_inst'" in error
+    changed, error = backend.reload_shaders()  # it compiles; the engine binds in_pos
+    assert not changed and "scene.vert: no vertex input 'in_pos'" in error
     assert backend.programs.programs == good
     backend.release()
 

@@ -6,12 +6,25 @@ from __future__ import annotations
 
 import re
 
+import moderngl
 import numpy as np
 
-from engine.gl.packing import LAYOUTS, WORDS, glsl_structs, mirrors_bytes, offsets, views_bytes
+from engine.gl.packing import (
+    INSTANCE_ATTRIBUTES,
+    LAYOUTS,
+    WORDS,
+    glsl_structs,
+    instance_bytes,
+    instance_format,
+    instance_glsl,
+    mirrors_bytes,
+    object_rows,
+    offsets,
+    views_bytes,
+)
 from engine.gl.shaders import load_source
 from engine.paths import shaders_dir
-from engine.render.frame import MirrorKind, MirrorTable, Views
+from engine.render.frame import MirrorKind, MirrorTable, ObjectTable, Views
 
 
 def a_mirror_table(n: int = 3) -> MirrorTable:
@@ -105,3 +118,56 @@ void main() {
     for b in bufs:
         b.release()
     prog.release()
+
+
+def an_object_table(n: int = 3) -> ObjectTable:
+    """Every packed field a different number (see a_mirror_table)."""
+    seq = iter(np.arange(1, 10_000, dtype=np.float32))
+
+    def f(*shape: int) -> np.ndarray:
+        return np.array([next(seq) for _ in range(int(np.prod(shape)))], np.float32).reshape(shape)
+
+    return ObjectTable(
+        entity=np.arange(n), mesh=np.zeros(n, np.int32), model=f(n, 4, 4), normal=f(n, 3, 3),
+        color=f(n, 4), material=f(n, 4), sphere=f(n, 4), hidden_for=np.full(n, -1),
+    )  # fmt: skip
+
+
+def test_the_vertex_shader_reads_each_instance_attribute_where_the_table_put_it(gl_context):
+    """A vertex shader declaring the generated attributes, drawn instanced,
+    writes what it read into a storage buffer: each instance gets its object's
+    model columns, normal matrix, colour and material, and its own (object
+    row, view); the attributes it does not read are padding in the format."""
+    t = an_object_table()
+    inst = np.int32([[2, 7], [0, 3], [2, 11]])
+    vs = ("#version 450\n" + instance_glsl()
+          + "layout(std430, binding = 0) writeonly buffer Out { float o[]; };\n"
+          + "void main() { int b = gl_InstanceID * 19;\n"
+          + "  for (int k = 0; k < 3; ++k) { o[b + k] = in_model0[k]; o[b + 3 + k] = in_model3[k];\n"
+          + "    o[b + 6 + k] = in_nmat1[k]; }\n"
+          + "  for (int k = 0; k < 4; ++k) { o[b + 9 + k] = in_obj_color[k];\n"
+          + "    o[b + 13 + k] = in_obj_material[k]; }\n"
+          + "  o[b + 17] = float(in_inst.x); o[b + 18] = float(in_inst.y);\n"
+          + "  gl_Position = vec4(2.0, 2.0, 2.0, 1.0); }\n")  # fmt: skip
+    prog = gl_context.program(
+        vertex_shader=vs, fragment_shader="#version 450\nout vec4 f;\nvoid main() { f = vec4(1.0); }"
+    )
+    fmt, names = instance_format(lambda name: name in prog)
+    assert len(names) == 6 < len(INSTANCE_ATTRIBUTES)  # the rest: padding
+    buf = gl_context.buffer(instance_bytes(object_rows(t), inst))
+    vao = gl_context.vertex_array(prog, [(buf, fmt, *names)])
+    out = gl_context.buffer(reserve=len(inst) * 19 * 4)
+    out.bind_to_storage_buffer(0)
+    fbo = gl_context.simple_framebuffer((1, 1))  # (no draw happens without a complete one)
+    fbo.use()
+    vao.render(moderngl.POINTS, vertices=1, instances=len(inst))
+    got = np.frombuffer(out.read(), np.float32).reshape(len(inst), 19)
+    rows = inst[:, 0]
+    np.testing.assert_array_equal(got[:, 0:3], t.model[rows, :3, 0])
+    np.testing.assert_array_equal(got[:, 3:6], t.model[rows, :3, 3])
+    np.testing.assert_array_equal(got[:, 6:9], t.normal[rows, :, 1])
+    np.testing.assert_array_equal(got[:, 9:13], t.color[rows])
+    np.testing.assert_array_equal(got[:, 13:17], t.material[rows])
+    np.testing.assert_array_equal(got[:, 17:19], inst)
+    for b in (vao, buf, out, prog, fbo):
+        b.release()

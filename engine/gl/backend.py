@@ -12,7 +12,14 @@ from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.lights import KEEP as KEEP_BAKED
 from engine.gl.lights import LightBaker
-from engine.gl.packing import indirect_commands, mirrors_bytes, objects_bytes, views_bytes
+from engine.gl.packing import (
+    indirect_commands,
+    instance_bytes,
+    instance_format,
+    mirrors_bytes,
+    object_rows,
+    views_bytes,
+)
 from engine.gl.programs import ProgramSet, mirror_program
 from engine.gl.targets import FrameTarget, LayeredPool
 from engine.level.schema import MAX_LIGHTS
@@ -64,7 +71,8 @@ class GLBackend:
         self.curved = CurvedMeshes(self.ctx)  # curved mirrors' meshes (engine/shapes.py)
         self.curved_indirect = GrowingBuffer(self.ctx)
         self._curved_ids = np.zeros(0, np.int64)  # per mirror row: its mesh, -1 the quad
-        self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("objects", "views", "mirrors")}
+        self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("views", "mirrors")}  # bindings 1, 2
+        self._object_rows = np.zeros((0, 1), np.float32)  # each object's instance row
         # Packed views of the passes of the last frames, keyed by the Views object
         # itself (eq=False: hashed by identity, and held here, so no other object
         # can take its place): a pass the planner reused (nothing moved; recursive
@@ -108,10 +116,12 @@ class GLBackend:
         self._mirror_vaos = {}
         p = self.programs
         layout, names = _vertex_layout(self.scene_program)
+        per_instance, inst_names = instance_format(lambda name: name in self.scene_program)
         self._vaos = {
             "scene": self.ctx.vertex_array(
                 self.scene_program,
-                [(self.meshes.vbo, layout, *names), (self.instances.buffer, "2i/i", "in_inst")],
+                [(self.meshes.vbo, layout, *names),
+                 (self.instances.buffer, per_instance, *inst_names)],  # fmt: skip
                 index_buffer=self.meshes.ibo,
                 index_element_size=4,
             ),
@@ -238,7 +248,7 @@ class GLBackend:
             self._ensure_pool(name, True, (res[name], res[name]), cap[name])
         self._ensure_pool("planar", False, scene.size, cap["planar"])
         if scene.objects_changed or self._objects_table is not scene.objects:
-            self.ssbo["objects"].write(objects_bytes(scene.objects))  # else: still on the GPU
+            self._object_rows = object_rows(scene.objects)  # else: as they were
             self._objects_table = scene.objects
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
         self.curved.ensure(scene.mirrors.geometry, resources)
@@ -419,7 +429,7 @@ class GLBackend:
             inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(self._views_bytes(data.views))
-        self.instances.write(np.ascontiguousarray(inst, np.int32).tobytes())
+        self.instances.write(instance_bytes(self._object_rows, np.asarray(inst, np.int32)))
         # Grouped by program: what they sample, whether bumped, and parallax (0 none,
         # 1 box, 2 depth: only where they sample a live cube, which has depths).
         # And whether captured in windows (their cubes' mips are not whole: level 0 only).
@@ -441,7 +451,7 @@ class GLBackend:
         self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
-        for i, key in enumerate(("objects", "views", "mirrors")):
+        for i, key in enumerate(("views", "mirrors"), start=1):  # (common.glsl's bindings)
             self.ssbo[key].buffer.bind_to_storage_buffer(i)
         if scissor is not None:
             self._scissor(data.views.rect[lo], scissor)

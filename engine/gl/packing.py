@@ -3,10 +3,13 @@
 The layouts are written once, in :data:`LAYOUTS`: the packing below places each
 field at the table's offset, and the GLSL structs are generated from the same
 table (:func:`glsl_structs`, ``#include <std430>`` in common.glsl), so the two
-cannot drift apart.
+cannot drift apart. The same holds for the scene program's per-instance vertex
+attributes (:data:`INSTANCE_ATTRIBUTES`, ``#include <instance>``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
@@ -17,12 +20,6 @@ WORDS = {"vec4": 4, "ivec4": 4, "mat4": 16, "vec4[4]": 16}
 
 # struct -> (GLSL type, name, what it holds), in buffer order
 LAYOUTS: dict[str, tuple[tuple[str, str, str], ...]] = {
-    "ObjectData": (
-        ("mat4", "model", ""),
-        ("mat4", "normal", "inverse-transpose of the model's 3x3, in a mat4 for alignment"),
-        ("vec4", "color", "rgb, 1"),
-        ("vec4", "material", "specular, shininess, texture layer (-1: none), uv scale"),
-    ),
     "ViewData": (
         ("mat4", "view_proj", ""),
         ("mat4", "inv_view_proj", ""),
@@ -70,25 +67,84 @@ def glsl_structs() -> str:
     return "\n\n".join(blocks) + "\n"
 
 
-OBJ, VIEW, MIR = offsets("ObjectData"), offsets("ViewData"), offsets("MirrorData")
+VIEW, MIR = offsets("ViewData"), offsets("MirrorData")
+
+# The scene program's per-instance vertex attributes, one row per drawn (object,
+# view) pair (divisor 1), in buffer order: (GLSL type, name, what it holds).
+# They were a storage buffer the vertex shader read per vertex, indexed by the
+# instance: llvmpipe gathers such a read lane by lane (as slowly with an index
+# the compiler can prove uniform), but fetches an instanced attribute once per
+# instance (docs/performance.md).
+INSTANCE_ATTRIBUTES: tuple[tuple[str, str, str], ...] = (
+    ("vec3", "in_model0", "the model matrix's columns (its last row is 0 0 0 1)"),
+    ("vec3", "in_model1", ""),
+    ("vec3", "in_model2", ""),
+    ("vec3", "in_model3", ""),
+    ("vec3", "in_nmat0", "inverse-transpose of the model's 3x3, by column"),
+    ("vec3", "in_nmat1", ""),
+    ("vec3", "in_nmat2", ""),
+    ("vec4", "in_obj_color", "rgb, 1"),
+    ("vec4", "in_obj_material", "specular, shininess, texture layer (-1: none), uv scale"),
+    ("ivec2", "in_inst", "(object row, view index)"),
+)
+_ATTR_WORDS = {"vec3": 3, "vec4": 4, "ivec2": 2}
+_ATTR_FORMAT = {"vec3": "3f", "vec4": "4f", "ivec2": "2i"}
+INSTANCE_WORDS = sum(_ATTR_WORDS[t] for t, _, _ in INSTANCE_ATTRIBUTES)
+INSTANCE_AT = dict(  # each attribute's offset in 4-byte words
+    zip([n for _, n, _ in INSTANCE_ATTRIBUTES],
+        np.cumsum([0] + [_ATTR_WORDS[t] for t, _, _ in INSTANCE_ATTRIBUTES])[:-1].tolist())
+)  # fmt: skip
+
+
+def instance_glsl() -> str:
+    """The ``in`` declarations of :data:`INSTANCE_ATTRIBUTES` (``#include <instance>``)."""
+    lines = []
+    for typ, name, note in INSTANCE_ATTRIBUTES:
+        decl = f"in {typ} {name};"
+        lines.append(f"{decl:<26}// {note}" if note else decl)
+    return "\n".join(lines) + "\n"
+
+
+def instance_format(present: Callable[[str], bool]) -> tuple[str, list[str]]:
+    """The vertex array's format of the instance buffer and the names bound:
+    attributes a program compiled away (``present`` false) become padding."""
+    parts, names = [], []
+    for typ, name, _ in INSTANCE_ATTRIBUTES:
+        if present(name):
+            parts.append(_ATTR_FORMAT[typ])
+            names.append(name)
+        else:
+            parts.append(f"{4 * _ATTR_WORDS[typ]}x")
+    return " ".join(parts) + "/i", names
+
+
+def object_rows(t: ObjectTable) -> np.ndarray:
+    """(N, INSTANCE_WORDS) float32: each object's instance row, its ``in_inst``
+    words left zero (:func:`instance_bytes` fills them per instance)."""
+    n = len(t)
+    out = np.zeros((n, INSTANCE_WORDS), np.float32)
+    if n:
+        at = INSTANCE_AT
+        model, nmat = at["in_model0"], at["in_nmat0"]
+        out[:, model : model + 12] = t.model[:, :3, :4].transpose(0, 2, 1).reshape(n, 12)
+        out[:, nmat : nmat + 9] = np.asarray(t.normal, np.float32).transpose(0, 2, 1).reshape(n, 9)
+        out[:, at["in_obj_color"] : at["in_obj_color"] + 4] = t.color
+        out[:, at["in_obj_material"] : at["in_obj_material"] + 4] = t.material
+    return out
+
+
+def instance_bytes(rows: np.ndarray, inst: np.ndarray) -> bytes:
+    """The instance buffer of draw instances ``inst`` (K,2: object row, view):
+    each object's row (:func:`object_rows`) with its instance's two ints."""
+    out = rows[inst[:, 0]] if len(inst) else np.zeros((0, INSTANCE_WORDS), np.float32)
+    at = INSTANCE_AT["in_inst"]
+    out.view(np.int32)[:, at : at + 2] = inst
+    return out.tobytes()
 
 
 def _columns(m: np.ndarray) -> np.ndarray:
     """(N,4,4) row-major matrices -> (N,16) column-major floats (GLSL's order)."""
     return m.transpose(0, 2, 1).reshape(len(m), 16)
-
-
-def objects_bytes(t: ObjectTable) -> bytes:
-    n, o = len(t), OBJ
-    out = np.zeros((max(n, 1), o["size"]), np.float32)
-    if n:
-        out[:n, o["model"] : o["model"] + 16] = _columns(t.model)
-        normal4 = np.zeros((n, 4, 4), np.float32)
-        normal4[:, :3, :3] = t.normal
-        out[:n, o["normal"] : o["normal"] + 16] = _columns(normal4)
-        out[:n, o["color"] : o["color"] + 4] = t.color
-        out[:n, o["material"] : o["material"] + 4] = t.material
-    return out.tobytes()
 
 
 def views_bytes(v: Views) -> bytes:

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from engine.errors import ShaderError
-from engine.gl.packing import glsl_structs
+from engine.gl.packing import glsl_structs, instance_glsl
 from engine.level.schema import MAX_LIGHTS
 from engine.paths import shaders_dir
 from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, MirrorKind, Source
@@ -19,7 +19,10 @@ from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, MirrorKind, Source
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # ``#include <name>``: text the engine generates, written once in Python
 _GENERATED_INCLUDE = re.compile(r"^\s*#include\s+<([^>]+)>\s*$")
-GENERATED = {"std430": glsl_structs}  # the storage buffers' structs (engine/gl/packing.py)
+GENERATED = {  # text written once in engine/gl/packing.py
+    "std430": glsl_structs,  # the storage buffers' structs
+    "instance": instance_glsl,  # the scene program's per-instance vertex attributes
+}
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error ..."; AMD/Intel: "ERROR: 0:12: ..."
 _LOCATIONS = [
     re.compile(r"(?P<src>\d+):(?P<line>\d+)\(\d+\):\s*(?P<msg>.*)"),
