@@ -417,3 +417,59 @@ def test_the_report_lists_the_mirrors_seen_directly_or_through_another(make):
     ]})  # fmt: skip
     e.step()
     assert sorted(e.render.report.visible) == ["ahead", "behind"]
+
+
+def test_a_change_marks_only_the_mirrors_that_can_show_it(make):
+    """Three ``auto`` mirrors: ``c`` on the far wall sees ``r`` (recursive);
+    ``r`` and ``a`` stand back to back, so ``a`` sees neither and neither sees
+    it. A change that ``a`` cannot show leaves ``a`` settled."""
+    from engine.render.visibility import MirrorFacts
+
+    e, _ = make({
+        "mirrors": [mirror("a", [0, 1.6, 6], 0, "dynamic", update="auto", resolution=64),
+                    mirror("r", [0, 1.6, 3.5], 180, "recursive", update="auto", resolution=64),
+                    mirror("c", [0, 1.6, -3.9], 0, "dynamic", update="auto", resolution=64)],
+        "entities": [STILL_BALL],
+    })  # fmt: skip
+    e.set_view((3, 1.6, 7.8), (0, 1.6, 2))
+    assert captures(e, 14)[-1] == []
+    scene = e.render.build_scene()
+    camera = e.render.main_camera()
+    facts = MirrorFacts.of(scene.mirrors, camera.proj @ camera.view, camera.eye)
+    names = scene.mirrors.names
+    sees = {(names[i], names[j]) for i, j in zip(*np.nonzero(facts.sees))}
+    assert sees == {("c", "r"), ("r", "c")} and facts.needed.all()  # the set-up
+    ball = e.spawned.entities[0]
+    move(e, ball, [1, 1.6, 2])  # in front of r and c, behind a
+    assert captures(e, 1) == [["c", "r"]]
+    assert captures(e, 13)[-1] == []
+    r = next(ent for ent, _ in _mirrors(e) if _name(ent) == "r")
+    move(e, r, [0, 1.7, 3.5])  # r moves in place: c shows it, a does not
+    assert captures(e, 1) == [["c", "r"]]
+    assert captures(e, 13)[-1] == []
+    # both cube pools resized in the same frame (a dynamic mirror's and a recursive
+    # one's resolution): every mirror in either pool lost its image
+    for ent, mir in _mirrors(e):
+        if _name(ent) in ("a", "r"):
+            mir.resolution = 128
+    assert captures(e, 1) == [["a", "c", "r"]]
+
+
+def test_under_a_tight_budget_the_mirror_in_view_is_served_before_one_seen_only_in_it(make):
+    """A mirror seen only inside another is worth a share (``INDIRECT``) of what
+    its viewer covers, however large it would be on screen: the small mirror
+    ahead gets its face first, not the big one just behind the camera."""
+    e, backend = make({
+        "mirrors": [mirror("behind", [0, 1.6, 6], 180, "dynamic", update="budget",
+                           resolution=64, size=[4, 3]),
+                    mirror("ahead", [0, 1.6, -3.9], 0, "dynamic", update="budget",
+                           resolution=64, size=[1, 1])],
+        "capture_budget_ms": 0.1,
+    })  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0 * 64  # one 64 px face costs 5 ms: one a frame
+    e.set_view((0, 1.6, 0), (0, 1.6, -5))
+    e.step()
+    assert sorted(e.render.report.visible) == ["ahead", "behind"]
+    m = backend.scenes[-1].mirrors
+    (layer,) = next(p for p in backend.last if p.name == "capture:dynamic").layers
+    assert layer // 6 == m.slot[m.names.index("ahead")]
