@@ -47,6 +47,7 @@ METHODS = (
     ("none", {"reflection": "dynamic", "parallax": "none"}),
 )
 CUBE_METHODS = ("depth", "room", "none")  # what is compared with planar, column order
+CURVED_SECTION = "## Curved mirrors against a ray tracer"  # docs/accuracy.md's tail, kept
 
 # Viewpoints: name, eye, target, vertical fov (all see the whole mirror).
 # fmt: off
@@ -404,12 +405,18 @@ def write_docs(
         "  mirror does (6-8 dB above `room` on every ball and player row).",
         "- What `depth` cannot fix is what the mirror's centre did not see (see",
         "  [mirrors.md](mirrors.md#depth-parallax)): around each object a band that the",
-        "  mirrored eye sees but the capture point does not, filled by a guess (the halo",
-        "  around the player, the streak beside a ball). With several objects those bands",
-        "  cover much of the mirror: the 3- and 6-object rows stay below 28 dB. More march",
-        "  steps do not help there (measured while developing: 48 steps instead of 12 gave",
-        "  +0.5 to +1 dB on those rows, +3 dB on the ball 0.7 m away); the information is",
-        "  not in the cube.",
+        "  mirrored eye sees but the capture point does not. There the march guesses: a ray",
+        "  less than 10 cm behind an object's silhouette has met the object's hidden side",
+        "  (it takes the silhouette's colour); one that passed farther behind and ends on a",
+        "  wall point the capture did not see either takes the nearest point of that wall",
+        "  the capture saw (searched along the wall's axes): the wall's colour, not its grid",
+        "  lines, and nothing of an object that only the mirrored eye sees (the capsule",
+        "  behind the cylinder in the 6-object `close` view). Before that guess the ray",
+        "  took the background beside the first silhouette it passed, often the object",
+        "  itself (ghost copies of a ball): the 3- and 6-object rows were 23.6 and 22.5 dB.",
+        "  With several objects those bands still cover 12-30 % of the mirror and carry",
+        "  50-75 % of what error is left (measured while developing, per pixel class):",
+        "  the 3- and 6-object rows stay below 28 dB.",
         "",
         *_sweep_section(sweep, qualities[1]),
         "## Mirror crops",
@@ -426,7 +433,10 @@ def write_docs(
             f"![{title}, {view}](img/{name})",
             "",
         ]
-    (docs / "accuracy.md").write_text("\n".join(text))
+    out = docs / "accuracy.md"
+    # bench/curved_reference.py's section follows; it is that tool's to rewrite.
+    kept = out.read_text().partition(CURVED_SECTION)[1:] if out.exists() else ("", "")
+    out.write_text("\n".join(text) + ("\n" + "".join(kept) if kept[0] else ""))
 
 
 def _sweep_section(sweep: dict | None, quality: str = "") -> list[str]:

@@ -43,20 +43,35 @@ def corrected_direction(p, d, capture, center, half_size, rotation=None) -> np.n
 
 # -- depth parallax: the march through a capture's depths (shaders/parallax.glsl) --
 DEPTH_STEPS = 12  # linear search steps from the mirror to the box
+# Step i of N lands at t_end x (1 - CURVE + CURVE x), x = i / N: closer steps
+# near the mirror, where the ray sweeps fastest across the capture's view (an
+# object near the mirror is crossed in a short t), longer ones far away.
+DEPTH_CURVE = 0.4
 DEPTH_REFINE = 5  # bisection steps in the first bracket, then one secant step
 # A bracket is a surface when the depth changes across it by less than
 # ABS + REL * depth (metres): a jump larger than that is a silhouette, behind
-# which the capture point saw nothing (the box is used there).
+# which the capture point saw nothing.
 DEPTH_TOL_ABS = 0.05
 DEPTH_TOL_REL = 0.05
+# Less than THICK behind the silhouette (metres), the ray has met the object's
+# hidden side; farther, it passed behind it, and the box is the answer.
+DEPTH_THICK = 0.1
+# Where the capture point cannot see the box point either: the nearest point of
+# its wall that it saw, along the wall's axes at STEP, 2 STEP, ... (RINGS of them).
+DEPTH_FILL_STEP = 0.2  # metres
+DEPTH_FILL_RINGS = 6
+DEPTH_FILL_OUT = 0.06  # metres: the point seen is returned this much farther out (off the edge)
 DEPTH_REACH = 0.995  # search to this fraction of the box's distance; the box is the rest
 
 
 def _shader_defines() -> dict[str, int | str]:
     return {
         "DEPTH_STEPS": DEPTH_STEPS, "DEPTH_REFINE": DEPTH_REFINE,
-        "DEPTH_TOL_ABS": f"{DEPTH_TOL_ABS:.6f}", "DEPTH_TOL_REL": f"{DEPTH_TOL_REL:.6f}",
-        "DEPTH_REACH": f"{DEPTH_REACH:.6f}",
+        "DEPTH_FILL_RINGS": DEPTH_FILL_RINGS,
+        **{k: f"{v:.6f}" for k, v in (
+            ("DEPTH_CURVE", DEPTH_CURVE), ("DEPTH_TOL_ABS", DEPTH_TOL_ABS),
+            ("DEPTH_TOL_REL", DEPTH_TOL_REL), ("DEPTH_THICK", DEPTH_THICK),
+            ("DEPTH_FILL_STEP", DEPTH_FILL_STEP), ("DEPTH_FILL_OUT", DEPTH_FILL_OUT), ("DEPTH_REACH", DEPTH_REACH))},
     }  # (the captures' near and far come with every shader: engine/gl/shaders.py)  # fmt: skip
 
 
@@ -69,37 +84,50 @@ def major(q: np.ndarray) -> np.ndarray:
     return np.abs(q).max(axis=-1)
 
 
-def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
+def depth_steps(t_box) -> np.ndarray:
+    """The linear search's step positions, (..., DEPTH_STEPS) for ``t_box`` (...)."""
+    x = np.arange(1, DEPTH_STEPS + 1) / DEPTH_STEPS
+    w = x * (1.0 - DEPTH_CURVE + DEPTH_CURVE * x)
+    return np.asarray(t_box, np.float64)[..., None] * DEPTH_REACH * w
+
+
+def _tol(q: np.ndarray) -> np.ndarray:
+    return DEPTH_TOL_ABS + DEPTH_TOL_REL * major(q)
+
+
+def depth_march(p, d, capture, t_box, seen_z, box=None) -> tuple[np.ndarray, np.ndarray]:
     """The cube lookup directions of rays ``p + t d`` marched through depths.
 
     ``seen_z(q)`` (vectorised over (..., 3)) is the face depth (:func:`major`)
     of what the capture saw in direction ``q``; ``t_box`` (...,) where each
-    ray leaves the box. Returns (directions (..., 3), hit (...,) bool: a
-    surface was found; else the direction is the box's, or at a silhouette
-    whose box point the capture did not see, the last step's in front of it). The same steps as ``depth_direction``
-    in shaders/parallax.glsl.
+    ray leaves the box; ``box`` (center, half_size, rotation or None) the room
+    box, for the guess where the capture saw neither the ray's hit nor its box
+    point (without it, the last step's direction in front of the silhouette).
+    Returns (directions (..., 3), hit (...,) bool: a surface or an object's
+    hidden side was found; else the box's direction or the guess). The same
+    steps as ``depth_direction`` in shaders/parallax.glsl.
     """
     o = np.asarray(p, np.float64) - np.asarray(capture, np.float64)
     d = np.asarray(d, np.float64)
     t_box = np.asarray(t_box, np.float64)
-    dt = t_box * DEPTH_REACH / DEPTH_STEPS
 
     def behind(t):
         q = o + d * t[..., None]
         return major(q) - seen_z(q)
 
-    a, fa = np.zeros_like(t_box), -dt
+    steps = depth_steps(t_box)
+    a, fa = np.zeros_like(t_box), np.full(t_box.shape, -1.0)
     b, fb = np.zeros_like(t_box), np.zeros_like(t_box)
     found = np.zeros(t_box.shape, bool)
-    for i in range(1, DEPTH_STEPS + 1):
-        t = dt * i
+    for i in range(DEPTH_STEPS):
+        t = steps[..., i]
         f = behind(t)
         new = ~found & (f >= 0)
         b, fb = np.where(new, t, b), np.where(new, f, fb)
         stay = ~found & ~new
         a, fa = np.where(stay, t, a), np.where(stay, f, fa)
         found |= new
-    a0 = a  # the last step in front: a silhouette's fallback (see the shader)
+    a0 = a  # the last step in front: the guess of last resort (see the shader)
     for _ in range(DEPTH_REFINE):
         m = 0.5 * (a + b)
         f = behind(m)
@@ -108,14 +136,47 @@ def depth_march(p, d, capture, t_box, seen_z) -> tuple[np.ndarray, np.ndarray]:
         a, fa = np.where(up, a, m), np.where(up, fa, f)
     t = a + (b - a) * (-fa) / np.maximum(fb - fa, 1e-6)
     q = o + d * t[..., None]
-    surface = found & (fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * major(q))
-    surface &= np.einsum("...i,...i->...", q, q) > 1e-12
-    box = o + d * t_box[..., None]
+    surface = found & (fb - fa < _tol(q)) & (np.einsum("...i,...i->...", q, q) > 1e-12)
+    hidden_side = found & ~surface & (fb < DEPTH_THICK)
+    at_box = o + d * t_box[..., None]
     edge = o + d * a0[..., None]
-    box_seen = np.abs(major(box) - seen_z(box)) < DEPTH_TOL_ABS + DEPTH_TOL_REL * major(box)
-    edge_ok = found & ~box_seen & (np.einsum("...i,...i->...", edge, edge) > 1e-12)
-    fallback = np.where(edge_ok[..., None], edge, box)
-    return np.where(surface[..., None], q, fallback), surface
+    guess = depth_fill(at_box, edge, capture, seen_z, box)
+    out = np.where(found[..., None], guess, at_box)
+    out = np.where(hidden_side[..., None], o + d * b[..., None], out)
+    return np.where(surface[..., None], q, out), surface | hidden_side
+
+
+def depth_fill(at_box, edge, capture, seen_z, box=None) -> np.ndarray:
+    """Where rays that went behind an object meet the box ``at_box`` (relative
+    to the capture point): that point if the capture saw it, else the nearest
+    point of the same wall it saw (along the wall's axes at DEPTH_FILL_STEP,
+    twice that, ...; returned DEPTH_FILL_OUT farther, off the occluder's edge),
+    else ``edge``. ``box``: (center, half_size, rotation)."""
+    at_box = np.asarray(at_box, np.float64)
+    out = np.where(np.einsum("...i,...i->...", edge, edge)[..., None] > 1e-12, edge, at_box)
+    todo = np.abs(major(at_box) - seen_z(at_box)) >= _tol(at_box)
+    out = np.where(todo[..., None], out, at_box)
+    if box is None:
+        return out
+    center, half, rot = box
+    rot = np.eye(3) if rot is None else np.asarray(rot, np.float64)
+    center, half = np.asarray(center, np.float64), np.asarray(half, np.float64)
+    lb = (at_box + np.asarray(capture, np.float64) - center) @ rot  # the box's frame
+    r = np.abs(lb) / half
+    wall = r.argmax(axis=-1)  # ties: x before y before z, as the shader
+    e1 = np.where((wall == 0)[..., None], [0.0, 1.0, 0.0], [1.0, 0.0, 0.0])
+    e2 = np.where((wall == 2)[..., None], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0])
+    reach = DEPTH_FILL_STEP
+    for _ in range(DEPTH_FILL_RINGS):
+        for e in (e1 * reach, -e1 * reach, e2 * reach, -e2 * reach):
+            c = np.clip(lb + e, -half, half) @ rot.T + center - capture
+            seen = np.abs(major(c) - seen_z(c)) < _tol(c)
+            use = todo & seen
+            off = np.clip(lb + e * (1.0 + DEPTH_FILL_OUT / reach), -half, half)
+            out = np.where(use[..., None], off @ rot.T + center - capture, out)
+            todo &= ~use
+        reach *= 2.0
+    return out
 
 
 def box_exit_t(p, d, center, half_size, rotation=None) -> np.ndarray:

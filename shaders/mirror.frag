@@ -115,7 +115,8 @@ void main() {
     float t_box = box_exit_t(v_world, r, v_box_center, v_box_half, v_box_axes[0],
                              v_box_axes[1], v_box_axes[2]);
     vec3 box = v_world + r * t_box - v_capture.xyz;
-    dir = depth_direction(DEPTH_CUBE, layer, v_world, r, v_capture.xyz, t_box);
+    dir = depth_direction(DEPTH_CUBE, layer, v_world, r, v_capture.xyz, t_box, v_box_center,
+                          v_box_half, v_box_axes[0], v_box_axes[1], v_box_axes[2]);
 #if MIRROR_LOD0
     f_color = vec4(textureLod(COLOR_CUBE, vec4(dir, layer), 0.0).rgb * v_tint, 1.0);
     return;

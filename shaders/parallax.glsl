@@ -30,6 +30,11 @@ vec3 parallax_direction(vec3 p, vec3 d, vec3 capture, vec3 center, vec3 half_siz
 #ifndef DEPTH_STEPS
 #define DEPTH_STEPS 12
 #define DEPTH_REFINE 5
+#define DEPTH_CURVE 0.4
+#define DEPTH_THICK 0.1
+#define DEPTH_FILL_STEP 0.2
+#define DEPTH_FILL_RINGS 6
+#define DEPTH_FILL_OUT 0.06
 #define DEPTH_TOL_ABS 0.05
 #define DEPTH_TOL_REL 0.05
 #define DEPTH_REACH 0.995
@@ -45,19 +50,56 @@ float behind_captured(samplerCubeArray depth, float layer, vec3 q) {
     return max(max(a.x, a.y), a.z) - seen;
 }
 
+// Where a ray that went behind an object meets the box. If the capture saw
+// that point, it is the answer (the ray came out beside the object). If the
+// occluder hides it too, what is there is not in the cube (the box would show
+// the occluder again: a ghost of it); the guess is the nearest point of the
+// same wall the capture saw, looked for along the wall's axes at doubling
+// distances, else ``edge`` (the background seen from the ray's last step in front).
+vec3 depth_fill(samplerCubeArray depth, float layer, vec3 box, vec3 edge, vec3 capture,
+                vec3 center, vec3 half_size, vec3 ax, vec3 ay, vec3 az) {
+    mat3 axes = mat3(ax, ay, az);
+    vec3 lb = transpose(axes) * (box + capture - center);  // in the box's frame
+    vec3 r = abs(lb) / half_size;  // the wall it is on: the largest
+    int wall = r.x >= r.y && r.x >= r.z ? 0 : (r.y >= r.z ? 1 : 2);
+    vec3 e1 = wall == 0 ? vec3(0.0, 1.0, 0.0) : vec3(1.0, 0.0, 0.0);  // along it
+    vec3 e2 = wall == 2 ? vec3(0.0, 1.0, 0.0) : vec3(0.0, 0.0, 1.0);
+    // One loop, the box point first (n = 0): a CPU rasteriser runs a loop's
+    // first pass even where no pixel needs it, so this costs one depth read there.
+    for (int n = 0; n <= 4 * DEPTH_FILL_RINGS; ++n) {
+        int m = (n - 1) & 3;
+        float reach = n == 0 ? 0.0 : DEPTH_FILL_STEP * float(1 << ((n - 1) >> 2));
+        vec3 e = (m < 2 ? e1 : e2) * ((m & 1) == 0 ? reach : -reach);
+        vec3 c = n == 0 ? box : axes * clamp(lb + e, -half_size, half_size) + center - capture;
+        vec3 aq = abs(c);
+        float tol = DEPTH_TOL_ABS + DEPTH_TOL_REL * max(max(aq.x, aq.y), aq.z);
+        // Seen: returned DEPTH_FILL_OUT farther out, off the occluder's edge,
+        // whose colour the lookup's filter would blend in (a dotted halo).
+        if (abs(behind_captured(depth, layer, c)) < tol) {
+            if (n == 0) return c;
+            vec3 out_ = clamp(lb + e * (1.0 + DEPTH_FILL_OUT / reach), -half_size, half_size);
+            return axes * out_ + center - capture;
+        }
+    }
+    return dot(edge, edge) > 1e-12 ? edge : box;
+}
+
 // The cube lookup direction for the ray p + t*d, t in (0, t_box], marched
 // through the capture's depths: a linear search for the first step that lands
 // behind what the capture saw, bisection, then a secant step. A crossing where
-// the depth jumps (the ray went behind a silhouette, into what the capture
-// point cannot see) or no crossing at all gives the box's direction.
+// the depth jumps is a silhouette: the ray went behind an object, into what
+// the capture point cannot see. Less than DEPTH_THICK behind it, the ray has
+// met the object's hidden side (its silhouette is the guess); farther, it
+// passed behind the object, and the box is used (see depth_fill).
 vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 capture,
-                     float t_box) {
+                     float t_box, vec3 center, vec3 half_size, vec3 ax, vec3 ay, vec3 az) {
     vec3 o = p - capture;
-    float dt = t_box * DEPTH_REACH / float(DEPTH_STEPS);
-    float a = 0.0, fa = -dt, b = 0.0, fb = 0.0;
+    float t_end = t_box * DEPTH_REACH;
+    float a = 0.0, fa = -1.0, b = 0.0, fb = 0.0;
     bool found = false;
     for (int i = 1; i <= DEPTH_STEPS; ++i) {
-        float t = dt * float(i);
+        float x = float(i) / float(DEPTH_STEPS);
+        float t = t_end * x * (1.0 - DEPTH_CURVE + DEPTH_CURVE * x);
         float f = behind_captured(depth, layer, o + d * t);
         if (f >= 0.0) {
             b = t;
@@ -87,16 +129,6 @@ vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 c
     vec3 aq = abs(q);
     bool surface = fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * max(max(aq.x, aq.y), aq.z);
     if (surface && dot(q, q) > 1e-12) return q;
-    // A silhouette: the ray went behind something, where the capture point saw
-    // nothing. Where it meets the box, if the capture saw that point, is the
-    // answer (the wall behind the occluder); if the occluder hides it too, the
-    // box would show the occluder again (a ghost of it), and the background
-    // seen from the last step in front of it is the better guess (from that
-    // step, not the bracket's end: filtering would bleed the occluder's edge
-    // texels into it).
-    aq = abs(box);
-    float zb = max(max(aq.x, aq.y), aq.z);
-    if (abs(behind_captured(depth, layer, box)) < DEPTH_TOL_ABS + DEPTH_TOL_REL * zb) return box;
-    vec3 edge = o + d * a0;
-    return dot(edge, edge) > 1e-12 ? edge : box;
+    if (fb < DEPTH_THICK) return o + d * b;  // the object's hidden side
+    return depth_fill(depth, layer, box, o + d * a0, capture, center, half_size, ax, ay, az);
 }

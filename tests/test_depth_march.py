@@ -8,12 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from engine.parallax import (
+    DEPTH_FILL_STEP,
     DEPTH_REACH,
     DEPTH_SHADER_DEFINES,
-    DEPTH_STEPS,
     box_exit_t,
     cube_depths,
     depth_march,
+    depth_steps,
     major,
 )
 
@@ -67,13 +68,14 @@ def test_march_finds_what_brute_force_finds(at, slant, ball, radius):
         return
     # Compare where the ray really meets the ball seen from C (a continuous
     # crossing) and the linear search brackets that crossing (no thinner miss).
-    dt = t_box * DEPTH_REACH / DEPTH_STEPS
-    q = p - C + d * (dt * np.arange(1, DEPTH_STEPS + 1))[:, None]
+    steps = depth_steps(t_box)
+    q = p - C + d * steps[:, None]
     first = np.argmax(major(q) - seen_z(q) >= 0)
+    lo = steps[first - 1] if first else 0.0
     eps = 1e-3
     before = major(want - d * eps) - seen_z((want - d * eps)[None])[0]
-    if hit[0] and before > -0.2 and abs(dt * (first + 1) - t_want) < dt:
-        np.testing.assert_allclose(got[0], want, atol=dt / 2**4)
+    if hit[0] and before > -0.2 and lo <= t_want <= steps[first]:
+        np.testing.assert_allclose(got[0], want, atol=(steps[first] - lo) / 2**4)
 
 
 def test_march_on_an_example_hits_the_ball_front():
@@ -82,6 +84,34 @@ def test_march_on_an_example_hits_the_ball_front():
     got, hit = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), scene_z(ball, r))
     assert hit[0]
     np.testing.assert_allclose(got[0], ball - [0, 0, r] - C, atol=1e-3)
+
+
+def test_march_meets_a_hidden_side_and_guesses_behind_an_object():
+    """A ray just behind a ball's silhouette (less than DEPTH_THICK) has met its
+    side the capture point cannot see; one far behind it, whose box point the
+    ball hides too, gets a point of the same wall that the capture saw."""
+    ball, r = np.array([0.0, 1.4, -1.5]), 0.4
+    seen_z = scene_z(ball, r)
+    box = (CENTER, HALF, None)
+    # Seen at a slant, into its flank that C does not see (met at (0.39, 1.4, -1.6)).
+    p = np.array([[1.3, 1.4, C[2]]])
+    d = np.array([[-0.7, 0.0, 1.0]]) / np.linalg.norm([-0.7, 0.0, 1.0])
+    got, hit = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), seen_z, box)
+    assert hit[0]
+    np.testing.assert_allclose(got[0] + C, [0.39, 1.4, -1.6], atol=0.03)
+    # Past the ball (0.36 m beside it) into its shadow: the far wall there is
+    # hidden from C; the guess is on that wall and seen from C.
+    p = np.array([[-0.9, 1.4, C[2]]])
+    d = np.array([[0.1, 0.0, 1.0]]) / np.linalg.norm([0.1, 0.0, 1.0])
+    t_box = box_exit_t(p, d, CENTER, HALF)
+    at_box = p - C + d * t_box[:, None]
+    assert major(at_box)[0] - seen_z(at_box)[0] > 1.0  # the ball hides it
+    got, hit = depth_march(p, d, C, t_box, seen_z, box)
+    assert not hit[0]
+    wall = got[0] + C
+    assert abs(wall[2] - (CENTER[2] + HALF[2])) < 1e-9  # the same wall
+    assert abs(major(got) - seen_z(got))[0] < 0.1  # which C saw
+    assert np.linalg.norm(wall - (at_box[0] + C)) <= 2 ** 6 * DEPTH_FILL_STEP
 
 
 def test_shader_matches_numpy(gl_context):
@@ -110,7 +140,7 @@ def test_shader_matches_numpy(gl_context):
     p = np.column_stack([rng.uniform(-1, 1, m), rng.uniform(0.6, 2.2, m), np.full(m, C[2])])
     d = np.column_stack([rng.uniform(-0.8, 0.8, m), rng.uniform(-0.6, 0.6, m), np.ones(m)])
     t_box = box_exit_t(p, d, CENTER, HALF)
-    want, _ = depth_march(p, d, C, t_box, cube_depths(z))
+    want, _ = depth_march(p, d, C, t_box, cube_depths(z), (CENTER, HALF, None))
     want /= np.linalg.norm(want, axis=1, keepdims=True)
 
     inc = load_source("parallax.glsl", defines=DEPTH_SHADER_DEFINES).text.split("\n", 1)[1]
@@ -123,17 +153,22 @@ layout(std430, binding = 0) readonly buffer In { vec4 rays[]; };
 layout(std430, binding = 1) writeonly buffer Out { vec4 dirs[]; };
 layout(binding = 0) uniform samplerCubeArray depth;
 uniform vec3 capture;
+uniform vec3 center;
+uniform vec3 half_size;
 """
         + inc.replace("#version 450", "")
         + """
 void main() {
     uint i = gl_GlobalInvocationID.x;
     vec3 dir = depth_direction(depth, 0.0, rays[2 * i].xyz, rays[2 * i + 1].xyz, capture,
-                               rays[2 * i].w);
+                               rays[2 * i].w, center, half_size, vec3(1, 0, 0),
+                               vec3(0, 1, 0), vec3(0, 0, 1));
     dirs[i] = vec4(normalize(dir), 0.0);
 }"""
     )
     prog["capture"].value = tuple(float(v) for v in C)
+    prog["center"].value = tuple(float(v) for v in CENTER)
+    prog["half_size"].value = tuple(float(v) for v in HALF)
     rays = np.zeros((m, 2, 4), "f4")
     rays[:, 0, :3], rays[:, 0, 3], rays[:, 1, :3] = p, t_box, d
     src, out = gl_context.buffer(rays.tobytes()), gl_context.buffer(reserve=m * 16)
