@@ -94,8 +94,10 @@ def test_pass_lines_list_the_frames_passes_in_order_and_fit():
     engine.step()
     names = engine.render.report.pass_names
     engine.close()
-    # the showcase's cube mirrors are on the capture budget: recursive faces are committed
-    assert names == ["capture:dynamic", "capture:recursive", "commit:recursive", "planar", "main"]
+    # the showcase's cube mirrors are on the capture budget: recursive faces are committed;
+    # its planar mirror is behind the player (seen only in cube mirrors): no planar pass
+    assert names == ["capture:dynamic", "capture:recursive", "commit:recursive", "main"]
+    names = [*names[:3], "planar", "main"]  # and a planar pass, as when facing it
     ms = dict(zip(names, [4.12, 2.0, 0.0, 0.5, 9.7]))
     assert pass_lines(names, ms) == [
         "passes 5 (GPU 16.3 ms): capture:dynamic 4.1 ms, capture:recursive 2.0 ms, "
