@@ -18,7 +18,11 @@ flat out vec4 v_material;  // per object, handed over flat: an SSBO read per
 flat out vec3 v_eye;       // fragment costs a CPU rasteriser a gather per pixel
 
 void main() {
+#ifdef ONE_VIEW  // a pass of one view: at a constant index llvmpipe loads it once per
+    ViewData v = views[0];  // batch of vertices; at the instance's, vertex by vertex
+#else
     ViewData v = views[in_inst.y];
+#endif
     mat4 model = mat4(vec4(in_model0, 0.0), vec4(in_model1, 0.0), vec4(in_model2, 0.0),
                       vec4(in_model3, 1.0));
     vec4 world = model * vec4(in_pos, 1.0);

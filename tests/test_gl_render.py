@@ -105,10 +105,12 @@ def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_bac
         e = Engine(gl_backend, size=(320, 180))
         if name == "generic":
             gl_backend._scene_variant = lambda scene, point, baked=None: gl_backend.programs["scene"]
+            gl_backend.one_view = False  # (the one-view variant would be one too)
         e.load(level)
         shots[name] = frame(e, steps=3)[..., :3].astype(int)
         e.close()
     del gl_backend._scene_variant
+    gl_backend.one_view = True
     assert shots["variant"].std() > 10  # a real picture
     diff = np.abs(shots["variant"] - shots["generic"])
     if diff.max() > 1:
@@ -136,6 +138,38 @@ def test_baked_lights_render_what_the_light_uniforms_do(gl_backend):
     diff = np.abs(shots[True] - shots[False])
     if diff.max() > 0:
         save_failure("baked", baked=shots[True], uniforms=shots[False])
+    assert diff.max() == 0
+
+
+def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(gl_backend):
+    # The showcase: its main view is a pass of one view (read at a constant index),
+    # its captures many (at each instance's); the one-view program changes no pixel.
+    level = load_level(levels_dir() / "showcase.json")
+    shots, used = {}, {}
+    draw = gl_backend._draw
+
+    def recording(data, scene, *args, **kw):
+        used.setdefault(len(data.views) == 1, set()).add(gl_backend.one_view)
+        return draw(data, scene, *args, **kw)
+
+    gl_backend._draw = recording
+    for one in (True, False):
+        gl_backend.one_view = one
+        e = Engine(gl_backend, size=(320, 180))
+        e.load(level)
+        shots[one] = frame(e, steps=3)[..., :3].astype(int)
+        if one:
+            prog = gl_backend.scene_program_one
+            assert prog is not gl_backend.scene_program and prog is not gl_backend.programs["scene"]
+            assert "in_inst" not in prog and "in_inst" in gl_backend.scene_program
+        e.close()
+    del gl_backend._draw
+    gl_backend.one_view = True
+    assert used[True] == {True, False} and used[False] == {True, False}  # both kinds of pass ran
+    assert shots[True].std() > 10
+    diff = np.abs(shots[True] - shots[False])
+    if diff.max() > 0:
+        save_failure("one-view", one=shots[True], general=shots[False])
     assert diff.max() == 0
 
 

@@ -59,6 +59,11 @@ class GLBackend:
         self.programs = ProgramSet(self.ctx)
         self.programs.load_all()
         self.scene_program = self.programs["scene"]  # this scene's variant (begin_frame)
+        # The same for passes of one view (the main view, one planar mirror): it
+        # reads the view at a constant index, which llvmpipe loads once per batch
+        # of vertices; at an instance's index it gathers it vertex by vertex.
+        self.scene_program_one = self.scene_program
+        self.one_view = True  # False: every pass uses scene_program (to compare)
         self._scene_defines: dict[str, int | str] = {}
         self.light_baker = LightBaker()  # the lights as constants while they hold still
         self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
@@ -108,27 +113,32 @@ class GLBackend:
     def _ensure_vaos(self) -> None:
         key = (self.programs.generation, self.meshes.version, self.instances.version,
                self.mirror_instances.version, id(self.scene_program),
-               self.curved.version)  # fmt: skip
+               id(self.scene_program_one), self.curved.version)  # fmt: skip
         if key == self._vao_key:
             return
         for v in (*self._vaos.values(), *self._mirror_vaos.values()):
             v.release()
         self._mirror_vaos = {}
         p = self.programs
-        layout, names = _vertex_layout(self.scene_program)
-        per_instance, inst_names = instance_format(lambda name: name in self.scene_program)
         self._vaos = {
-            "scene": self.ctx.vertex_array(
-                self.scene_program,
-                [(self.meshes.vbo, layout, *names),
-                 (self.instances.buffer, per_instance, *inst_names)],  # fmt: skip
-                index_buffer=self.meshes.ibo,
-                index_element_size=4,
-            ),
+            "scene": self._scene_vao(self.scene_program),
+            "scene_one": self._scene_vao(self.scene_program_one),
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
         self._vao_key = key
+
+    def _scene_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
+        """The meshes and the instance rows for one scene program: what a
+        variant compiled away is padding."""
+        layout, names = _vertex_layout(prog)
+        per_instance, inst_names = instance_format(lambda name: name in prog)
+        return self.ctx.vertex_array(
+            prog,
+            [(self.meshes.vbo, layout, *names), (self.instances.buffer, per_instance, *inst_names)],
+            index_buffer=self.meshes.ibo,
+            index_element_size=4,
+        )
 
     def _mirror_vao(
         self, source: int, bump: int, parallax: int, lod0: int = 0, curved: int = 0
@@ -257,14 +267,18 @@ class GLBackend:
         order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:MAX_LIGHTS]  # directional first
         baked = self.light_baker.defines(lt.ambient, lt.vectors[order], lt.colors[order])
         prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5, baked)
-        _set(prog, "u_ambient", float(lt.ambient))
-        _set(prog, "u_light_count", len(order))
-        for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
-            padded = np.zeros((MAX_LIGHTS, 4), np.float32)  # GL wants the whole uniform array
-            padded[: len(order)] = rows[order]
-            if name in prog:  # (as long as the variant uses: it may use fewer lights)
-                u = _uniform(prog, name)
-                u.write(padded[: u.array_length].tobytes())
+        one = self.scene_program_one = (
+            self.programs.variant("scene", _one_view(self._scene_defines)) if self.one_view else prog
+        )
+        for p in {prog, one}:
+            _set(p, "u_ambient", float(lt.ambient))
+            _set(p, "u_light_count", len(order))
+            for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
+                padded = np.zeros((MAX_LIGHTS, 4), np.float32)  # GL wants the whole array
+                padded[: len(order)] = rows[order]
+                if name in p:  # (as long as the variant uses: it may use fewer lights)
+                    u = _uniform(p, name)
+                    u.write(padded[: u.array_length].tobytes())
         uniforms = {
             "u_has_sky": scene.sky is not None,
             "u_back_color": BACK_COLOR,
@@ -299,8 +313,10 @@ class GLBackend:
             if self._scene_defines in self._baked:
                 self._baked.remove(self._scene_defines)
             self._baked.append(self._scene_defines)
-            while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their program
-                self.programs.drop_variant("scene", self._baked.pop(0))
+            while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their programs
+                gone = self._baked.pop(0)
+                self.programs.drop_variant("scene", gone)
+                self.programs.drop_variant("scene", _one_view(gone))
         return self.programs.variant("scene", self._scene_defines)
 
     def _bind_samplers(self, writing: str = "") -> None:
@@ -492,7 +508,7 @@ class GLBackend:
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
             self.indirect.write(commands.tobytes())
-            vao = self._vaos["scene"]
+            vao = self._vaos["scene_one" if len(data.views) == 1 else "scene"]
             if data.per_object_draws:
                 for k in range(len(commands)):
                     vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, 1, k)
@@ -726,6 +742,11 @@ def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
         else:
             parts.append(f"{4 * size}x")
     return " ".join(parts), names
+
+
+def _one_view(defines: dict[str, int | str]) -> dict[str, int | str]:
+    """The scene program's defines for a pass of one view (see scene.vert)."""
+    return {**defines, "ONE_VIEW": 1}
 
 
 def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:

@@ -63,6 +63,8 @@ def build(
     bound = BOUND_INPUTS.get(vert, ())
     if (defines or {}).get("MIRROR_CURVED"):  # a curved mirror's mesh, not the quad
         bound = CURVED_INPUTS
+    if (defines or {}).get("ONE_VIEW"):  # one view: the instance's view index goes unread
+        bound = tuple(name for name in bound if name != "in_inst")
     missing = [name for name in bound if name not in prog]
     if missing:
         prog.release()
