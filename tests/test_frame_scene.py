@@ -473,3 +473,26 @@ def test_under_a_tight_budget_the_mirror_in_view_is_served_before_one_seen_only_
     m = backend.scenes[-1].mirrors
     (layer,) = next(p for p in backend.last if p.name == "capture:dynamic").layers
     assert layer // 6 == m.slot[m.names.index("ahead")]
+
+
+def test_under_a_tight_budget_the_face_the_camera_now_samples_comes_next(make):
+    """The camera's share of each face is worked out for where the camera is:
+    looking at the mirror head-on, its +Z face first; moved off to the +X side,
+    whence the mirror reflects toward -X, the -X face next (of those not yet
+    rendered), not the next in face order."""
+    e, backend = make({
+        "mirrors": [mirror("ahead", [0, 1.6, -3.9], 0, "dynamic", update="budget",
+                           resolution=64)],
+        "capture_budget_ms": 0.1,
+    })  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0 * 64  # one 64 px face costs 5 ms: one a frame
+
+    def face() -> int:
+        e.step()
+        (layer,) = next(p for p in backend.last if p.name == "capture:dynamic").layers
+        return layer % 6
+
+    e.set_view((0, 1.6, 0), (0, 1.6, -3.9))
+    assert face() == 4  # +Z
+    e.set_view((3, 1.6, -2), (0, 1.6, -3.9))
+    assert face() == 1  # -X
