@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from PIL import Image
 
 from engine.paths import levels_dir
@@ -16,6 +17,7 @@ def render(name: str, tmp_path, size: str = "320x180") -> np.ndarray:
     return np.asarray(Image.open(out).convert("RGB")).astype(int)
 
 
+@pytest.mark.gl  # `funhouse render`: OpenGL
 def test_funhouse_bump_mirror_seen_in_a_mirror_is_not_black(tmp_path):
     image = render("funhouse_bump.json", tmp_path)
     h, w = image.shape[:2]
@@ -57,6 +59,7 @@ def _grid_lines(row: np.ndarray) -> int:
     return int((dark[1:] & ~dark[:-1]).sum())
 
 
+@pytest.mark.gl  # `funhouse render`: OpenGL
 def test_open_ground_shows_its_grid_once_a_metre(tmp_path):
     import json
 

@@ -3,6 +3,7 @@
     .venv/bin/python tools/mutate.py systems          # engine/systems, its tests
     .venv/bin/python tools/mutate.py render --jobs 2  # engine/render
     .venv/bin/python tools/mutate.py level --only 'engine.level.save*'
+    .venv/bin/python tools/mutate.py level --only NAME NAME...  # re-run some mutants
 
 Runs in a scratch copy of the clone (``/tmp/funhouse-mutate/PACKAGE`` unless
 ``--workdir``), so the tree is never touched and two packages never share
@@ -18,16 +19,20 @@ Not run in CI: too slow for every push.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 
 # Tests per package: those that exercise it on the null backend. GL and window
-# tests are left out (a forked worker cannot share the EGL context; they are slow).
+# tests are left out (a forked worker cannot share the EGL context; they are slow):
+# a test that renders unmarked hangs its mutant in llvmpipe's threads, which the
+# fork left behind, and the mutant is reported as a timeout.
 TESTS: dict[str, list[str]] = {
     "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py",
                 "test_main_camera.py", "test_frame_scene.py", "test_over_time.py"],
@@ -53,10 +58,13 @@ def configure(pyproject: str, package: str) -> str:
         "[tool.mutmut]",
         'source_paths = ["engine"]',
         f'only_mutate = ["engine/{package}/*"]',
-        f"also_copy = {_toml_list(['game', 'tests', 'shaders', 'assets', 'levels', 'examples', 'bench'])}",
+        f"also_copy = {_toml_list(['game', 'tests', 'shaders', 'assets', 'levels', 'examples', 'bench', 'docs'])}",
         f"pytest_add_cli_args_test_selection = {_toml_list(['tests/' + t for t in TESTS[package]])}",
         f'pytest_add_cli_args = ["-m", "{SKIP_MARKERS}", "-p", "no:cacheprovider", "-x"]',
+        # a mutant's wall limit is (its tests' durations + constant) x multiplier; the
+        # durations leave out the forked worker's collection: 5 s of headroom, not 1
         "timeout_multiplier = 5.0",
+        "timeout_constant = 5.0",
     ])  # fmt: skip
     body = re.sub(r"\n\[tool\.mutmut\]\n(?:(?!\n\[).)*", "", pyproject, flags=re.S)
     return body.rstrip() + "\n\n" + section + "\n"
@@ -72,11 +80,40 @@ def summary(results: str) -> dict[str, int]:
     return counts
 
 
+def _link_or_copy(src: str, dst: str) -> str:
+    """``shutil.copy2``, except that a symbolic link is copied as the link."""
+    if os.path.islink(src):
+        if os.path.lexists(dst):
+            os.unlink(dst)
+        os.symlink(os.readlink(src), dst)
+        return dst
+    return str(shutil.copy2(src, dst))
+
+
+def mutmut() -> None:
+    """mutmut's command line, copying the tests into its ``mutants/`` folder with their
+    symbolic links kept as links (the bad-level fixtures hold a sky face that leaves
+    the level's folder; copied as a file, it is not refused)."""
+    from mutmut.__main__ import cli
+
+    tree = shutil.copytree
+
+    def copytree(
+        src: Any, dst: Any, symlinks: bool = False, ignore: Any = None, *args: Any, **kw: Any
+    ) -> Any:
+        kw.pop("copy_function", None)
+        return tree(src, dst, symlinks, ignore, _link_or_copy, *args[1:], **kw)
+
+    shutil.copytree = copytree
+    sys.exit(cli())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("package", choices=sorted(TESTS))
     parser.add_argument("--jobs", type=int, default=2, help="parallel mutants (default 2)")
-    parser.add_argument("--only", default=None, help="mutant name glob, e.g. 'engine.level.save*'")
+    parser.add_argument("--only", nargs="+", default=None,
+                        help="mutant names or globs, e.g. 'engine.level.save*'")  # fmt: skip
     parser.add_argument("--workdir", type=Path, default=None)
     parser.add_argument("--keep", action="store_true", help="reuse the work folder's results")
     args = parser.parse_args(argv)
@@ -87,16 +124,17 @@ def main(argv: list[str] | None = None) -> int:
     for name in COPIED:
         src = ROOT / name
         if src.is_dir():
-            shutil.copytree(src, work / name, dirs_exist_ok=True,
+            shutil.copytree(src, work / name, dirs_exist_ok=True, copy_function=_link_or_copy,
                             ignore=shutil.ignore_patterns("__pycache__", "_failures", "*.pyc"))  # fmt: skip
         elif src.exists():
             shutil.copy2(src, work / name)
     py = work / "pyproject.toml"
     py.write_text(configure(py.read_text(encoding="utf-8"), args.package), encoding="utf-8")
     mutmut = str(Path(sys.executable).with_name("mutmut"))
-    run = [mutmut, "run", "--max-children", str(args.jobs)]
+    keep_links = f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import mutate; mutate.mutmut()"
+    run = [sys.executable, "-c", keep_links, "run", "--max-children", str(args.jobs)]
     if args.only:
-        run.append(args.only)
+        run.extend(args.only)
     code = subprocess.call(run, cwd=work)
     results = subprocess.run([mutmut, "results", "--all", "true"], cwd=work,
                              capture_output=True, text=True).stdout  # fmt: skip
