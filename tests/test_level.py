@@ -689,3 +689,772 @@ def test_levels_doc_states_the_number_bounds() -> None:
     assert f"at most {MAX_MAGNITUDE:.0f} in magnitude" in doc
     assert f"at least {MIN_POSITIVE}" in doc
     assert f"`player.speed` is at most {MAX_SPEED:.0f} m/s" in doc
+
+
+# --- found by mutation testing (tools/mutate.py level) -------------------------------
+
+
+def test_a_scale_number_is_bounded_as_docs_levels_md_says(tmp_path: Path) -> None:
+    # docs/levels.md: numbers at most 100000 in magnitude, sizes and scales at least 0.0001;
+    # both bounds themselves are allowed, a number for scale means all three axes
+    def scale(value: str) -> Any:
+        text = '{"format": 1, "entities": [{"mesh": "builtin:box", "scale": ' + value + "}]}"
+        path = write(tmp_path, text)
+        try:
+            return load_level(path).level.entities[0].scale
+        except LevelError as exc:
+            assert len(exc.problems) == 1 and exc.problems[0].path == "entities[0].scale"
+            return exc.problems[0].message
+
+    assert scale("0.0001") == (0.0001, 0.0001, 0.0001)
+    assert scale("100000") == (100000, 100000, 100000)
+    assert scale("0.00009999") == "must be >= 0.0001, got 9.999e-05"
+    assert scale("100000.5") == "must be <= 100000, got 100000.5"
+    assert scale("Infinity") == "must be a finite number, got Infinity"  # Python's json reads it
+    assert scale("-1e400") == "must be a finite number, got -Infinity"
+
+
+def test_a_direction_along_one_axis_is_not_zero(tmp_path: Path) -> None:
+    axes = [[1, 0, 0], [0, 1, 0], [0, 0, -1]]
+    data = {
+        "format": 1,
+        "lights": [{"kind": "directional", "direction": a} for a in axes],
+        "entities": [{"mesh": "builtin:box", "spin": {"axis": a, "speed": 10}} for a in axes],
+    }
+    level = load_level(write(tmp_path, data)).level
+    assert [light.direction for light in level.lights] == [tuple(a) for a in axes]
+    assert [e.spin.axis for e in level.entities if e.spin] == [tuple(a) for a in axes]
+    data = {
+        "format": 1,
+        "entities": [{"mesh": "builtin:box", "spin": {"axis": [0, 0, 0], "speed": 1}}],
+    }
+    p = only(write(tmp_path, data))
+    assert (p.path, p.message) == ("entities[0].spin.axis", "must not be zero")
+
+
+def test_a_partial_parallax_box_names_the_key_its_kind_is_missing(tmp_path: Path) -> None:
+    # any one key of a kind of box picks that kind, so the message names what to add
+    cases = [
+        ({"center": [0, 1, 0]}, ["size"]),
+        ({"size": [1, 1, 1]}, ["center"]),
+        ({"rotation": [0, 0, 0]}, ["center", "size"]),
+        ({"min": [0, 0, 0]}, ["max"]),
+        ({"max": [1, 1, 1]}, ["min"]),
+    ]
+    for box, missing in cases:
+        found = problems(write(tmp_path, {"format": 1, "mirrors": [mirror(parallax=box)]}))
+        assert [(p.path, p.message) for p in found] == [
+            (f"mirrors[0].parallax.{key}", "required key is missing") for key in missing
+        ], box
+
+
+def test_a_box_parallax_built_in_code_is_kept_and_saved(tmp_path: Path) -> None:
+    from engine.level.schema import AxisBox, OrientedBox
+
+    axis = AxisBox(min=(-1, 0, -1), max=(1, 2, 1))
+    oriented = OrientedBox(center=(0, 1, 0), size=(2, 2, 2), rotation=(30, 0, 0))
+    mirrors = [
+        MirrorSpec(position=(0, 1, -3), size=(1, 1), parallax=axis),
+        MirrorSpec(position=(0, 1, 3), size=(1, 1), parallax=oriented),
+    ]
+    assert [m.parallax for m in mirrors] == [axis, oriented]
+    save_level(Level(format=1, mirrors=mirrors), tmp_path / "code.json")
+    saved = json.loads((tmp_path / "code.json").read_text(encoding="utf-8"))
+    assert [m["parallax"] for m in saved["mirrors"]] == [
+        {"min": [-1, 0, -1], "max": [1, 2, 1]},
+        {"center": [0, 1, 0], "size": [2, 2, 2], "rotation": [30, 0, 0]},
+    ]
+
+
+def test_a_long_unsupported_format_is_cut_to_40_characters(tmp_path: Path) -> None:
+    for value, shown in (
+        ("x" * 38, '"' + "x" * 38 + '"'),  # 40 characters as JSON: shown whole
+        ("x" * 39, '"' + "x" * 36 + "..."),  # 41: cut to 37 and "..."
+        ("y" * 500, '"' + "y" * 36 + "..."),
+    ):
+        p = only(write(tmp_path, {"format": value}))
+        assert (p.path, p.message) == (
+            "format",
+            f"unsupported format {shown} (this engine reads format 1)",
+        )
+
+
+def test_a_box_exactly_the_smallest_extent_deep_is_allowed(tmp_path: Path) -> None:
+    # the message says "by >= 0.0001": a room or parallax box that thin is allowed
+    thin = {"min": [0, 0, 0], "max": [0.0001, 3, 4]}
+    data = {"format": 1, "room": thin, "mirrors": [mirror(parallax=thin)]}
+    level = load_level(write(tmp_path, data)).level
+    assert level.room is not None and level.room.max == (0.0001, 3, 4)
+    assert level.mirrors[0].parallax.max == (0.0001, 3, 4)  # type: ignore[union-attr]
+
+
+def test_saved_text_is_written_as_authors_write_it(tmp_path: Path) -> None:
+    # engine/level/save.py: 2-space indents, vectors and colours on one line, 4 rather than
+    # 4.0, text as UTF-8 (not \u escapes), only the keys the file set, an empty object or
+    # list as {} and []; the keys in the format's order (docs/levels.md's tables)
+    source = (
+        '{"format": 1, "name": "Caf\u00e9 \u2603", "room": {"min": [-4, 0, -4], "max": [4.0, 3, 4],'
+        ' "colors": {"floor": [0.5, 0.5, 0.5]}}, "lights": [], "player": {},'
+        ' "entities": [{"mesh": "builtin:box", "position": [0, 0.5, -2]}]}'
+    )
+    path = write(tmp_path, source)
+    save_level(load_level(path).level, path)
+    assert path.read_text(encoding="utf-8") == (
+        "{\n"
+        '  "format": 1,\n'
+        '  "name": "Caf\u00e9 \u2603",\n'
+        '  "room": {\n'
+        '    "min": [-4, 0, -4],\n'
+        '    "max": [4, 3, 4],\n'
+        '    "colors": {\n'
+        '      "floor": [0.5, 0.5, 0.5]\n'
+        "    }\n"
+        "  },\n"
+        '  "lights": [],\n'
+        '  "player": {},\n'
+        '  "entities": [\n'
+        "    {\n"
+        '      "mesh": "builtin:box",\n'
+        '      "position": [0, 0.5, -2]\n'
+        "    }\n"
+        "  ]\n"
+        "}\n"
+    )
+
+
+def test_a_saved_level_keeps_the_files_permissions(tmp_path: Path) -> None:
+    old_umask = os.umask(0o022)
+    try:
+        new = tmp_path / "new.json"
+        save_level(Level(format=1), new)
+        assert new.stat().st_mode & 0o777 == 0o644  # 0o666 less the umask: never executable
+        private = write(tmp_path, {"format": 1, "name": "first"}, "private.json")
+        private.chmod(0o600)
+        save_level(Level(format=1, name="second"), private)
+        assert private.stat().st_mode & 0o777 == 0o600  # a private level stays private
+        backup = tmp_path / "private.json.bak"
+        assert backup.stat().st_mode & 0o777 == 0o600  # and so does its backup
+        assert json.loads(backup.read_text())["name"] == "first"
+    finally:
+        os.umask(old_umask)
+
+
+def test_a_save_error_names_the_file_and_the_reason(tmp_path: Path) -> None:
+    missing = tmp_path / ("a-long-folder-name-" * 6) / "level.json"  # longer than a value's cut
+    with pytest.raises(FunhouseError) as info:
+        save_level(Level(format=1), missing)
+    assert str(info.value) == f"{missing}: cannot save: No such file or directory"
+    loop = tmp_path / "loop.json"
+    loop.symlink_to(tmp_path / "other.json")
+    (tmp_path / "other.json").symlink_to(loop)
+    with pytest.raises(FunhouseError) as info:  # Python says RuntimeError, not OSError
+        save_level(Level(format=1), loop)
+    assert str(info.value).startswith(f"{loop}: cannot save: ") and "\n" not in str(info.value)
+
+
+def test_values_in_messages_are_cut_to_40_characters(tmp_path: Path) -> None:
+    # a value as JSON, at most 40 characters: a longer string is cut to 37 and "...",
+    # a longer list is counted instead
+    data = {"format": 1, "mirrors": [mirror(reflection="d" * 100)]}
+    p = only(write(tmp_path, data))
+    assert p.message.endswith(', got "' + "d" * 36 + "...")
+    forty = [10] + [1] * 12  # "[10, 1, ..., 1]": 40 characters
+    assert len(json.dumps(forty)) == 40
+    p = only(write(tmp_path, {"format": 1, "player": {"position": forty}}))
+    assert (p.path, p.message) == (
+        "player.position",
+        f"expected 3 numbers, got {json.dumps(forty)}",
+    )
+    p = only(write(tmp_path, {"format": 1, "player": {"position": [10, *forty]}}))
+    assert (p.path, p.message) == ("player.position", "expected 3 numbers, got a list of 14 items")
+
+
+def test_an_integer_too_large_for_a_number_says_so(tmp_path: Path) -> None:
+    p = only(write(tmp_path, '{"format": 1, "ambient": 1' + "0" * 400 + "}"))
+    assert (p.path, p.message) == (
+        "ambient",
+        "must be a finite number, got an integer too large for one",
+    )
+
+
+def test_an_edited_mirror_gets_new_keys_in_its_own_style() -> None:
+    # docs/controls.md: only what was edited changes; an added key follows the entry's
+    # own layout (one line: ", "; one key a line: a new line at the keys' indentation,
+    # its value in the saved style, 2 spaces a level, under it)
+    from engine.level.splice import Entry, splice_mirrors
+
+    text = (
+        '{\n    "format": 1,\n    "mirrors": [\n'
+        '        {"position": [0, 1, -3.9], "size": [2, 2]},\n'
+        '        {\n            "position": [1, 1, -3.9],\n            "size": [1, 1]\n        }\n'
+        "    ]\n}\n"
+    )
+    old = [{"position": [0, 1, -3.9], "size": [2, 2]}, {"position": [1, 1, -3.9], "size": [1, 1]}]
+    bump = {"amplitude": 0.1, "frequency": [2, 2]}
+    entries = [
+        Entry(0, {"position": [0, 1, -3.9], "size": [3, 3], "name": "left"}),
+        Entry(1, {**old[1], "bump": bump}),
+    ]
+    assert splice_mirrors(text, old, entries) == (
+        '{\n    "format": 1,\n    "mirrors": [\n'
+        '        {"position": [0, 1, -3.9], "size": [3, 3], "name": "left"},\n'
+        '        {\n            "position": [1, 1, -3.9],\n            "size": [1, 1],\n'
+        '            "bump": {\n              "amplitude": 0.1,\n'
+        '              "frequency": [2, 2]\n            }\n        }\n'
+        "    ]\n}\n"
+    )
+
+
+def test_a_level_without_mirrors_gets_them_appended_in_its_own_style() -> None:
+    from engine.level.splice import Entry, splice_mirrors
+
+    new = [Entry(None, {"position": [0, 1, 0], "size": [1, 1]})]
+    cases = {
+        '{\n    "format": 1,\n    "name": "bare"\n}\n': (
+            '{\n    "format": 1,\n    "name": "bare",\n    "mirrors": [\n      {\n'
+            '        "position": [0, 1, 0],\n        "size": [1, 1]\n      }\n    ]\n}\n'
+        ),
+        '\ufeff{"format": 1}': (
+            '\ufeff{"format": 1, "mirrors": [\n  {\n    "position": [0, 1, 0],\n'
+            '    "size": [1, 1]\n  }\n]}'
+        ),
+        "{}": '{\n  "mirrors": [\n    {\n      "position": [0, 1, 0],\n      "size": [1, 1]\n    }\n  ]\n}',
+    }
+    for text, expected in cases.items():
+        assert splice_mirrors(text, [], new) == expected, text
+        assert json.loads(expected.removeprefix("\ufeff"))["mirrors"] == [new[0].value]
+
+
+def test_mirrors_deleted_added_and_rewritten_keep_the_rest_of_the_file() -> None:
+    from engine.level.splice import Entry, splice_mirrors
+
+    one = {"position": [0, 1, 0], "size": [1, 1]}
+    two = {"position": [1, 1, 0], "size": [2, 2]}
+    empty = '{\n  "format": 1,\n  "mirrors": [],\n  "name": "x"\n}\n'
+    assert splice_mirrors(empty, [], [Entry(None, one), Entry(None, two)]) == (
+        '{\n  "format": 1,\n  "mirrors": [\n'
+        '    {\n      "position": [0, 1, 0],\n      "size": [1, 1]\n    },\n'
+        '    {\n      "position": [1, 1, 0],\n      "size": [2, 2]\n    }\n'
+        '  ],\n  "name": "x"\n}\n'
+    )
+    full = '\ufeff{"format": 1,\n "mirrors": [\n    {"position": [0, 1, 0],\n     "size": [1, 1]}],\n "name": "x"}'
+    assert splice_mirrors(full, [one], []) == '\ufeff{"format": 1,\n "mirrors": [],\n "name": "x"}'
+    # a member removed: the whole entry is written again, at the entry's indentation
+    named = full.replace('"size": [1, 1]}', '"size": [1, 1], "name": "m"}')
+    assert splice_mirrors(named, [{**one, "name": "m"}], [Entry(0, one)]) == (
+        '\ufeff{"format": 1,\n "mirrors": [\n    {\n      "position": [0, 1, 0],\n'
+        '      "size": [1, 1]\n    }],\n "name": "x"}'
+    )
+    # the original mirrors keep their order; an index past the array is refused
+    texts = '{"mirrors": [{"position": [0, 1, 0], "size": [1, 1]}, {"position": [1, 1, 0], "size": [2, 2]}]}'
+    assert splice_mirrors(texts, [one, two], [Entry(1, two), Entry(0, one)]) is None
+    assert splice_mirrors(texts, [one, two], [Entry(0, one), Entry(2, two)]) is None
+    assert splice_mirrors(
+        texts, [one, two], [Entry(0, one), Entry(1, {**two, "size": [3, 3]})]
+    ) == (texts.replace("[2, 2]", "[3, 3]"))
+
+
+def test_parse_level_and_check_assets_name_their_file(tmp_path: Path) -> None:
+    from engine.level import parse_level
+
+    with pytest.raises(LevelError) as info:
+        parse_level('{"format": 1, "ambient": 2}', "mine.json")
+    assert [str(p) for p in info.value.problems] == ["mine.json: ambient: must be <= 1, got 2"]
+    path = write(tmp_path, {"format": 1, "entities": [{"mesh": "gone.obj"}]})
+    found = check_assets(load_level(path, check_files=False))
+    assert [(p.file, p.path) for p in found] == [(str(path), "entities[0].mesh")]
+
+
+def test_a_top_level_value_that_is_not_an_object_is_named(tmp_path: Path) -> None:
+    assert only(write(tmp_path, "null")).message == "expected a JSON object at the top, got null"
+    assert only(write(tmp_path, "5")).message == "expected a JSON object at the top, got 5"
+
+
+def test_the_size_of_a_file_too_large_is_in_mib(tmp_path: Path) -> None:
+    path = tmp_path / "huge.json"
+    with open(path, "wb") as f:
+        f.truncate(MAX_FILE_BYTES + 3 * 1024 * 1024 // 2)  # 17.5 MiB, sparse
+    assert only(path).message == "file too large (17.5 MiB; a level may be at most 16 MiB)"
+
+
+def test_a_loader_bug_is_named_by_its_type_and_first_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import engine.assets.models as models
+
+    raised: list[BaseException] = []
+
+    def broken(path: Any, roots: Any = None) -> None:
+        raise raised[-1]
+
+    monkeypatch.setattr(models, "load_model", broken)
+    (tmp_path / "a.obj").write_text("v 0 0 0\n")
+    path = write(tmp_path, {"format": 1, "entities": [{"mesh": "a.obj"}]})
+    for exc, described in (
+        (ZeroDivisionError(), "ZeroDivisionError"),
+        (ValueError("first line\nsecond line"), "ValueError: first line"),
+        (ValueError("v" * 300), "ValueError: " + "v" * 197 + "..."),  # at most 200 characters
+    ):
+        raised.append(exc)
+        assert only(path).message == f"cannot load 'a.obj': {described}"
+
+
+def test_a_mirror_entry_becomes_the_component_it_describes(tmp_path: Path) -> None:
+    import numpy as np
+
+    from engine.level.builder import mirror_component
+    from engine.level.schema import AxisBox, Bump, OrientedBox
+    from engine.resources import Resources
+
+    # an axis box {min, max} is its centre and half extents, no rotation
+    m = mirror_component(
+        MirrorSpec(
+            position=(0, 1, 0), size=(1, 1), parallax=AxisBox(min=(-1, 0, -2), max=(3, 2, 2))
+        )
+    )
+    assert m.parallax_mode == "box" and m.parallax is not None
+    assert m.parallax.center.tolist() == [1, 1, 0] and m.parallax.half_size.tolist() == [2, 1, 2]
+    assert np.allclose(m.parallax.rotation, np.eye(3))
+    # an oriented box: half its size, its rotation (yaw 90: +x turns to -z)
+    box = OrientedBox(center=(0, 1, -2), size=(2, 4, 6), rotation=(90, 0, 0))
+    spec = MirrorSpec(position=(0, 1, 0), size=(1, 1), parallax=box, tint=(1, 0.5, 0.25))
+    m = mirror_component(
+        spec.model_copy(update={"bump": Bump(amplitude=0.1, frequency=(2, 3), speed=4)})
+    )
+    assert m.parallax_mode == "box" and m.parallax is not None
+    assert m.parallax.center.tolist() == [0, 1, -2] and m.parallax.half_size.tolist() == [1, 2, 3]
+    assert np.allclose(m.parallax.rotation @ [1, 0, 0], [0, 0, -1], atol=1e-6)
+    assert m.bump is not None and (m.bump.amplitude, m.bump.frequency, m.bump.speed) == (
+        0.1,
+        (2, 3),
+        4,
+    )
+    assert m.tint.tolist() == [1, 0.5, 0.25]
+    for name in ("room", "depth", "none"):
+        room = {"room": {"min": [-4, 0, -4], "max": [4, 3, 4]}} if name != "none" else {}
+        level = Level.model_validate(
+            {
+                "format": 1,
+                **room,
+                "mirrors": [{"position": [0, 1, 0], "size": [1, 1], "parallax": name}],
+            }
+        )
+        assert mirror_component(level.mirrors[0]).parallax_mode == name
+    # a cylinder keeps its axis; a mesh mirror its mesh, scale and measured extent
+    cylinder = MirrorSpec(
+        position=(0, 1, 0), size=(1, 1), shape="cylinder", curvature=0.5, axis="horizontal",
+        resolution=64,
+    )  # fmt: skip
+    m = mirror_component(cylinder)
+    assert (m.shape, m.curvature, m.axis, m.resolution) == ("cylinder", 0.5, "horizontal", 64)
+    ball = MirrorSpec(
+        position=(0, 1, 0), size=(1, 1), shape="mesh", mesh="builtin:sphere", scale=(2, 1, 3)
+    )
+    m = mirror_component(ball, None, Resources())
+    assert m.shape == "mesh" and m.mesh == "builtin:sphere" and m.mesh_scale.tolist() == [2, 1, 3]
+    assert m.mesh_extent == pytest.approx((1.0, 0.5, 1.5))  # the sphere's radius 0.5, scaled
+    # a model file is resolved against the level's folder
+    (tmp_path / "m.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 0 2 0\nf 1 2 3\n")
+    path = write(
+        tmp_path,
+        {
+            "format": 1,
+            "mirrors": [{"position": [0, 1, 0], "size": [1, 1], "shape": "mesh", "mesh": "m.obj"}],
+        },
+    )
+    loaded = load_level(path)
+    m = mirror_component(loaded.level.mirrors[0], loaded, Resources(tmp_path))
+    assert Path(str(m.mesh)).resolve() == (tmp_path / "m.obj").resolve()
+    assert m.mesh_extent == pytest.approx((1.0, 2.0, 2.0))
+
+
+def test_a_built_level_resolves_its_files_and_measures_its_mesh_mirrors(tmp_path: Path) -> None:
+    import esper
+
+    from engine import components as c
+    from engine.app import Engine
+    from engine.render.null_backend import NullBackend
+
+    (tmp_path / "m.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 0 2 0\nf 1 2 3\n")
+    data = {
+        "format": 1,
+        "sky": {"cubemap": "skies/day"},
+        "entities": [{"mesh": "builtin:box"}],
+        "mirrors": [
+            {"position": [0, 1, -3], "size": [1, 1], "shape": "mesh", "mesh": "m.obj", "scale": 2}
+        ],
+    }
+    for sky, expected in (
+        ("skies/day", str((tmp_path / "skies" / "day").resolve())),
+        ("builtin:default", "builtin:default"),
+    ):
+        data["sky"] = {"cubemap": sky}
+        engine = Engine(NullBackend((64, 36)), size=(64, 36))
+        try:
+            engine.load(load_level(write(tmp_path, data), check_files=False))
+            ((_, env),) = esper.get_component(c.Environment)
+            assert env.sky == expected
+            assert [m.texture for _, m in esper.get_component(c.Material)] == [
+                None,
+                None,
+            ]  # none named
+            ((_, (transform, mirror)),) = esper.get_components(c.Transform, c.Mirror)
+            assert transform.scale.tolist() == [1, 1, 1]  # the mesh's scale is the mirror's own
+            assert mirror.mesh_scale.tolist() == [2, 2, 2]
+            assert mirror.mesh_extent == pytest.approx((2.0, 4.0, 4.0))  # read from the file
+        finally:
+            engine.close()
+
+
+def test_splicing_follows_compact_and_odd_layouts() -> None:
+    from engine.level.splice import Entry, splice_mirrors
+
+    a = {"position": [0, 1, 0], "size": [1, 1], "reflection": "static"}
+    b = {"position": [1, 1, 0], "size": [2, 2]}
+    c = {"position": [2, 1, 0], "size": [3, 3]}
+    # no spaces anywhere; the middle mirror deleted, the first named, the last resized
+    compact = '{"format":1,"mirrors":[{"position":[0,1,0],"size":[1,1],"reflection":"static"},{"position":[1,1,0],"size":[2,2]},{"position":[2,1,0],"size":[3,3]}]}'
+    assert splice_mirrors(
+        compact, [a, b, c], [Entry(0, {**a, "name": "m"}), Entry(2, {**c, "size": [4, 4]})]
+    ) == (
+        '{"format":1,"mirrors":[{"position":[0,1,0],"size":[1,1],"reflection":"static","name": "m"},'
+        '{"position":[2,1,0],"size":[4, 4]}]}'
+    )
+    # one mirror, indented by 3: its new key at its keys' indentation, a new mirror after it
+    odd = (
+        '{\n   "format": 1,\n   "mirrors": [\n      {\n         "position": [0, 1, 0],\n'
+        '         "size": [1, 1]\n      }\n   ]\n}\n'
+    )
+    one = {"position": [0, 1, 0], "size": [1, 1]}
+    bump = {"amplitude": 0.1, "frequency": [2, 2]}
+    assert splice_mirrors(odd, [one], [Entry(0, {**one, "bump": bump}), Entry(None, b)]) == (
+        '{\n   "format": 1,\n   "mirrors": [\n      {\n         "position": [0, 1, 0],\n'
+        '         "size": [1, 1],\n         "bump": {\n           "amplitude": 0.1,\n'
+        '           "frequency": [2, 2]\n         }\n      },\n      {\n'
+        '        "position": [1, 1, 0],\n        "size": [2, 2]\n      }\n   ]\n}\n'
+    )
+    # one mirror on one line: a new one follows after ", "
+    line = '{"mirrors": [{"position": [0, 1, 0], "size": [1, 1]}]}'
+    assert splice_mirrors(line, [one], [Entry(0, one), Entry(None, b)]) == (
+        '{"mirrors": [{"position": [0, 1, 0], "size": [1, 1]}, {\n  "position": [1, 1, 0],\n'
+        '  "size": [2, 2]\n}]}'
+    )
+
+
+def test_messages_name_a_wrong_item_and_list_the_keys_and_stop_at_200(tmp_path: Path) -> None:
+    p = only(write(tmp_path, {"format": 1, "player": {"position": [0, "x", 0]}}))
+    assert (p.path, p.message) == ("player.position[1]", 'expected a number, got "x"')
+    p = only(write(tmp_path, {"format": 1, "player": {"qqqqqqq": 1}}))
+    assert (p.path, p.message) == (
+        "player.qqqqqqq",
+        "unknown key (expected one of: position, yaw, pitch, eye_height, speed, model, radius)",
+    )
+    bad = {"mesh": "builtin:box", "color": "red"}
+    found = problems(write(tmp_path, {"format": 1, "entities": [bad] * 200}))
+    assert len(found) == 200 and found[-1].path == "entities[199].color"  # all 200, no "more" line
+    found = problems(write(tmp_path, {"format": 1, "entities": [bad] * 201}))
+    assert [(p.path, p.message) for p in found[-2:]] == [
+        ("entities[199].color", 'expected 3 numbers, got "red"'),
+        ("", "... and 1 more problems"),
+    ]
+
+
+def test_build_level_turns_every_entry_into_its_components(tmp_path: Path) -> None:
+    import esper
+    import numpy as np
+
+    from engine import components as c
+    from engine.level.builder import build_level
+    from engine.math3d import rotation_ypr
+    from engine.resources import Resources
+
+    walls = {"floor": [0.1, 0.2, 0.3], "ceiling": [0.9, 0.9, 0.9], "-x": [0.4, 0, 0], "+x": [0, 0.4, 0],
+             "-z": [0, 0, 0.4], "+z": [0.4, 0.4, 0]}  # fmt: skip
+    data = {
+        "format": 1,
+        "ambient": 0.25,
+        "capture_budget_ms": 6,
+        "lights": [
+            {
+                "kind": "directional",
+                "direction": [0, 2, 0],
+                "color": [1, 0.5, 0.25],
+                "intensity": 2,
+            },
+            {"kind": "point", "position": [1, 2, 3], "intensity": 0.5, "range": 7},
+        ],
+        "room": {
+            "min": [-4, 0, -5],
+            "max": [4, 3, 5],
+            "colors": walls,
+            "texture": "builtin:grid",
+            "ceiling": False,
+        },
+        "player": {
+            "position": [0, 0, 3],
+            "yaw": 90,
+            "pitch": 10,
+            "eye_height": 1.5,
+            "speed": 4,
+            "radius": 0.4,
+        },
+        "entities": [
+            {
+                "name": "crate",
+                "mesh": "builtin:box",
+                "position": [1, 0.5, -2],
+                "rotation": [90, 0, 0],
+                "scale": [2, 1, 0.5],
+                "color": [0.2, 0.4, 0.6],
+                "texture": "builtin:grid",
+                "texture_repeat": 4,
+                "specular": 0.7,
+                "shininess": 8,
+                "collide": True,
+                "spin": {"axis": [0, 1, 0], "speed": 30},
+            },
+            {"mesh": "builtin:sphere"},
+            {"mesh": "m.obj", "texture": "t.png", "scale": 2, "collide": True},
+        ],  # fmt: skip
+        "mirrors": [{"position": [0, 1.5, -4.9], "size": [2, 2]}],
+    }
+    (tmp_path / "m.obj").write_text("v -1 -1 0\nv 1 -1 0\nv 0 2 0\nf 1 2 3\n")  # x -1..1, y -1..2
+    loaded = load_level(write(tmp_path, data), check_files=False)
+    esper.switch_world("test_build_level")
+    try:
+        resources = Resources(tmp_path)
+        out = build_level(loaded, resources)
+        # files are named resolved against the level's folder
+        model = esper.component_for_entity(out.entities[2], c.Mesh).ref
+        assert Path(model).resolve() == (tmp_path / "m.obj").resolve()
+        texture = esper.component_for_entity(out.entities[2], c.Material).texture
+        assert texture is not None and Path(texture).resolve() == (tmp_path / "t.png").resolve()
+        collider = esper.component_for_entity(
+            out.entities[2], c.Collider
+        )  # off-centre: y -1..2, x 2
+        assert np.allclose(collider.half_extents, [2, 3, 0]) and np.allclose(
+            collider.offset, [0, 1, 0]
+        )
+        ((_, env),) = esper.get_component(c.Environment)
+        assert (env.ambient, env.sky, env.base_dir, env.capture_budget_ms) == (
+            0.25,
+            None,
+            str(loaded.base_dir),
+            6,
+        )
+        sun, lamp = (light for _, light in esper.get_component(c.Light))
+        assert (sun.kind, sun.vector.tolist(), sun.color.tolist(), sun.intensity) == (
+            "directional",
+            [0, 1, 0],
+            [1, 0.5, 0.25],
+            2,
+        )
+        assert (lamp.kind, lamp.vector.tolist(), lamp.intensity, lamp.range) == (
+            "point",
+            [1, 2, 3],
+            0.5,
+            7,
+        )
+        # the room: its bounds, a white material carrying the texture, each face its colour
+        assert esper.component_for_entity(out.room, c.Name).value == "room"
+        assert esper.component_for_entity(out.room, c.Transform).position.tolist() == [0, 0, 0]
+        assert esper.has_component(out.player, c.Intent)
+        bounds = esper.component_for_entity(out.room, c.RoomBounds)
+        assert bounds.min.tolist() == [-4, 0, -5] and bounds.max.tolist() == [4, 3, 5]
+        material = esper.component_for_entity(out.room, c.Material)
+        assert (material.color.tolist(), material.texture, material.specular) == (
+            [1, 1, 1],
+            "builtin:grid",
+            0.05,
+        )
+        mesh = resources.mesh(esper.component_for_entity(out.room, c.Mesh).ref)
+        face = {
+            (0, 1, 0): "floor",
+            (1, 0, 0): "-x",
+            (-1, 0, 0): "+x",
+            (0, 0, 1): "-z",
+            (0, 0, -1): "+z",
+        }
+        seen = set()
+        for normal, color in zip(np.round(mesh.normals).astype(int), mesh.colors):
+            key = face[tuple(normal.tolist())]  # no ceiling face: "ceiling": false
+            seen.add(key)
+            assert np.allclose(color[:3], walls[key]), key
+        assert seen == set(face.values())
+        data["room"]["ceiling"] = True  # type: ignore[index]
+        roofed = build_level(
+            load_level(write(tmp_path, data, "roofed.json"), check_files=False), resources
+        )
+        mesh = resources.mesh(esper.component_for_entity(roofed.room, c.Mesh).ref)
+        ceiling = [color for n, color in zip(np.round(mesh.normals), mesh.colors) if n[1] == -1]
+        assert ceiling and np.allclose(np.array(ceiling)[:, :3], walls["ceiling"])
+        # entities: name, transform, material, collider turned with them, spin
+        crate, ball, _ = out.entities
+        assert esper.component_for_entity(crate, c.Name).value == "crate"
+        assert esper.component_for_entity(ball, c.Name).value == "entity1"
+        t = esper.component_for_entity(crate, c.Transform)
+        assert t.position.tolist() == [1, 0.5, -2] and t.scale.tolist() == [2, 1, 0.5]
+        assert np.allclose(t.rotation, rotation_ypr([90, 0, 0]))
+        m = esper.component_for_entity(crate, c.Material)
+        assert np.allclose(m.color, [0.2, 0.4, 0.6]) and m.texture == "builtin:grid"
+        assert (m.specular, m.shininess, m.uv_scale) == (pytest.approx(0.7), 8, 4)
+        collider = esper.component_for_entity(
+            crate, c.Collider
+        )  # the unit box, 2 x 1 x 0.5, yaw 90
+        assert np.allclose(collider.half_extents, [0.25, 0.5, 1]) and np.allclose(
+            collider.offset, 0
+        )
+        spin = esper.component_for_entity(crate, c.Spin)
+        assert (spin.axis.tolist(), spin.speed) == ([0, 1, 0], 30)
+        assert not esper.has_component(ball, c.Collider) and not esper.has_component(ball, c.Spin)
+        # the player, its body and the camera following it
+        player = esper.component_for_entity(out.player, c.Player)
+        assert (player.yaw, player.pitch, player.eye_height, player.speed, player.radius) == (
+            90,
+            10,
+            1.5,
+            4,
+            0.4,
+        )
+        assert esper.component_for_entity(out.player, c.Name).value == "player"
+        body = esper.component_for_entity(out.player, c.Transform)
+        assert body.position.tolist() == [0, 0, 3] and np.allclose(
+            body.rotation, rotation_ypr([90, 0, 0])
+        )
+        assert esper.component_for_entity(out.player, c.Mesh).ref == "builtin:player"
+        skin = esper.component_for_entity(out.player, c.Material)
+        assert (skin.color.tolist(), skin.specular) == ([1, 1, 1], pytest.approx(0.1))
+        assert esper.component_for_entity(out.player, c.PlayerModel) is not None
+        assert esper.component_for_entity(out.camera, c.Camera).follow == out.player
+        (mirror,) = out.mirrors
+        assert esper.component_for_entity(mirror, c.Name).value == "mirror0"
+    finally:
+        esper.switch_world("default")
+        esper.delete_world("test_build_level")
+
+
+def test_more_distinct_textures_than_layers_is_one_problem(tmp_path: Path) -> None:
+    from engine.gpu_memory import MAX_TEXTURE_LAYERS
+
+    def level(count: int, room_texture: bool) -> dict[str, Any]:
+        entities = [{"mesh": "builtin:box", "texture": f"t{i}.png"} for i in range(count)]
+        room = {**ROOM, "texture": "room.png"} if room_texture else ROOM
+        return {"format": 1, "room": room, "entities": entities}
+
+    too_many = (
+        "entities",
+        f"{MAX_TEXTURE_LAYERS + 1} distinct textures, at most {MAX_TEXTURE_LAYERS} (the GPU's "
+        "texture array layers): share textures between entities",
+    )
+    for count, room_texture in ((MAX_TEXTURE_LAYERS, True), (MAX_TEXTURE_LAYERS + 1, False)):
+        p = only(write(tmp_path, level(count, room_texture)))  # the files are not even looked for
+        assert (p.path, p.message) == too_many
+    found = problems(
+        write(tmp_path, level(MAX_TEXTURE_LAYERS, False))
+    )  # at the limit: each is looked for
+    assert found[0].path == "entities[0].texture" and "not found" in found[0].message
+
+
+def test_asset_problems_of_skies_and_mirror_meshes_are_named_as_the_level_names_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "mysky").mkdir()
+    for face in ("px", "nx", "py", "ny", "pz", "nz"):
+        (tmp_path / "mysky" / f"{face}.png").write_text("garbage")
+    p = only(write(tmp_path, {"format": 1, "sky": {"cubemap": "mysky/"}}))
+    assert (p.path, p.message) == (
+        "sky.cubemap",
+        "mysky/px.png: cannot read image (not a PNG or JPEG file, checked by content)",
+    )
+    data = {
+        "format": 1,
+        "player": {"model": None},
+        "mirrors": [mirror(shape="mesh", mesh="gone.obj")],
+    }
+    p = only(write(tmp_path, data))
+    assert p.path == "mirrors[0].mesh" and p.message.startswith("gone.obj: mesh file not found")
+    import engine.assets.resolve as resolve
+
+    def broken(*args: Any, **kwargs: Any) -> None:
+        raise ZeroDivisionError("resolver bug")
+
+    monkeypatch.setattr(resolve, "resolve_ref", broken)
+    p = only(write(tmp_path, data))
+    assert (p.path, p.message) == (
+        "mirrors[0].mesh",
+        "cannot load 'gone.obj': ZeroDivisionError: resolver bug",
+    )
+
+
+def _png_header(path: Path, width: int, height: int) -> None:
+    """A PNG that says it is width x height (RGBA) and holds no pixels."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(body)) + kind + body + struct.pack(">I", zlib.crc32(kind + body))
+        )
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)
+    path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IEND", b""))
+
+
+def test_textures_over_the_decoded_budget_are_refused_before_decoding(tmp_path: Path) -> None:
+    from engine.gpu_memory import TEXTURE_SIZE, TEXTURE_SOURCE_BUDGET_BYTES
+
+    assert TEXTURE_SOURCE_BUDGET_BYTES == 4 * 8192 * 8192 * 4  # four 8192 px RGBA images fill it
+    sizes = {
+        "a.png": (8192, 8192),
+        "b.png": (8192, 8192),
+        "c.png": (8192, 8192),
+        "d.png": (16384, 4096),
+    }
+    for name, (w, h) in sizes.items():
+        _png_header(tmp_path / name, w, h)
+    entities = [{"mesh": "builtin:box", "texture": name} for name in sizes]
+    # exactly the budget: allowed, so the files are decoded (and these hold no pixels)
+    found = problems(write(tmp_path, {"format": 1, "entities": entities}))
+    assert [p.path for p in found] == [f"entities[{i}].texture" for i in range(4)]
+    # a builtin texture more (decoded at TEXTURE_SIZE) is over it: one problem, nothing decoded
+    more = [*entities, {"mesh": "builtin:box", "texture": "builtin:grid"}]
+    p = only(write(tmp_path, {"format": 1, "entities": more}))
+    assert (p.path, p.message) == (
+        "entities",
+        "the textures take 1024 MiB decoded, over the 1024 MiB budget: use smaller images "
+        f"(each is resampled to {TEXTURE_SIZE}x{TEXTURE_SIZE} anyway)",
+    )
+
+
+def test_unexpected_errors_while_loading_name_the_file_and_no_key(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import engine.level.loader as loader_module
+
+    assert only(write(tmp_path, " ")).path == ""  # an empty file
+    p = only(write(tmp_path, "[" * 100_000))
+    assert (p.path, p.message) == ("", "invalid JSON: nested too deeply")
+    assert only(write(tmp_path, '{"format": 1, "ambient": ' + "9" * 5000 + "}")).path == ""
+    path = write(tmp_path, {"format": 1})
+
+    class Deep:
+        @staticmethod
+        def model_validate(*args: Any, **kwargs: Any) -> None:
+            raise RecursionError("deep")
+
+    monkeypatch.setattr(loader_module, "Level", Deep)
+    p = only(path)
+    assert (p.file, p.path, p.message) == (str(path), "", "nested too deeply")
+    monkeypatch.undo()
+    for exc, message in (
+        (ZeroDivisionError("bug"), "cannot load: ZeroDivisionError: bug"),
+        (RecursionError("deep"), "level too complex to load (RecursionError: deep)"),
+        (MemoryError(), "level too complex to load (MemoryError)"),
+    ):
+
+        def broken(*args: Any, exc: BaseException = exc) -> None:
+            raise exc
+
+        monkeypatch.setattr(loader_module, "_parse", broken)
+        p = only(path)
+        assert (p.file, p.path, p.message) == (str(path), "", message)
