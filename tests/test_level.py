@@ -1102,6 +1102,7 @@ def test_a_built_level_resolves_its_files_and_measures_its_mesh_mirrors(tmp_path
             assert transform.scale.tolist() == [1, 1, 1]  # the mesh's scale is the mirror's own
             assert mirror.mesh_scale.tolist() == [2, 2, 2]
             assert mirror.mesh_extent == pytest.approx((2.0, 4.0, 4.0))  # read from the file
+            assert mirror.mesh == str((tmp_path / "m.obj").resolve())  # not left relative
         finally:
             engine.close()
 
@@ -1458,3 +1459,111 @@ def test_unexpected_errors_while_loading_name_the_file_and_no_key(
         monkeypatch.setattr(loader_module, "_parse", broken)
         p = only(path)
         assert (p.file, p.path, p.message) == (str(path), "", message)
+
+
+def test_files_in_the_engines_assets_folder_may_be_reached_from_a_level(tmp_path: Path) -> None:
+    # docs/levels.md: files must really lie in the level's folder or the engine's `assets/`
+    # once symlinks are followed; these lead from the level's folder into assets/sky/default
+    from engine.paths import assets_dir
+
+    shipped = assets_dir() / "sky" / "default"
+    (tmp_path / "linked").symlink_to(shipped, target_is_directory=True)  # the folder a link
+    (tmp_path / "faces").mkdir()  # a folder of its own, each face a link
+    for face in ("px", "nx", "py", "ny", "pz", "nz"):
+        (tmp_path / "faces" / f"{face}.png").symlink_to(shipped / f"{face}.png")
+    (tmp_path / "tex.png").symlink_to(shipped / "px.png")
+    for sky in ("linked", "faces/"):
+        entities = [{"mesh": "builtin:box", "texture": "tex.png"}]
+        data = {"format": 1, "sky": {"cubemap": sky}, "entities": entities}
+        assert load_level(write(tmp_path, data)).level.sky.cubemap == sky
+    # the control: the same links leaving for another folder are refused
+    (tmp_path / "elsewhere").mkdir()
+    _png_header(tmp_path / "elsewhere" / "x.png", 4, 4)
+    level = tmp_path / "level"
+    level.mkdir()
+    (level / "tex.png").symlink_to(tmp_path / "elsewhere" / "x.png")
+    p = only(
+        write(level, {"format": 1, "entities": [{"mesh": "builtin:box", "texture": "tex.png"}]})
+    )
+    assert p.path == "entities[0].texture" and p.message.startswith("tex.png: ")
+
+
+def test_a_sky_folder_ending_in_x_is_named_whole(tmp_path: Path) -> None:
+    (tmp_path / "boX").mkdir()
+    p = only(write(tmp_path, {"format": 1, "sky": {"cubemap": "boX/"}}))
+    assert (p.path, p.message) == (
+        "sky.cubemap",
+        "boX/px.png: sky face missing (need px.png or px.jpg)",
+    )
+
+
+def test_a_broken_builtin_sky_names_the_engines_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import shutil
+    import tempfile
+
+    import engine.assets.resolve
+    import engine.assets.sky
+    import engine.paths
+
+    engine_assets = Path(tempfile.mkdtemp(prefix="fa", dir="/tmp"))  # short: named whole
+    try:
+        (engine_assets / "sky" / "default").mkdir(parents=True)
+        for face in ("px", "nx", "py", "ny", "pz", "nz"):
+            (engine_assets / "sky" / "default" / f"{face}.png").write_text("garbage")
+        for module in (engine.paths, engine.assets.sky, engine.assets.resolve):
+            monkeypatch.setattr(module, "assets_dir", lambda: engine_assets)
+        p = only(write(tmp_path, {"format": 1, "sky": {"cubemap": "builtin:default"}}))
+        face = str(engine_assets / "sky" / "default" / "px.png")
+        assert len(face) <= 40
+        assert (p.path, p.message) == (
+            "sky.cubemap",
+            f"{face}: cannot read image (not a PNG or JPEG file, checked by content)",
+        )
+    finally:
+        shutil.rmtree(engine_assets)
+
+
+def test_a_value_half_like_an_option_gets_a_suggestion(tmp_path: Path) -> None:
+    # difflib's ratio of "st" to "static": 2 x 2 matching / 8 characters = 0.5, the values'
+    # cutoff; "s" (2 / 7) is too far from every option
+    for value, hint in (("st", " (did you mean 'static'?)"), ("s", "")):
+        p = only(write(tmp_path, {"format": 1, "mirrors": [mirror(reflection=value)]}))
+        assert (p.path, p.message) == (
+            "mirrors[0].reflection",
+            f"must be one of 'static', 'dynamic', 'recursive', 'planar', got \"{value}\"{hint}",
+        )
+
+
+def test_the_texture_budget_counts_every_texture_found_and_a_builtin_at_its_size(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import engine.paths
+    from engine.gpu_memory import TEXTURE_SIZE, TEXTURE_SOURCE_BUDGET_BYTES
+
+    assert TEXTURE_SIZE == 256 and TEXTURE_SOURCE_BUDGET_BYTES == 4 * 8192 * 8192 * 4
+    engine_assets = tmp_path / "engine-assets"  # one texture lies in the engine's assets/
+    engine_assets.mkdir()
+    monkeypatch.setattr(engine.paths, "assets_dir", lambda: engine_assets)
+    level = tmp_path / "level"
+    level.mkdir()
+    for name in ("a.png", "b.png", "c.png"):
+        _png_header(level / name, 8192, 8192)
+    # 8192 x 8184 is 8192 x 8192 less 65536 pixels, a builtin's 256 x 256: exactly the budget
+    _png_header(engine_assets / "d.png", 8192, 8184)
+    refs = ["0-missing.png", "a.png", "b.png", "c.png", "../engine-assets/d.png", "builtin:grid"]
+    entities = [{"mesh": "builtin:box", "texture": ref} for ref in refs]
+    found = problems(write(level, {"format": 1, "entities": entities}))
+    # within the budget, so every file is read: the missing one, and PNGs without pixels
+    assert [p.path for p in found] == [f"entities[{i}].texture" for i in range(5)]
+    assert found[0].message.startswith("0-missing.png: texture file not found")
+    # one pixel more (e.png, 4 bytes) is over it, though the missing file sorts first
+    _png_header(level / "e.png", 1, 1)
+    entities.append({"mesh": "builtin:box", "texture": "e.png"})
+    p = only(write(level, {"format": 1, "entities": entities}))
+    assert (p.path, p.message) == (
+        "entities",
+        "the textures take 1024 MiB decoded, over the 1024 MiB budget: use smaller images "
+        "(each is resampled to 256x256 anyway)",
+    )
