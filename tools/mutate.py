@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parent.parent
 TESTS: dict[str, list[str]] = {
     "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py",
                 "test_main_camera.py", "test_frame_scene.py", "test_over_time.py"],
-    "render": ["test_render_system.py", "test_bench.py", "test_budget.py", "test_cones.py",
+    "render": ["test_render_system.py", "test_planar_windows.py", "test_bench.py", "test_budget.py", "test_cones.py",
                "test_graph.py", "test_quality.py", "test_clusters.py", "test_parallax_windows.py",
                "test_depth_march.py", "test_gpu_memory.py", "test_systems.py"],
     "level": ["test_level.py", "test_bad_levels.py", "test_editor.py", "test_shipped_levels.py",
