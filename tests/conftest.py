@@ -47,6 +47,23 @@ def gl_backend(gl_context):
     assert gl_context.error == "GL_NO_ERROR"
 
 
+@pytest.fixture
+def gl_backends(gl_context):
+    """A factory of fresh GL backends on the shared context (runs that must not
+    share cube pools or caches), all released after the test."""
+    from engine.gl.backend import GLBackend
+
+    made = []
+
+    def make():
+        made.append(GLBackend(gl_context))
+        return made[-1]
+
+    yield make
+    for b in made:
+        b.release()
+
+
 def save_failure(name: str, **images: np.ndarray) -> Path:
     """Write images (and their difference) for a failed pixel comparison."""
     FAILURES.mkdir(exist_ok=True)

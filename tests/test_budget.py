@@ -153,21 +153,6 @@ def test_worth_grows_with_age_so_every_stale_face_is_rendered_in_the_end():
     assert renders[1].min() >= 2  # ... and the tiny one's faces come round again
 
 
-@pytest.fixture
-def gl_backend_factory(gl_context):
-    from engine.gl.backend import GLBackend
-
-    made = []
-
-    def make():
-        made.append(GLBackend(gl_context))
-        return made[-1]
-
-    yield make
-    for b in made:
-        b.release()
-
-
 def _frames(path: Path, backend, count: int) -> list[np.ndarray]:
     engine = Engine(backend, size=SIZE)
     try:
@@ -181,9 +166,9 @@ def _frames(path: Path, backend, count: int) -> list[np.ndarray]:
         engine.close()
 
 
-def test_a_budget_pair_settles_on_the_image_always_renders(tmp_path, gl_backend_factory):
-    always = _frames(_level(tmp_path, PAIR, "always", still=True), gl_backend_factory(), 60)
-    budget = _frames(_level(tmp_path, PAIR, "budget", 6.0, still=True), gl_backend_factory(), 150)
+def test_a_budget_pair_settles_on_the_image_always_renders(tmp_path, gl_backends):
+    always = _frames(_level(tmp_path, PAIR, "always", still=True), gl_backends(), 60)
+    budget = _frames(_level(tmp_path, PAIR, "budget", 6.0, still=True), gl_backends(), 150)
     a, b = always[-1], budget[-1]
     diff = np.abs(a - b).max(axis=-1)
     if diff.max() > 2:

@@ -83,17 +83,22 @@ def test_showcase_matches_golden_image(gl_backend):
     e.load(load_level(levels_dir() / "showcase.json"))
     img = frame(e, steps=3)[..., :3]
     e.close()
-    golden_path = GOLDEN / "showcase.png"
+    assert_matches_golden("showcase", img)
+
+
+def assert_matches_golden(name: str, img: np.ndarray) -> None:
+    """``img`` against ``tests/golden/NAME.png`` (written, and the test skipped, if
+    missing). Measured: 0 against itself on llvmpipe run after run; the bounds sit
+    just above, so a bump 40 % too strong or a stale golden fails."""
+    golden_path = GOLDEN / f"{name}.png"
     if not golden_path.exists():  # pragma: no cover - first run writes it, to be reviewed
         Image.fromarray(img).save(golden_path)
         pytest.skip("golden image written; look at it and commit it")
     golden = np.asarray(Image.open(golden_path).convert("RGB"))
     diff = np.abs(img.astype(int) - golden.astype(int))
-    # Measured: 0 against itself on llvmpipe (mean 0.011 reported elsewhere); the
-    # bounds sit just above, so a bump 40 % too strong or a stale golden fails.
     if diff.mean() > 0.05 or np.percentile(diff, 99.5) > 2:
-        save_failure("showcase", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
-        pytest.fail(f"showcase differs from golden: mean {diff.mean():.2f}, see tests/_failures/")
+        save_failure(name, actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
+        pytest.fail(f"{name} differs from golden: mean {diff.mean():.3f}, see tests/_failures/")
 
 
 def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_backend):
@@ -253,13 +258,4 @@ def test_each_mirror_kind_matches_its_golden_image(tmp_path, gl_backend, kind):
     e.set_view((0.5, 1.6, 1.0), (0, 1.4, -3.9), 60)
     img = frame(e, steps=12)[..., :3]
     e.close()
-    golden_path = GOLDEN / f"mirror_{kind}.png"
-    if not golden_path.exists():  # pragma: no cover - first run writes it, to be reviewed
-        Image.fromarray(img).save(golden_path)
-        pytest.skip("golden image written; look at it and commit it")
-    golden = np.asarray(Image.open(golden_path).convert("RGB"))
-    diff = np.abs(img.astype(int) - golden.astype(int))
-    # Measured: 0 run after run on llvmpipe; the bounds sit just above.
-    if diff.mean() > 0.05 or np.percentile(diff, 99.5) > 2:
-        save_failure(f"mirror-{kind}", actual=img, golden=golden, diff=np.clip(diff * 4, 0, 255))
-        pytest.fail(f"{kind} differs from golden: mean {diff.mean():.3f}, see tests/_failures/")
+    assert_matches_golden(f"mirror_{kind}", img)

@@ -99,21 +99,6 @@ def run(tmp_path: Path, backend, pair: str, probe: str, frames: int) -> list[np.
         engine.close()
 
 
-@pytest.fixture
-def backends(gl_context):
-    from engine.gl.backend import GLBackend
-
-    made: list = []
-
-    def make():
-        made.append(GLBackend(gl_context))
-        return made[-1]
-
-    yield make
-    for b in made:
-        b.release()
-
-
 def _mirror_pixels(frames: list[np.ndarray]) -> np.ndarray:
     """Where the mirrors are: pixels that change over the run of ``always``."""
     stack = np.stack(frames)
@@ -131,10 +116,10 @@ def assert_same_from(name: str, got: list[np.ndarray], want: list[np.ndarray], s
             assert np.abs(got[k + 1] - got[k]).max() <= 2, f"{name}: frames {k} and {k + 1} differ"
 
 
-def test_auto_and_once_match_always_frame_by_frame_after_things_move(tmp_path, backends):
+def test_auto_and_once_match_always_frame_by_frame_after_things_move(tmp_path, gl_backends):
     frames = FRAMES
-    always = run(tmp_path, backends(), "always", "always", frames)
-    auto = run(tmp_path, backends(), "auto", "auto", frames)
+    always = run(tmp_path, gl_backends(), "always", "always", frames)
+    auto = run(tmp_path, gl_backends(), "auto", "auto", frames)
     changes = _mirror_pixels(always)
     assert changes.mean() > 0.03  # the moves and the bounces show in the mirrors
     # the moves show in the picture: before and after each differ
@@ -145,9 +130,9 @@ def test_auto_and_once_match_always_frame_by_frame_after_things_move(tmp_path, b
 
 
 @pytest.mark.slow
-def test_budget_mirrors_settle_on_what_always_renders_after_things_move(tmp_path, backends):
-    always = run(tmp_path, backends(), "always", "always", FRAMES)
-    budget = run(tmp_path, backends(), "budget", "budget", 150)
+def test_budget_mirrors_settle_on_what_always_renders_after_things_move(tmp_path, gl_backends):
+    always = run(tmp_path, gl_backends(), "always", "always", FRAMES)
+    budget = run(tmp_path, gl_backends(), "budget", "budget", 150)
     settled = always[-1]
     assert np.abs(always[-2] - settled).max() == 0  # always itself stands still by then
     assert np.abs(budget[MOVE_AGAIN + 2] - settled).max() > 2  # the budget was behind

@@ -169,5 +169,8 @@ def test_the_vertex_shader_reads_each_instance_attribute_where_the_table_put_it(
     np.testing.assert_array_equal(got[:, 9:13], t.color[rows])
     np.testing.assert_array_equal(got[:, 13:17], t.material[rows])
     np.testing.assert_array_equal(got[:, 17:19], inst)
+    assert gl_context.error == "GL_NO_ERROR"
+    gl_context.detect_framebuffer(0).use()  # never leave a released framebuffer bound
     for b in (vao, buf, out, prog, fbo):
         b.release()
+    assert gl_context.error == "GL_NO_ERROR"

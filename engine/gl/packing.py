@@ -87,8 +87,7 @@ INSTANCE_ATTRIBUTES: tuple[tuple[str, str, str], ...] = (
     ("vec4", "in_obj_material", "specular, shininess, texture layer (-1: none), uv scale"),
     ("ivec2", "in_inst", "(object row, view index)"),
 )
-_ATTR_WORDS = {"vec3": 3, "vec4": 4, "ivec2": 2}
-_ATTR_FORMAT = {"vec3": "3f", "vec4": "4f", "ivec2": "2i"}
+_ATTR_WORDS = {"vec3": 3, "vec4": 4, "ivec2": 2}  # (moderngl's format: so many f, or i for ivecN)
 INSTANCE_WORDS = sum(_ATTR_WORDS[t] for t, _, _ in INSTANCE_ATTRIBUTES)
 INSTANCE_AT = dict(  # each attribute's offset in 4-byte words
     zip([n for _, n, _ in INSTANCE_ATTRIBUTES],
@@ -111,7 +110,7 @@ def instance_format(present: Callable[[str], bool]) -> tuple[str, list[str]]:
     parts, names = [], []
     for typ, name, _ in INSTANCE_ATTRIBUTES:
         if present(name):
-            parts.append(_ATTR_FORMAT[typ])
+            parts.append(f"{_ATTR_WORDS[typ]}{'i' if typ.startswith('i') else 'f'}")
             names.append(name)
         else:
             parts.append(f"{4 * _ATTR_WORDS[typ]}x")
