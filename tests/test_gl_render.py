@@ -87,7 +87,7 @@ def test_showcase_matches_golden_image(gl_backend):
 
 
 def assert_matches_golden(name: str, img: np.ndarray) -> None:
-    """``img`` against ``tests/golden/NAME.png`` (written, and the test skipped, if
+    """``img`` against the golden image ``name`` in tests/golden (written, and the test skipped, if
     missing). Measured: 0 against itself on llvmpipe run after run; the bounds sit
     just above, so a bump 40 % too strong or a stale golden fails."""
     golden_path = GOLDEN / f"{name}.png"
