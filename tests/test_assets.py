@@ -25,6 +25,7 @@ from engine.assets import models as models_module
 from engine.assets.data import MeshData
 from engine.errors import AssetError
 from engine.paths import assets_dir
+from engine.resources import Resources
 
 ROOT = Path(__file__).resolve().parent.parent
 FACES = ("px", "nx", "py", "ny", "pz", "nz")
@@ -696,3 +697,14 @@ def test_a_sibling_folder_whose_name_starts_like_the_levels_is_refused(tmp_path,
         assert main(["validate", str(path)]) == 1
         out = capsys.readouterr().out.strip().splitlines()
         assert len(out) == 1 and "leaves the level folder" in out[0] and "refused" in out[0], out
+
+
+def test_a_mesh_is_flat_shaded_when_each_triangles_corners_share_a_normal(tmp_path):
+    # What picks per-vertex lighting (the scene program's VERTEX_LIT): a box's
+    # faces have their own corners, a sphere's corners are shared and smooth.
+    res = Resources(tmp_path)
+    box, sphere = res.mesh("builtin:box"), res.mesh("builtin:sphere")
+    assert box.flat_shaded and not sphere.flat_shaded
+    bent = MeshData("bent", box.positions, box.normals.copy(), box.uvs, box.colors, box.indices)
+    bent.normals[box.indices[3, 1]] += np.float32(1e-3)  # one corner of one triangle
+    assert not bent.flat_shaded

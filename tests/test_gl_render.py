@@ -178,6 +178,58 @@ def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(
     assert diff.max() == 0
 
 
+# Directional lights only, nothing shines (a room and the player's model do:
+# neither here): flat meshes (the boxes) are lit per vertex, round ones (the
+# sphere) per pixel, and the mirror's captures draw both.
+FLAT_LIT = {
+    "sky": {"cubemap": "builtin:default"},
+    "ambient": 0.3,
+    "lights": [{"kind": "directional", "direction": [0.3, 1, 0.5], "intensity": 0.5},
+               {"kind": "directional", "direction": [-0.6, 0.4, -0.2], "intensity": 0.3}],
+    "player": {"position": [0, 0, 2.5], "model": None},
+    "entities": [
+        {"mesh": "builtin:box", "position": [0, -0.05, 0], "scale": [8, 0.1, 8],
+         "texture": "builtin:grid", "color": [0.8, 0.8, 0.8], "specular": 0},
+        {"mesh": "builtin:box", "position": [-1, 0.5, -1], "rotation": [35, 10, 0],
+         "scale": [1, 0.6, 1.5], "color": [0.9, 0.5, 0.2], "specular": 0},
+        {"mesh": "builtin:sphere", "position": [1, 0.8, -1.5], "color": [0.2, 0.6, 0.9],
+         "specular": 0},
+    ],
+    "mirrors": [{"position": [0, 1.1, -3.95], "size": [3.5, 2.2], "reflection": "dynamic",
+                 "resolution": 128}],
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("level", ["flat_lit", "showcase"])
+def test_flat_meshes_lit_per_vertex_have_the_pixels_of_per_pixel_lighting(
+    tmp_path, gl_backend, level
+):
+    # The showcase has a point light and shiny objects: no mesh is lit per vertex
+    # there (a point light's or a highlight's light varies across a flat triangle).
+    if level == "showcase":
+        data = load_level(levels_dir() / "showcase.json")
+    else:
+        from tests.helpers import write_level
+
+        data = load_level(write_level(tmp_path, FLAT_LIT))
+    shots, lit = {}, {}
+    for on in (True, False):
+        gl_backend.vertex_lit = on
+        e = Engine(gl_backend, size=(320, 180))
+        e.load(data)
+        e.set_view((0.4, 1.6, 2.5), (0.0, 1.2, -4.0))
+        shots[on] = frame(e, steps=3)[..., :3].astype(int)
+        lit[on] = gl_backend.scene_program_lit is not None
+        e.close()
+    gl_backend.vertex_lit = True
+    assert lit == {True: level == "flat_lit", False: False}
+    assert shots[True].std() > 10  # a real picture
+    diff = np.abs(shots[True] - shots[False])
+    if diff.max() > 1:
+        save_failure(f"vertex-lit-{level}", vertex=shots[True], pixel=shots[False])
+    assert diff.max() <= 1 and (diff > 0).mean() < 0.001
+
+
 def test_a_light_that_changes_every_frame_is_drawn_as_it_is_without_a_program_a_frame(
     tmp_path, gl_backend
 ):

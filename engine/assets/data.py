@@ -49,6 +49,15 @@ class MeshData:
         radius = float(np.linalg.norm(self.positions - centre, axis=1).max())
         return centre.astype(np.float32), radius
 
+    @property
+    def flat_shaded(self) -> bool:
+        """Whether every triangle's three corners share one normal (a box, a room;
+        not a sphere). Then lighting that depends only on the normal is the same
+        at every point of a triangle, and lighting its corners lights its pixels
+        (the scene program's VERTEX_LIT variant, shaders/scene.vert)."""
+        n = self.normals[self.indices]  # (M, 3 corners, 3)
+        return bool(np.all(n == n[:, :1]))
+
     def clusters(self) -> MeshClusters:
         """The triangles in cullable clusters (computed once; see clusters.py).
         Backends upload ``clusters().indices`` so the clusters' ranges hold."""

@@ -64,6 +64,12 @@ class GLBackend:
         # of vertices; at an instance's index it gathers it vertex by vertex.
         self.scene_program_one = self.scene_program
         self.one_view = True  # False: every pass uses scene_program (to compare)
+        # Flat-shaded meshes in a scene of directional lights where nothing shines
+        # are lit per vertex (scene.vert's VERTEX_LIT): the same pixels, a third
+        # of a full-screen pass less on llvmpipe. None where the scene has neither.
+        self.scene_program_lit: moderngl.Program | None = None
+        self.scene_program_lit_one: moderngl.Program | None = None
+        self.vertex_lit = True  # False: every mesh lit per pixel (to compare)
         self._scene_defines: dict[str, int | str] = {}
         self.light_baker = LightBaker()  # the lights as constants while they hold still
         self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
@@ -113,7 +119,8 @@ class GLBackend:
     def _ensure_vaos(self) -> None:
         key = (self.programs.generation, self.meshes.version, self.instances.version,
                self.mirror_instances.version, id(self.scene_program),
-               id(self.scene_program_one), self.curved.version)  # fmt: skip
+               id(self.scene_program_one), id(self.scene_program_lit),
+               id(self.scene_program_lit_one), self.curved.version)  # fmt: skip
         if key == self._vao_key:
             return
         for v in (*self._vaos.values(), *self._mirror_vaos.values()):
@@ -126,6 +133,9 @@ class GLBackend:
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
+        if self.scene_program_lit is not None and self.scene_program_lit_one is not None:
+            self._vaos["scene_lit"] = self._scene_vao(self.scene_program_lit)
+            self._vaos["scene_lit_one"] = self._scene_vao(self.scene_program_lit_one)
         self._vao_key = key
 
     def _scene_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
@@ -270,7 +280,16 @@ class GLBackend:
         one = self.scene_program_one = (
             self.programs.variant("scene", _one_view(self._scene_defines)) if self.one_view else prog
         )
-        for p in {prog, one}:
+        lit = lit_one = None
+        if self.vertex_lit and _lit_per_vertex(self._scene_defines):
+            lit = self.programs.variant("scene", _vertex_lit(self._scene_defines))
+            lit_one = (
+                self.programs.variant("scene", _one_view(_vertex_lit(self._scene_defines)))
+                if self.one_view
+                else lit
+            )
+        self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
+        for p in {prog, one, lit or prog, lit_one or prog}:
             _set(p, "u_ambient", float(lt.ambient))
             _set(p, "u_light_count", len(order))
             for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
@@ -315,8 +334,9 @@ class GLBackend:
             self._baked.append(self._scene_defines)
             while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their programs
                 gone = self._baked.pop(0)
-                self.programs.drop_variant("scene", gone)
-                self.programs.drop_variant("scene", _one_view(gone))
+                for family in (gone, _vertex_lit(gone)):
+                    self.programs.drop_variant("scene", family)
+                    self.programs.drop_variant("scene", _one_view(family))
         return self.programs.variant("scene", self._scene_defines)
 
     def _bind_samplers(self, writing: str = "") -> None:
@@ -508,14 +528,19 @@ class GLBackend:
         if len(cmds):
             commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
             self.indirect.write(commands.tobytes())
-            vao = self._vaos["scene_one" if len(data.views) == 1 else "scene"]
+            one = "_one" if len(data.views) == 1 else ""
+            mesh = cmds[:, 0] if not data.per_object_draws else np.repeat(cmds[:, 0], cmds[:, 1])
+            lit = self.meshes.flat[mesh] & (self.scene_program_lit is not None)
+            # In the commands' order (runs of one lighting), so the picture is the
+            # same as one multi-draw's: one draw per record for the naive method.
+            starts = np.flatnonzero(np.r_[True, lit[1:] != lit[:-1]])
             if data.per_object_draws:
-                for k in range(len(commands)):
-                    vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, 1, k)
-                self.stats.draw_calls += len(commands)
-            else:
-                vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, len(commands))
-                self.stats.draw_calls += 1
+                starts = np.arange(len(commands))
+            counts = np.diff(np.r_[starts, len(commands)])
+            for k, n in zip(starts.tolist(), counts.tolist()):
+                vao = self._vaos[("scene_lit" if lit[k] else "scene") + one]
+                vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, n, k)
+            self.stats.draw_calls += len(starts)
             self.stats.instances += len(inst)
         if data.draw_sky:
             ctx.depth_func = "<="
@@ -747,6 +772,17 @@ def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
 def _one_view(defines: dict[str, int | str]) -> dict[str, int | str]:
     """The scene program's defines for a pass of one view (see scene.vert)."""
     return {**defines, "ONE_VIEW": 1}
+
+
+def _vertex_lit(defines: dict[str, int | str]) -> dict[str, int | str]:
+    """The scene program's defines for flat-shaded meshes lit per vertex (scene.vert)."""
+    return {**defines, "VERTEX_LIT": 1}
+
+
+def _lit_per_vertex(defines: dict[str, int | str]) -> bool:
+    """Whether this scene's light is the same over a flat triangle: directional
+    lights only and nothing shines (a point light or a highlight varies across it)."""
+    return defines.get("POINT_LIGHTS") == 0 and defines.get("SPECULAR") == 0
 
 
 def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:

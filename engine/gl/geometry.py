@@ -20,6 +20,7 @@ class MeshBuffers:
         self.vbo: moderngl.Buffer | None = None
         self.ibo: moderngl.Buffer | None = None
         self.ranges = np.zeros((0, 3), np.int64)  # per mesh: first index, index count, base vertex
+        self.flat = np.zeros(0, bool)  # per mesh: flat-shaded (MeshData.flat_shaded)
         self.version = 0
 
     def ensure(self, refs: list[str], resources: Resources) -> bool:
@@ -38,6 +39,7 @@ class MeshBuffers:
         self.vbo = self.ctx.buffer(np.concatenate(verts).astype(np.float32).tobytes())
         self.ibo = self.ctx.buffer(np.concatenate(idx).astype(np.uint32).tobytes())
         self.ranges = np.stack([first_i, counts_i, base_v], axis=1)[: len(refs)]
+        self.flat = np.array([m.flat_shaded for m in meshes], bool)
         self.refs = list(refs)
         self.version += 1
         return True
