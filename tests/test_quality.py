@@ -55,3 +55,27 @@ def test_render_quality_changes_what_the_mirrors_show(tmp_path, gl_context):
         shots[q] = np.asarray(Image.open(out).convert("RGB")).astype(int)
     diff = np.abs(shots["low"] - shots["high"]).max(axis=-1)
     assert 0.002 < (diff > 8).mean() < 0.2  # the mirrors (half-size cubes), not the room
+
+
+@pytest.mark.parametrize("quality", ["low", "medium", "high"])
+def test_a_levels_textures_are_filtered_as_the_preset_says(quality, gl_context):
+    # Trilinear filtering and anisotropy cost llvmpipe per textured pixel: only
+    # high blends two mip levels; low and medium take the nearest level, bilinear.
+    import moderngl
+
+    from engine.app import Engine
+    from engine.gl.backend import GLBackend
+    from engine.level.loader import load_level
+
+    backend = GLBackend(gl_context, quality=quality)
+    e = Engine(backend, size=(64, 36))
+    e.load(load_level(SHOWCASE))
+    e.step()
+    preset = PRESETS[quality]
+    assert backend.textures is not None
+    mip = moderngl.LINEAR_MIPMAP_LINEAR if quality == "high" else moderngl.LINEAR_MIPMAP_NEAREST
+    assert backend.textures.filter == (mip, moderngl.LINEAR)
+    assert backend.textures.anisotropy == preset.anisotropy == (8.0 if quality == "high" else 1.0)
+    e.close()
+    backend.release()
+    assert gl_context.error == "GL_NO_ERROR"

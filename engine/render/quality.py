@@ -7,7 +7,10 @@ is free on a GPU can cost a software rasteriser many times over. Measured on
 llvmpipe (2 cores, 1280x720, the showcase level): 8x anisotropic filtering of
 the level's textures made a frame about 5 times slower than no anisotropy
 (docs/performance.md), because llvmpipe takes up to 8 trilinear samples per
-textured pixel; a GPU's texture units do that for next to nothing. The same
+textured pixel; a GPU's texture units do that for next to nothing. Even
+trilinear filtering alone (two mip levels blended) cost llvmpipe 9-15 % of a
+textured level's frame against bilinear in the nearest level, so only ``high``
+blends levels. The same
 holds for the cubes' mip chains: rebuilt after every capture, they cost
 llvmpipe about half of the showcase's frame (glGenerateMipmap runs a blit per
 layer and level on the CPU), so only ``high`` keeps them. Likewise the march
@@ -57,7 +60,7 @@ class Quality:
 PRESETS: dict[str, Quality] = {
     "low": Quality("low", anisotropy=1.0, trilinear=False, cube_scale=0.5, cube_mips=False,
                    capture_march=False),
-    "medium": Quality("medium", anisotropy=1.0, trilinear=True, cube_scale=1.0, cube_mips=False,
+    "medium": Quality("medium", anisotropy=1.0, trilinear=False, cube_scale=1.0, cube_mips=False,
                       capture_march=False),
     "high": Quality("high", anisotropy=8.0, trilinear=True, cube_scale=1.0, cube_mips=True),
 }
