@@ -366,6 +366,7 @@ def test_bench_command_prints_one_json_line_per_method_and_count(capsys):
     assert lines[2]["scene_passes"] == 13 and lines[3]["scene_passes"] == 2
 
 
+@pytest.mark.gl  # opens its own context (no gl_context fixture to mark it)
 def test_bench_gl_line_has_the_contract_fields(capsys):
     from engine.errors import GLUnavailableError
     from game.cli import main

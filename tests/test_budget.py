@@ -4,6 +4,7 @@ and in the end the image every-frame capture gives."""
 from __future__ import annotations
 
 import json
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,14 @@ from engine.app import Engine
 from engine.errors import LevelError
 from engine.level.loader import load_level
 from engine.paths import levels_dir
-from engine.render.budget import CaptureBudget
+from engine.render.budget import (
+    NEVER,
+    CaptureBudget,
+    bounces_to_settle,
+    camera_face_share,
+    screen_coverage,
+)
+from engine.render.frame import MirrorTable
 from engine.render.null_backend import NullBackend
 from tests.conftest import save_failure
 
@@ -176,3 +184,160 @@ def test_a_budget_pair_settles_on_the_image_always_renders(tmp_path, gl_backends
     assert diff.max() <= 2, f"{np.mean(diff > 2):.4f} of the pixels differ"
     assert np.abs(budget[-1] - budget[-2]).max() <= 1  # settled: no flicker
     assert np.abs(budget[0] - a).max() > 2  # it did start from an unfinished cube
+
+
+# -- found by mutation testing (docs/testing.md): the budget's numbers --------
+
+
+def _mirrors(centers, half, resolution=1024, box_half=None, spread=None) -> MirrorTable:
+    """Flat recursive budget mirrors facing +z (right +x, up +y), entities 1.."""
+    n = len(centers)
+    c = np.float32(centers).reshape(n, 3)
+    boxed = box_half is not None
+    return MirrorTable(
+        entity=np.arange(1, n + 1), names=[f"m{i}" for i in range(n)], center=c,
+        normal=np.tile(np.float32([0, 0, 1]), (n, 1)), right=np.tile(np.float32([1, 0, 0]), (n, 1)),
+        up=np.tile(np.float32([0, 1, 0]), (n, 1)), half_size=np.float32(half).reshape(n, 2),
+        kind=np.full(n, 2, np.int32), slot=np.arange(n, dtype=np.int32),
+        resolution=np.full(n, resolution, np.int32), box_center=c,
+        box_rotation=np.tile(np.eye(3, dtype=np.float32), (n, 1, 1)),
+        box_half=np.float32(box_half if boxed else np.zeros((n, 3))).reshape(n, 3),
+        box_enabled=np.full(n, boxed), bump=np.zeros((n, 4), np.float32),
+        tint=np.ones((n, 4), np.float32), update=["budget"] * n,
+        spread=None if spread is None else np.float32(spread),
+    )  # fmt: skip
+
+
+def test_a_face_settles_after_its_bounces_light_is_under_half_a_level():
+    # the n-th bounce just under half a level (0.5 / 255), the (n-1)-th just over: n renders
+    n = np.arange(1, 65)
+    r = (0.5 / 255.0) ** (1.0 / (n - 0.001))
+    assert np.all(r**n < 0.5 / 255.0) and np.all(r ** (n - 1) > 0.5 / 255.0)
+    assert bounces_to_settle(r).tolist() == n.tolist()
+    assert bounces_to_settle(np.array([0.85, 0.5])).tolist() == [39, 9]
+    # at most 64, at least 1, for every reflectance a level may give (0..1), quietly
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        got = bounces_to_settle(np.array([0.0, 1e-6, 0.95, 0.999, 1.0]))
+    assert got.tolist() == [1, 1, 64, 64, 64]
+
+
+def test_screen_coverage_is_the_foreshortened_area_over_the_squared_distance():
+    eye = np.array([1.0, 2.48, 3.64])
+    m = _mirrors(
+        [[1, 2, 3], eye - [0, 0, 2], [5, 5, 5], [6, 6, 6], [7, 7, 7], [8, 8, 8]],
+        [[0.5, 0.25], [2, 2], [1, 1], [1, 1], [1, 1], [1, 1]],
+    )
+    proj = np.diag([1.5, 2.0, 1.0, 1.0])
+    direct = np.array([True, True, False, False, False, False])
+    sees = np.zeros((6, 6), bool)  # sees[i, j]: mirror j appears in mirror i
+    sees[0, 2] = True  # 2 is seen only inside 0, 3 only inside 2 (nested)
+    sees[2, 3] = True
+    sees[0, 4] = sees[1, 4] = True  # 4 inside both: the larger viewer counts
+    cov = screen_coverage(m, proj, eye, direct, sees)  # 5: seen by no one
+    # 0: area 0.5, 0.8 m away at cos 0.8: 0.5 * 0.8 * 1.5 * 2 / (4 * 0.64)
+    # 1: area 16 at 2 m, 3 by the formula: the whole screen at most
+    assert cov == pytest.approx([0.46875, 1.0, 0.1171875, 0.029296875, 0.25, 0.0], rel=1e-5)
+    assert len(screen_coverage(_mirrors(np.zeros((0, 3)), np.zeros((0, 2))), proj, eye,
+                               np.zeros(0, bool), np.zeros((0, 0), bool))) == 0  # fmt: skip
+
+
+def test_the_camera_samples_the_window_its_reflected_rays_reach_on_each_face():
+    from engine.math3d import frustum_planes, look_at, perspective
+
+    m = _mirrors([[1, 2, 3]], [[1, 1]])
+    one = np.array([0])
+    # 2 m in front: the mirrored eye's rays reach [-0.5, 0.5]^2 of the +Z face
+    # (a quarter of it), widened by the filtering margin; no other face
+    share = camera_face_share(m, one, np.array([1.0, 2.0, 5.0]), None)
+    assert 0.25 < share[0, 4] < 0.28
+    assert share[0, [0, 1, 2, 3, 5]].tolist() == [0.0] * 5
+    # half a metre in front: the cone reaches past the face's edges, all of it
+    assert camera_face_share(m, one, np.array([1.0, 2.0, 3.5]), None)[0, 4] == 1.0
+    # behind the mirror or on its plane: nothing; no rows: nothing
+    assert not camera_face_share(m, one, np.array([1.0, 2.0, 1.0]), None).any()
+    assert not camera_face_share(m, one, np.array([1.0, 2.0, 3.0]), None).any()
+    assert not camera_face_share(m, np.zeros(0, np.int64), np.array([1.0, 2.0, 5.0]), None).any()
+    # a 30 degree camera sees the middle 1.07 m of the mirror: about (0.536 / 2)^2 of the face
+    eye = np.array([1.0, 2.0, 5.0])
+    planes = frustum_planes(perspective(30.0, 1.0, 0.1, 100.0) @ look_at(eye, [1, 2, 3]))[0]
+    narrow = camera_face_share(m, one, eye, planes)
+    assert 0.07 < narrow[0, 4] < 0.09
+    wide = frustum_planes(perspective(120.0, 1.0, 0.1, 100.0) @ look_at(eye, [1, 2, 3]))[0]
+    assert camera_face_share(m, one, eye, wide)[0, 4] == pytest.approx(share[0, 4], abs=1e-6)
+    # a parallax box's faces each add their window: the share is still at most the face
+    boxed = _mirrors([[1, 2, 3]], [[1, 1]], box_half=[[2, 2, 2]])
+    assert camera_face_share(boxed, one, np.array([1.0, 2.0, 3.05]), None).max() == 1.0
+
+
+def _choose(budget: CaptureBudget, m: MirrorTable, frame: int, *, faces=None, unsettled=False,
+            coverage=1.0, share=0.0, budget_ms=1000.0, bounces=None) -> np.ndarray:  # fmt: skip
+    n = len(m)
+    return budget.choose(
+        m, frame, np.ones(n, bool), np.ones((n, 6), bool) if faces is None else faces,
+        np.full(n, unsettled), np.broadcast_to(np.float64(coverage), (n,)).copy(),
+        np.broadcast_to(np.float64(share), (n, 6)).copy(), budget_ms, bounces,
+    )  # fmt: skip
+
+
+def test_a_face_is_rendered_as_many_times_as_its_bounces_after_each_change():
+    m = _mirrors([[0, 0, 0]], [[1, 1]])
+    budget = CaptureBudget(ms_per_mpixel=20.0)
+    only_z = np.zeros((1, 6), bool)
+    only_z[0, 4] = True
+    counts = []
+    for frame in range(12):
+        changed = frame in (0, 6)
+        counts.append(int(_choose(budget, m, frame, faces=only_z, unsettled=changed,
+                                  bounces=np.array([3])).sum()))  # fmt: skip
+    assert counts == [1, 1, 1, 0, 0, 0, 1, 1, 1, 0, 0, 0]
+    assert budget.renders[1].tolist() == [0, 0, 0, 0, 3, 0]
+    assert budget.ages(m.entity, 12).tolist() == [[12 - NEVER] * 4 + [4] + [12 - NEVER]]
+
+
+def test_a_mirror_never_marked_changed_is_rendered_once_all_the_same():
+    m = _mirrors([[0, 0, 0]], [[1, 1]])
+    budget = CaptureBudget(ms_per_mpixel=20.0)
+    assert _choose(budget, m, 5).all()  # no renders counted yet: every face is out of date
+    assert not _choose(budget, m, 6).any()
+    assert budget.renders[1].tolist() == [1] * 6
+    assert budget.ages(np.array([1, 2]), 9).tolist() == [[4] * 6, [9 - NEVER] * 6]
+
+
+def test_the_budget_buys_whole_faces_and_reports_their_cost():
+    m = _mirrors(np.zeros((2, 3)), [[1, 1], [1, 1]], resolution=1000)
+    budget = CaptureBudget(ms_per_mpixel=1.0)  # a 1000 px face: 1 ms exactly
+    assert _choose(budget, m, 0, budget_ms=3.0).sum() == 3  # 3 ms buys 3 faces, not 2
+    assert budget.spent_ms == 3.0
+    assert _choose(budget, m, 1, budget_ms=3.5).sum() == 3
+    assert _choose(budget, m, 2, budget_ms=100.0).sum() == 6  # the rest
+    assert not _choose(budget, m, 3).any()
+    assert budget.spent_ms == 0.0  # nothing out of date: nothing spent
+
+
+def test_a_cheaper_face_of_the_same_worth_comes_first():
+    m = _mirrors(np.zeros((2, 3)), [[1, 1], [1, 1]])
+    m.resolution = np.array([512, 256], np.int32)  # faces cost 0.13 and 0.03 ms on a GPU
+    budget = CaptureBudget(ms_per_mpixel=0.5)
+    chosen = _choose(budget, m, 0, budget_ms=0.001)
+    assert chosen.sum() == 1 and chosen[1].any()
+
+
+@pytest.mark.parametrize(("age", "face"), [(32, 4), (33, 0)])
+def test_an_unsampled_face_overtakes_the_cameras_once_it_is_old_enough(age, face):
+    # the camera's face (share 0.95) rendered a frame ago is worth (0.05 + 0.95) * (1 + 1/8)^2
+    # = 1.27; an unsampled face (the 0.05 floor) rendered 32 frames ago 0.05 * (1 + 32/8)^2 =
+    # 1.25, 33 frames ago 1.31
+    m = _mirrors([[0, 0, 0]], [[1, 1]])
+    budget = CaptureBudget(ms_per_mpixel=20.0)
+    frame = 100
+    budget.rendered_at[1] = np.full(6, frame - 1, np.int64)
+    budget.rendered_at[1][0] = frame - age
+    budget.renders[1] = np.zeros(6, np.int64)
+    faces = np.zeros((1, 6), bool)
+    faces[0, [0, 4]] = True
+    share = np.zeros((1, 6))
+    share[0, 4] = 0.95
+    chosen = budget.choose(m, frame, np.ones(1, bool), faces, np.zeros(1, bool), np.ones(1),
+                           share, 0.1)  # fmt: skip
+    assert np.flatnonzero(chosen[0]).tolist() == [face]

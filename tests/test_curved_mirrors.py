@@ -156,6 +156,7 @@ def test_a_balls_silhouette_is_round(gl_backend):
     assert dist.max() - dist.min() < 2.5, (dist.min(), dist.max(), r_area)
 
 
+@pytest.mark.gl  # renders through the GL backend itself (no gl_context fixture to mark it)
 def test_engine_matches_the_ray_tracer():
     """Convex cylinder, concave cylinder and ball, parallax room, empty box room: the
     mirror's pixels against the analytic reflection (bench/curved_reference.py)."""
