@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.assets.clusters import MAX_TRIANGLES
+from engine.assets.clusters import MAX_TRIANGLES, MeshClusters
 from engine.assets.data import MeshData
 from engine.assets.primitives import box, player, sphere
 from engine.bench.room import room_mesh
@@ -170,3 +170,110 @@ def test_clusters_of_an_evenly_scaled_concave_mesh_seen_from_outside_are_culled(
     objects = one_object(model)
     vis = cluster_visible(objects, views, view_planes(views), np.array([0]), np.array([0]), cl)[0]
     assert vis.mean() < 0.9, vis.mean()  # measured: 0.8
+
+
+# -- found by mutation testing (docs/testing.md): the culling's numbers --------
+
+
+def _clusters(cones: list, radius: float = 0.1) -> MeshClusters:
+    """One triangle a cluster, each a sphere of ``radius`` about the mesh's origin
+    with the cone of normals ``(axis, cos)`` given."""
+    n = len(cones)
+    return MeshClusters(
+        indices=np.zeros((n, 3), np.uint32), first=np.arange(n) * 3, count=np.full(n, 3),
+        sphere=np.tile(np.float32([0, 0, 0, radius]), (n, 1)), cone=np.float32(cones),
+    )  # fmt: skip
+
+
+def _objects(models: list) -> ObjectTable:
+    t = ObjectTable.empty()
+    model = np.float32(models)
+    t.entity, t.mesh = np.arange(1, len(models) + 1), np.zeros(len(models), np.int32)
+    t.model, t.normal = model, normal_matrices(model)
+    return t
+
+
+def _away(phi: float) -> list:
+    """A cone of half-angle acos(0.9) whose axis is ``phi`` degrees from the
+    direction away from an eye on +z."""
+    a = np.radians(phi)
+    return [np.sin(a), 0.0, -np.cos(a), 0.9]
+
+
+def test_a_cluster_is_culled_when_its_normals_all_turn_from_the_eye_by_the_cone_test():
+    # eye 5 m up +z: a cluster (radius 0.1) turned away is dropped while
+    # 5 cos(phi + acos 0.9) >= 0.1, i.e. up to phi = 63.7 degrees off straight away
+    cl = _clusters([[0, 0, 1, 0.9], _away(0), _away(60), _away(65), [0, 0, -1, -1.0]])
+    views = one_view([0.0, 0.0, 5.0], [0.0, 0.0, 0.0])
+    vis = cluster_visible(_objects([np.eye(4)]), views, view_planes(views), np.array([0]),
+                          np.array([0]), cl)[0]  # fmt: skip
+    assert vis.tolist() == [True, False, False, True, True]  # the last: no cone, never culled
+
+
+def test_culling_by_facing_needs_an_even_scale_and_measures_in_world_units():
+    # Four instances of a cluster turned away from the eye (0.3 m above the first):
+    # scaled 2 (radius 0.2, 0.9 x 0.3 >= 0.2: dropped); stretched (1, 1, 1.5)
+    # (normals bent: kept); scaled (10, 10, 10.0005), even within 1e-4 (dropped);
+    # (10, 10, 10.02) (kept).
+    cl = _clusters([_away(0)])
+    models = [np.diag([2.0, 2.0, 2.0, 1.0]), np.diag([1.0, 1.0, 1.5, 1.0]),
+              np.diag([10.0, 10.0, 10.0005, 1.0]), np.diag([10.0, 10.0, 10.02, 1.0])]  # fmt: skip
+    for m in models[2:]:
+        m[2, 3] = -5.0  # 5 m further down the view
+    views = one_view([0.0, 0.0, 0.3], [0.0, 0.0, 0.0], 90.0)
+    n = np.arange(4)
+    vis = cluster_visible(_objects(models), views, view_planes(views), n, np.zeros(4, int), cl)
+    assert vis[:, 0].tolist() == [False, True, False, True]
+    # nearer than 0.2 / 0.9 = 0.22 m the sphere may hold the eye's side: kept
+    views = one_view([0.0, 0.0, 0.2], [0.0, 0.0, 0.0], 90.0)
+    assert cluster_visible(_objects(models[:1]), views, view_planes(views), n[:1], n[:1], cl)[0, 0]
+
+
+def test_a_turned_stretched_mesh_is_culled_by_its_largest_stretch():
+    # Turned 45 degrees about x, scaled (1, 1, 3): the cluster's sphere (0.1) grows
+    # to 0.3; 0.25 m beyond the window's plane x <= 9.5 it still reaches into it.
+    cl = _clusters([[0, 0, 1, -1.0]])
+    model = trs(np.float32([[9.75, 0, 0]]), rotation_ypr([0, 45, 0])[None],
+                np.float32([[1, 1, 3]]))[0]  # fmt: skip
+    views = one_view([9.75, 0.0, 5.0], [9.75, 0.0, 0.0])
+    views.cone = np.tile(np.float32([0, 0, 0, 1]), (1, 4, 1))
+    views.cone[0, 0] = [-1, 0, 0, 9.5]
+    planes = view_planes(views)
+    vis = cluster_visible(_objects([model]), views, planes, np.array([0]), np.array([0]), cl)
+    assert vis[0, 0]
+    views.cone[0, 0] = [-1, 0, 0, 9.4]  # 0.35 m beyond it: out
+    vis = cluster_visible(_objects([model]), views, view_planes(views), np.array([0]),
+                          np.array([0]), cl)  # fmt: skip
+    assert not vis[0, 0]
+
+
+def test_view_planes_are_the_frustum_the_window_and_the_mirror_plane_made_unit():
+    views = one_view([0.0, 0.0, 5.0], [0.0, 0.0, 0.0])
+    views.cone = np.float32([[[0, 0, 2, 4], [0, 0, 0, 1], [0.5, 0, 0, 0.25], [0, 0, 0, 1]]])
+    planes = view_planes(views, np.float32([[0, 3, 0, 3]]))
+    assert planes.shape == (1, 11, 4)
+    assert np.allclose(planes[0, :6], frustum_planes(views.view_proj)[0], atol=1e-6)
+    want = [[0, 0, 1, 2], [0, 0, 0, 1], [1, 0, 0, 0.5], [0, 0, 0, 1], [0, 1, 0, 1]]
+    assert np.allclose(planes[0, 6:], want, atol=1e-6)  # a (0, 0, 0, 1) plane cuts nothing
+
+
+def test_meshes_without_clusters_or_with_one_are_drawn_whole_and_two_are_culled():
+    objects = _objects([np.eye(4)] * 3)
+    views = one_view([0.0, 0.0, 5.0], [0.0, 0.0, 0.0])
+    planes = view_planes(views)
+    two = _clusters([[0, 0, 1, 0.9], _away(0)])  # the second faces away from the eye
+    n, v = np.array([0, 1, 2]), np.zeros(3, int)
+    inst, cmds = cluster_commands(objects, views, planes, n, v, np.array([0, 1, 2]),
+                                  np.array([1, 1, 1]), [None, _clusters([_away(0)]), two])  # fmt: skip
+    # mesh 0: no clusters; mesh 1: one (drawn whole even turned away); mesh 2: the
+    # first cluster's 3 indices
+    assert cmds.tolist() == [[0, 1, 0, -1], [1, 1, 0, -1], [2, 1, 0, 3]]
+    assert inst.tolist() == [[0, 0], [1, 0], [2, 0]]
+    # no cluster list at all (the naive method): every mesh whole
+    meshes, counts = np.array([0, 1]), np.array([2, 1])
+    inst, cmds = cluster_commands(objects, views, planes, n, v, meshes, counts, [])
+    assert cmds.tolist() == [[0, 2, 0, -1], [1, 1, 0, -1]]
+    assert inst.tolist() == [[0, 0], [1, 0], [2, 0]]
+    # nothing to draw: empty int32 tables, no stray instance
+    inst, cmds = cluster_commands(objects, views, planes, n[:0], v[:0], n[:0], n[:0], [two])
+    assert (inst.shape, inst.dtype, cmds.shape, cmds.dtype) == ((0, 2), np.int32, (0, 4), np.int32)

@@ -1,0 +1,179 @@
+"""The ECS read into tables (engine/render/tables.py): each object's row as the
+backends draw it, kept in step with what moves, and each mirror's."""
+
+from __future__ import annotations
+
+import esper
+import numpy as np
+
+from engine.components import (
+    Bump,
+    Material,
+    Mesh,
+    Mirror,
+    Moving,
+    Name,
+    ParallaxBox,
+    PlayerModel,
+    Spin,
+    Transform,
+)
+from engine.math3d import normal_matrices, rotation_ypr
+from engine.render.tables import ObjectTables, mirror_table
+from engine.resources import Resources
+
+BOX_RADIUS = np.sqrt(3) / 2  # builtin:box is the unit cube about its origin
+SPHERE_RADIUS = 0.5
+
+
+def _object(mesh: str, at, texture: str | None = None, *extra, scale=(1, 1, 1), **material) -> int:
+    t = Transform(position=np.float32(at), scale=np.float32(scale))
+    return esper.create_entity(t, Mesh(mesh), Material(texture=texture, **material), *extra)
+
+
+def test_each_object_is_a_row_grouped_by_mesh_with_its_material_and_texture_layer(world):
+    player = esper.create_entity()
+    a = _object("builtin:box", [1, 2, 3], color=np.float32([1, 0, 0]), specular=0.5,
+                shininess=8.0, uv_scale=2.0, scale=(2, 1, 1))  # fmt: skip
+    b = _object("builtin:sphere", [0, 1, 0], "wood.png", PlayerModel(player))
+    c = _object("builtin:box", [0, 0, -4], "stone.png")
+    d = _object("builtin:sphere", [5, 0, 0], "wood.png")
+    table, meshes, textures, changed = ObjectTables(Resources()).objects()
+    assert meshes == ["builtin:box", "builtin:sphere"] and textures == ["wood.png", "stone.png"]
+    assert table.entity.tolist() == [a, c, b, d]  # by mesh, in the world's order within one
+    assert table.mesh.tolist() == [0, 0, 1, 1]
+    assert np.allclose(table.color, [[1, 0, 0, 1]] + [[0.8, 0.8, 0.8, 1]] * 3)
+    # specular, shininess, texture layer (-1: none), uv scale
+    assert np.allclose(table.material, [[0.5, 8, -1, 2], [0.2, 32, 1, 1], [0.2, 32, 0, 1],
+                                        [0.2, 32, 0, 1]])  # fmt: skip
+    assert table.hidden_for.tolist() == [-1, -1, player, -1]  # the body: not in its own view
+    assert np.allclose(table.model[:, :3, 3], [[1, 2, 3], [0, 0, -4], [0, 1, 0], [5, 0, 0]])
+    assert np.allclose(table.model[0, :3, :3], np.diag([2, 1, 1]))
+    assert np.allclose(table.normal, normal_matrices(table.model))
+    # world spheres: the largest stretch scales the radius
+    assert np.allclose(table.sphere, [[1, 2, 3, 2 * BOX_RADIUS], [0, 0, -4, BOX_RADIUS],
+                                      [0, 1, 0, SPHERE_RADIUS], [5, 0, 0, SPHERE_RADIUS]])  # fmt: skip
+    assert changed.all()  # a new table: every row is new
+
+
+def test_rows_keep_the_worlds_order_within_a_mesh_however_many_there_are(world):
+    made = [_object("builtin:box" if i % 3 else "builtin:sphere", [i, 0, 0]) for i in range(60)]
+    table = ObjectTables(Resources()).objects()[0]
+    boxes = [e for i, e in enumerate(made) if i % 3]
+    spheres = [e for i, e in enumerate(made) if not i % 3]
+    assert table.entity.tolist() == spheres + boxes  # the sphere came first: mesh 0
+    assert np.allclose(table.model[20:, 0, 3], [i for i in range(60) if i % 3])
+
+
+def test_what_moves_is_read_again_every_frame_and_reported_changed(world):
+    tables = ObjectTables(Resources())
+    still = _object("builtin:box", [0, 0, 0])
+    spun = _object("builtin:box", [1, 0, 0], None, Spin())
+    moved = _object("builtin:box", [2, 0, 0], None, Moving())
+    body = _object("builtin:box", [3, 0, 0], None, PlayerModel(esper.create_entity()))
+    table = tables.objects()[0]
+    assert table.entity.tolist() == [still, spun, moved, body]
+    assert not tables.objects()[3].any()  # nothing moved since
+    turn = rotation_ypr([90, 0, 0]).astype(np.float32)
+    for e in (still, spun, moved, body):  # components edited in place, as the systems do
+        t = esper.component_for_entity(e, Transform)
+        t.position = t.position + np.float32([0, 5, 0])
+        t.rotation = turn
+    table, _, _, changed = tables.objects()
+    assert changed.tolist() == [False, True, True, True]  # only marked movers are re-read
+    assert np.allclose(table.model[1:, :3, 3], [[1, 5, 0], [2, 5, 0], [3, 5, 0]])
+    assert np.allclose(table.model[0, :3, 3], [0, 0, 0])
+    assert np.allclose(table.normal[1:], np.tile(turn, (3, 1, 1)), atol=1e-6)
+    assert np.allclose(table.sphere[1:, :3], [[1, 5, 0], [2, 5, 0], [3, 5, 0]])
+    assert not tables.objects()[3].any()
+
+
+def test_a_world_without_objects_gives_empty_tables(world):
+    table, meshes, textures, changed = ObjectTables(Resources()).objects()
+    assert (meshes, textures, len(changed)) == ([], [], 0)
+    shapes = [a.shape for a in (table.entity, table.mesh, table.model, table.normal, table.color,
+                                table.material, table.sphere, table.hidden_for)]  # fmt: skip
+    assert shapes == [(0,), (0,), (0, 4, 4), (0, 3, 3), (0, 4), (0, 4), (0, 4), (0,)]
+
+
+def test_a_turned_stretched_objects_sphere_grows_by_its_largest_scale(world):
+    t = Transform(position=np.float32([0, 0, 0]), rotation=rotation_ypr([0, 45, 0]).astype(np.float32),
+                  scale=np.float32([1, 1, 3]))  # fmt: skip
+    esper.create_entity(t, Mesh("builtin:box"), Material())
+    _object("builtin:box", [4, 0, 0])
+    sphere = ObjectTables(Resources()).objects()[0].sphere
+    assert np.allclose(sphere[:, 3], [3 * BOX_RADIUS, BOX_RADIUS])
+
+
+def _mirror(name: str | None, at=(0, 0, 0), scale=(1, 1, 1), rotation=None, **kw) -> int:
+    t = Transform(position=np.float32(at), scale=np.float32(scale),
+                  rotation=np.eye(3, dtype=np.float32) if rotation is None else rotation)  # fmt: skip
+    parts = [t, Mirror(**kw)] + ([Name(name)] if name else [])
+    return esper.create_entity(*parts)
+
+
+def test_each_mirror_is_a_row_of_what_the_shaders_and_visibility_read(world):
+    turn = rotation_ypr([90, 0, 0]).astype(np.float32)
+    box = ParallaxBox(center=np.float32([1, 2, 3]), half_size=np.float32([4, 5, 6]), rotation=turn)
+    west = _mirror("west", (1, 2, 3), (2, 0.5, 7), turn, size=(2.0, 3.0), reflection="recursive",
+                   resolution=128, bump=Bump(0.02, (3.0, 5.0), 2.0), tint=np.float32([1, 0.5, 0.25]),
+                   reflectance=0.8, update="budget", parallax_mode="room")  # fmt: skip
+    plain = _mirror(None, bump=Bump(0.02, (3.0, 5.0), 2.0), bump_enabled=False,
+                    parallax_mode="depth")  # fmt: skip
+    boxed = _mirror("boxed", parallax=box, parallax_mode="box", reflection="static")
+    unboxed = _mirror("unboxed", parallax=box, parallax_mode="none", reflection="planar")
+    deep = _mirror("deep", parallax_mode="depth", reflection="recursive")
+    m = mirror_table(1.5, (np.float32([-5, 0, -5]), np.float32([5, 4, 5])))
+    assert m.entity.tolist() == [west, plain, boxed, unboxed, deep]
+    assert m.names == ["west", f"mirror{plain}", "boxed", "unboxed", "deep"]
+    assert np.allclose(m.center[0], [1, 2, 3])
+    assert np.allclose([m.right[0], m.up[0], m.normal[0]], turn.T)  # the rotation's columns
+    assert np.allclose(m.half_size, [[2, 0.75]] + [[1, 1.5]] * 4)  # size x scale / 2
+    assert m.kind.tolist() == [2, 1, 0, 3, 2] and m.resolution.tolist() == [128] + [256] * 4
+    assert m.slot.tolist() == [-1] * 5  # the render system's to assign
+    # amplitude, frequencies, phase (speed x time); none when disabled
+    assert np.allclose(m.bump, [[0.02, 3, 5, 3.0]] + [[0, 0, 0, 0]] * 4)
+    assert np.allclose(m.tint, [[1, 0.5, 0.25, 0.8]] + [[1, 1, 1, 0.9]] * 4)
+    assert m.update == ["budget"] + ["always"] * 4
+    # room and depth parallax: the room's box; a box of its own; none: off
+    assert m.box_enabled.tolist() == [True, True, True, False, True]
+    assert np.allclose(m.box_center, [[0, 2, 0], [0, 2, 0], [1, 2, 3], [0, 0, 0], [0, 2, 0]])
+    assert np.allclose(m.box_half, [[5, 2, 5], [5, 2, 5], [4, 5, 6], [1, 1, 1], [5, 2, 5]])
+    assert np.allclose(m.box_rotation, [np.eye(3), np.eye(3), turn, np.eye(3), np.eye(3)])
+    assert m.depth.tolist() == [
+        False,
+        True,
+        False,
+        False,
+        True,
+    ]  # depth: a cube's, dynamic or recursive
+    assert m.shape.tolist() == [0] * 5 and m.geometry == [""] * 5
+    assert np.allclose(m.bound, np.hypot(m.half_size[:, 0], m.half_size[:, 1]))
+
+
+def test_a_mirrors_shape_sets_its_size_reach_and_mesh(world):
+    _mirror("cylinder", size=(2.0, 3.0), shape="cylinder", curvature=0.5, axis="vertical")
+    _mirror("unbent", size=(2.0, 3.0), shape="cylinder", curvature=0.0)
+    _mirror("ball", size=(1.2, 3.0), shape="ball")
+    _mirror(
+        "mesh",
+        shape="mesh",
+        mesh="builtin:box",
+        mesh_extent=(0.4, 0.7, 0.9),
+        mesh_scale=np.float32([2, 1, 1]),
+    )
+    m = mirror_table(0.0, None)
+    assert m.shape.tolist() == [1, 0, 3, 4]  # a cylinder of curvature 0 is drawn flat
+    # the cylinder bends its 1 m half width at curvature 0.5 by asin(0.5) and leaves
+    # its plane by (1 - cos 30 degrees) / 0.5 = 0.268 m
+    sag = (1 - np.sqrt(0.75)) / 0.5
+    assert np.allclose(m.half_size, [[1, 1.5], [1, 1.5], [0.6, 0.6], [0.4, 0.7]])
+    assert np.allclose(m.bound, [np.hypot(np.hypot(1, 1.5), sag), np.hypot(1, 1.5), 0.6, 0.9])
+    assert np.allclose(m.spread, [np.pi / 6, 0, np.pi, np.pi])
+    assert m.geometry == [
+        "cylinder:vertical:0.5:1.0:1.5",
+        "",
+        "ball:0.6",
+        "mesh:2.0,1.0,1.0:builtin:box",
+    ]
+    assert np.allclose(m.facing_slack, [0.5, 0, 1, 1])
