@@ -138,3 +138,77 @@ def test_merged_windows_hold_every_viewers_window(boxes, cost):
     assert len(got.bounds) <= len(boxes)
     if cost == np.inf:
         assert len(got.bounds) == len(pairs)
+
+
+def boxed_mirror(center, yaw, half, box_center, box_half) -> MirrorTable:
+    m = one_mirror(center, yaw, 0.0, half)
+    m.box_enabled[:] = True
+    m.box_center[:] = box_center
+    m.box_half[:] = box_half
+    return m
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    yaw=st.floats(-40, 40), dist=st.floats(1.0, 9.0), side=st.floats(-3, 3),
+    lift=st.floats(-1.4, 1.4), low=st.floats(0.3, 2.0), framed=st.booleans(),
+    look=st.floats(-30, 30), seed=st.integers(0, 2**16),
+)  # fmt: skip
+def test_every_box_point_a_viewer_samples_lies_in_its_face_window(
+    yaw, dist, side, lift, low, framed, look, seed
+):
+    # A mirror before the -z wall of a box room, corrected against the room: a pixel
+    # of the mirror samples the cube toward where its reflected ray leaves the
+    # box, seen from the capture point. Every such direction (and the texels
+    # filtering reads beside it) must lie in the windows of its face.
+    from engine.parallax import box_exit
+    from engine.render.cones import box_face_cones, inside_box
+
+    box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
+    m = boxed_mirror([0.0, low + 0.6, -3.9], yaw, [1.5, 0.6], box_center, box_half)
+    assert inside_box(m)[0]  # (one poking through the wall keeps whole faces)
+    n, right, up, c = m.normal[0], m.right[0], m.up[0], m.center[0]
+    eye = c + dist * n + side * right + lift * up
+    eye[1] = np.clip(eye[1], 0.2, 3.3)
+    eye = np.clip(eye, -box_half + box_center + 0.1, box_half + box_center - 0.1)
+    if np.dot(eye - c, n) < 0.5:
+        return
+    view_proj = perspective(60.0, 16 / 9, 0.1, 100.0) @ look_at(eye, c + look / 20 * right)
+    planes = frustum_planes(view_proj)[0][:4] if framed else NO_PLANES
+    dirs, valid = clipped_cone(m, np.array([0]), np.float32([eye]), planes[None])
+    gen, gen_valid, _, _ = box_face_cones(m, np.array([0]), np.float32([eye]), dirs, valid)
+    wins = pair_face_rects(gen, gen_valid)  # (a row per box face or piece, 6, 4)
+    rng = np.random.default_rng(seed)
+    uv = rng.uniform(-1, 1, (600, 2))
+    pts = c + uv[:, :1] * right * 1.5 + uv[:, 1:] * up * 0.6
+    inside = (pts @ planes[:, :3].T + planes[:, 3] >= 0).all(axis=1)
+    mirrored = eye - 2 * np.dot(eye - c, n) * n
+    rays = pts[inside] - mirrored
+    if not len(rays):
+        return
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    d = box_exit(pts[inside], rays, box_center, box_half) - c
+    du = MARGIN_TEXELS * 2.0 / m.resolution[0]
+    for k in range(len(d)):
+        a = int(np.abs(d[k]).argmax())
+        f = 2 * a + (d[k, a] < 0)
+        u = d[k, FACE_AXES[f][1]] / abs(d[k, a])
+        v = d[k, FACE_AXES[f][2]] / abs(d[k, a])
+        ok = [lo_u - 1e-4 <= max(u - du, -1) and min(u + du, 1) <= hi_u + 1e-4
+              and lo_v - 1e-4 <= max(v - du, -1) and min(v + du, 1) <= hi_v + 1e-4
+              for lo_u, hi_u, lo_v, hi_v in wins[:, f]]  # fmt: skip
+        assert any(ok), (f, u, v, wins[:, f])
+
+
+def test_a_mirror_poking_through_its_parallax_box_keeps_whole_faces():
+    # Its rays start outside the box there (the wall hides that part of it, the
+    # windows assume rays that leave the box beyond the mirror): not clipped.
+    from engine.render.cones import cone_eligible, inside_box
+
+    box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
+    flush = boxed_mirror([0.0, 1.6, -4.93], 0.0, [1.5, 0.6], box_center, box_half)
+    turned = boxed_mirror([0.0, 1.6, -4.93], 30.0, [1.5, 0.6], box_center, box_half)
+    assert inside_box(flush)[0] and cone_eligible(flush)[0]
+    assert not inside_box(turned)[0] and not cone_eligible(turned)[0]
+    turned.box_enabled[:] = False  # without a box its rays need none
+    assert cone_eligible(turned)[0]

@@ -50,6 +50,8 @@ from engine.render.frame import CUBE_KINDS, MirrorTable, captures_every_frame
 
 MARGIN_TEXELS = 2.0  # bilinear filtering reads a texel beyond the sampled direction
 MIN_DISTANCE = 0.05  # a viewer this close to the plane: no useful pyramid
+WIDE_COS = 0.35  # a cone with an edge this far from its mean (cosine) widens to the whole cube
+SPLITS = 2  # box_face_cones: cut a rectangle too wide for that in four, at most this often
 # One more window on a face costs about this many faces' worth of pixels: its
 # clear and the objects in it drawn again (measured on the bench room, see
 # docs/performance.md).
@@ -69,9 +71,23 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def cone_eligible(m: MirrorTable) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones: the
-    windows assume a flat rectangle (no bump, no curved shape)."""
+    windows assume a flat rectangle (no bump, no curved shape) and, against a
+    parallax box, one inside the box (its rays leave the box beyond it)."""
     flat = (m.bump[:, 0] <= 0) & (m.shape == 0)
-    return captures_every_frame(m) & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
+    return (captures_every_frame(m) & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
+            & (~m.box_enabled | inside_box(m)))  # fmt: skip
+
+
+def inside_box(m: MirrorTable) -> np.ndarray:
+    """(M,) whether each mirror's rectangle lies inside its parallax box (a mirror
+    may poke through a wall: the wall hides that part, but its rays start outside)."""
+    corners = (
+        m.center[:, None, :]
+        + _SIGNS[None, :, 0, None] * m.half_size[:, None, 0, None] * m.right[:, None, :]
+        + _SIGNS[None, :, 1, None] * m.half_size[:, None, 1, None] * m.up[:, None, :]
+    )  # (M,4,3)
+    local = np.einsum("mkj,mja->mka", corners - m.box_center[:, None, :], m.box_rotation)
+    return (np.abs(local) <= m.box_half[:, None, :] + 1e-4).all(axis=(1, 2))
 
 
 def cone_inputs(m: MirrorTable) -> bytes:
@@ -159,27 +175,36 @@ def viewer_face_rects(
     (:func:`box_face_cones`), the others one row each."""
     if not len(pair_mirror):  # (no viewer: the arithmetic below costs ~1 ms on nothing)
         return pair_mirror, np.zeros((0, 6, 4), np.float32)
-    dirs, valid = clipped_cone(m, pair_mirror, pair_eye, planes)
+    dirs, valid = _valid_first(*clipped_cone(m, pair_mirror, pair_eye, planes))
     boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
         return pair_mirror, pair_face_rects(dirs, valid)
-    gen, gen_valid = box_face_cones(
+    gen, gen_valid, row, face = box_face_cones(
         m, pair_mirror[boxed], pair_eye[boxed], dirs[boxed], valid[boxed]
     )
-    rects = np.concatenate([
-        pair_face_rects(dirs[~boxed], valid[~boxed]),
-        pair_face_rects(gen.reshape(-1, 16, 3), gen_valid.reshape(-1, 16)),
-    ])  # fmt: skip
-    return np.concatenate([pair_mirror[~boxed], np.repeat(pair_mirror[boxed], 6)]), rects
+    # The pieces of one box face, one window per cube face again: each piece's
+    # cone fits a window where the whole's took the whole cube, and one row per
+    # viewer and box face keeps merge_windows' work what it was.
+    key = row * 6 + face
+    order = np.argsort(key, kind="stable")
+    key, piece_rects = key[order], pair_face_rects(gen[order], gen_valid[order])
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, np.int64)
+    box_rects = np.zeros((len(starts), 6, 4), np.float32)
+    if len(starts):
+        box_rects[..., 0::2] = np.minimum.reduceat(piece_rects[..., 0::2], starts, axis=0)
+        box_rects[..., 1::2] = np.maximum.reduceat(piece_rects[..., 1::2], starts, axis=0)
+    rects = np.concatenate([pair_face_rects(dirs[~boxed], valid[~boxed]), box_rects])
+    return np.concatenate([pair_mirror[~boxed], pair_mirror[boxed][key[starts] // 6]]), rects
 
 
 def box_face_cones(
     m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, dirs: np.ndarray,
     valid: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """(P,6,16,3) per viewer of a parallax-corrected mirror and face of its box,
-    directions from the capture point spanning what it samples there; (P,6,16)
-    which are real (none: the viewer's rays never leave by that face).
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """What each viewer of a parallax-corrected mirror samples of its box, as cones
+    from the capture point: ``(dirs (R,16,3), valid (R,16), viewer (R,), face
+    (R,))``, a row per face of the box its rays leave by (or per piece of one,
+    see SPLITS), ``viewer`` the row's index in ``pair_mirror``.
 
     ``dirs``/``valid``: the viewer's cone from :func:`clipped_cone`, rays from
     the mirrored eye. Per box face (in the box's frame, outward normal ``s e_a``),
@@ -190,11 +215,12 @@ def box_face_cones(
     crosses ``d_a = 0`` (between any edge that does and any that does not).
     Its hits on the plane are the convex polygon of the first ones' hits,
     stretched to infinity along the second ones: the bounding box of that,
-    clipped to the face, holds every point a ray leaves by there. Nothing
-    leaves where no edge goes that way. The rectangle is then widened by the
-    filtering margin, angularly, around the capture point.
+    clipped to the face, holds every point a ray leaves by there (a stretch
+    reaches along one axis only as far as where it leaves the face's span of
+    the other: past it, those rays left by another face). Nothing leaves where
+    no edge goes that way. The rectangle is then widened by the filtering
+    margin, angularly, around the capture point.
     """
-    n = len(pair_mirror)
     dirs, valid = _valid_first(dirs, valid)
     c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
     dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
@@ -214,30 +240,76 @@ def box_face_cones(
     some = toward.any(axis=2)
     t = (_S * half[:, _A[:, 0]] - lp[:, _A[:, 0]])[..., None] / np.where(toward, la, 1.0)
     pair = toward[..., :, None] & away[..., None, :]  # (P,6,K,K): the cone crosses d_a = 0
+    # The hits, and the directions in the plane where the cone crosses it (each
+    # a sum of a toward and an away edge): the region is their hits' hull
+    # stretched along those directions. Along one axis of the face it reaches
+    # no farther than where each stretch from each hit leaves the face's span
+    # of the other axis (beyond, those rays left the box by another face);
+    # only a stretch along the axis itself is unbounded.
+    hits = [lp[:, _A[:, k], None] + t * lk for k, lk in ((1, lb), (2, le))]  # (P,6,K) each
+    pars = [lk[..., :, None] * -sa[..., None, :] + lk[..., None, :] * sa[..., :, None]
+            for lk in (lb, le)]  # (P,6,K,K) each  # fmt: skip
+    spans = [half[:, _A[:, k]][:, :, None] for k in (1, 2)]  # (P,6,1): the face's half-size
     bounds = []
-    for k, lk in ((1, lb), (2, le)):
-        hit = lp[:, _A[:, k], None] + t * lk  # (P,6,K) on the face's plane
-        par = lk[..., :, None] * -sa[..., None, :] + lk[..., None, :] * sa[..., :, None]
+    for k in (0, 1):
+        hit, par = hits[k], pars[k]
+        o_hit, o_par, o_half = hits[1 - k], pars[1 - k], spans[1 - k]
         lo = np.where(toward, hit, big).min(axis=2)
         hi = np.where(toward, hit, -big).max(axis=2)
-        lo = np.where((pair & (par < -1e-9)).any(axis=(2, 3)), -big, lo)
-        hi = np.where((pair & (par > 1e-9)).any(axis=(2, 3)), big, hi)
-        bounds += [np.maximum(lo, -half[:, _A[:, k]]), np.minimum(hi, half[:, _A[:, k]])]
+        # A stretch along crossing (i, j) from any hit, until the other axis leaves
+        # the face's span: at most the largest such gap (hits beyond it: none)
+        # times the crossing's slope, added to the hits' extreme (P,6,K,K).
+        gaps = [np.where(toward, np.maximum(o_half - o_hit, 0.0), 0.0).max(axis=2),
+                np.where(toward, np.maximum(o_hit + o_half, 0.0), 0.0).max(axis=2)]  # fmt: skip
+        flat = np.abs(o_par) <= 1e-9
+        gap = np.where(o_par > 0, gaps[0][..., None, None], gaps[1][..., None, None])
+        slope = par / np.where(flat, 1.0, np.abs(o_par))
+        use = pair & ~flat
+        hi = np.maximum(hi, np.where(use, hi[..., None, None] + np.maximum(slope, 0.0) * gap, -big).max(axis=(2, 3)))
+        lo = np.minimum(lo, np.where(use, lo[..., None, None] + np.minimum(slope, 0.0) * gap, big).min(axis=(2, 3)))
+        lo = np.where((pair & flat & (par < -1e-9)).any(axis=(2, 3)), -big, lo)
+        hi = np.where((pair & flat & (par > 1e-9)).any(axis=(2, 3)), big, hi)
+        bounds += [np.maximum(lo, -spans[k][..., 0]), np.minimum(hi, spans[k][..., 0])]
     lo_b, hi_b, lo_e, hi_e = bounds
     real = some & (lo_b <= hi_b) & (lo_e <= hi_e)  # (P,6)
-    # Corners in the face's (a, b, e) order, then put back in x, y, z order.
-    along = np.broadcast_to((_S * half[:, _A[:, 0]])[..., None], (n, 6, 4))
-    by_face = np.stack(
-        [along, np.stack([lo_b, hi_b, hi_b, lo_b], -1), np.stack([lo_e, lo_e, hi_e, hi_e], -1)], -1
-    )  # (P,6,4,3)
-    corners = np.take_along_axis(by_face, _XYZ[None, :, None, :], axis=-1).astype(np.float32)
-    corners = np.where(real[..., None, None], corners, 0.0)
-    world = np.einsum("pka,pja->pkj", corners.reshape(n, 24, 3), rot).reshape(n, 6, 4, 3)
-    gen = (world + (m.box_center[pair_mirror] - c)[:, None, None, :]).astype(np.float32)
-    gen_valid = np.repeat(real[..., None], 4, axis=2)
-    res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
-    margin = np.broadcast_to((MARGIN_TEXELS * 2.0 / res)[:, None], (n, 6))
-    return widen_cone(gen, gen_valid, margin)
+    pi, fi = np.nonzero(real)
+    rect = np.stack([lo_b[pi, fi], hi_b[pi, fi], lo_e[pi, fi], hi_e[pi, fi]], 1)  # (R,4)
+    to_c = (m.box_center[pair_mirror] - c).astype(np.float32)
+    gen = _box_rect_corners(rot[pi], half[pi], to_c[pi], fi, rect)
+    # A rectangle that spans a wide angle from the capture point (a floor seen
+    # from just above it) is cut in four, at most SPLITS times: each piece's
+    # cone is narrow enough to widen, where the whole would take the whole cube.
+    for _ in range(SPLITS):
+        unit = gen / np.maximum(np.linalg.norm(gen, axis=-1, keepdims=True), 1e-12)
+        axis = unit.sum(axis=1)
+        axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
+        wide = (np.einsum("rkj,rj->rk", unit, axis) < WIDE_COS).any(axis=1)
+        if not wide.any():
+            break
+        lo_u, hi_u, lo_v, hi_v = rect[wide].T
+        mid_u, mid_v = (lo_u + hi_u) / 2, (lo_v + hi_v) / 2
+        pieces = np.stack([np.stack([lo_u, mid_u, lo_v, mid_v], 1), np.stack([mid_u, hi_u, lo_v, mid_v], 1),
+                           np.stack([lo_u, mid_u, mid_v, hi_v], 1), np.stack([mid_u, hi_u, mid_v, hi_v], 1)],
+                          1).reshape(-1, 4)  # fmt: skip
+        pi = np.concatenate([pi[~wide], np.repeat(pi[wide], 4)])
+        fi = np.concatenate([fi[~wide], np.repeat(fi[wide], 4)])
+        rect = np.concatenate([rect[~wide], pieces])
+        gen = _box_rect_corners(rot[pi], half[pi], to_c[pi], fi, rect)
+    res = np.maximum(m.resolution[pair_mirror[pi]], 1).astype(np.float32)
+    out, out_valid = widen_cone(gen, np.ones(gen.shape[:2], bool), MARGIN_TEXELS * 2.0 / res)
+    return out, out_valid, pi, fi
+
+
+def _box_rect_corners(
+    rot: np.ndarray, half: np.ndarray, to_c: np.ndarray, face: np.ndarray, rect: np.ndarray
+) -> np.ndarray:
+    """(R,4,3) the corners of rectangles ``rect`` (R,4: b0, b1, e0, e1 in the box
+    frame) on box faces ``face`` (R,), as offsets from the capture point (``to_c``:
+    the box centre's offset from it; ``rot``: the box's axes as columns)."""
+    along = np.broadcast_to((_S[face] * half[np.arange(len(face)), _A[face, 0]])[:, None], (len(face), 4))
+    by_face = np.stack([along, rect[:, [0, 1, 1, 0]], rect[:, [2, 2, 3, 3]]], -1)  # (R,4,3) a, b, e
+    corners = np.take_along_axis(by_face, _XYZ[face][:, None, :], axis=-1).astype(np.float32)
+    return (np.einsum("rka,rja->rkj", corners, rot) + to_c[:, None, :]).astype(np.float32)
 
 
 def _valid_first(dirs: np.ndarray, valid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -271,7 +343,7 @@ def widen_cone(
     axis /= np.maximum(np.linalg.norm(axis, axis=-1, keepdims=True), 1e-12)
     cos = np.einsum("...kj,...j->...k", unit, axis)
     none = ~valid.any(axis=-1)  # a viewer that sees none of the mirror: still nothing
-    wide = (np.where(valid, cos, 1.0) < 0.35).any(axis=-1) & ~none
+    wide = (np.where(valid, cos, 1.0) < WIDE_COS).any(axis=-1) & ~none
     x_axis, y_axis = np.array([1, 0, 0], np.float32), np.array([0, 1, 0], np.float32)
     helper = np.where(np.abs(axis[..., :1]) < 0.9, x_axis, y_axis)
     e1 = _cross(axis, helper)
@@ -397,10 +469,15 @@ def pair_face_rects(edges: np.ndarray, valid: np.ndarray | None = None) -> np.nd
 
     A cone whose edges all lie in front of a face projects onto its image plane
     as the convex polygon of the projected edges, so their bounding box holds
-    it; a cone reaching behind the face's plane takes the whole face. All
+    it. A cone reaching behind the face's plane is cut by it: its part in
+    front projects as the polygon of the edges in front, stretched to infinity
+    along the directions where the cone crosses the plane (a sum of an edge in
+    front and one behind), so each side of the window reaches the face's edge
+    where a crossing points that way, and stays at the polygon elsewhere. All
     viewers and faces at once: (P,6,K edges) arrays. ``valid`` (P,K): which
     edges are real (a viewer with none misses every face).
     """
+    edges = edges / np.maximum(np.linalg.norm(edges, axis=-1, keepdims=True), 1e-12)
     none = np.zeros(len(edges), bool)
     if valid is not None:  # missing edges repeat one the viewer has
         none = np.logical_not(valid.any(axis=1))
@@ -413,11 +490,24 @@ def pair_face_rects(edges: np.ndarray, valid: np.ndarray | None = None) -> np.nd
     miss = np.zeros(major.shape[:2], bool)
     for other in (eb, -eb, ec, -ec):
         miss |= (major < other).all(axis=2)
-    front = (major > 1e-3).all(axis=2)  # (P,6)
-    safe = np.where(front[..., None], major, 1.0)
+    ahead = major > 1e-3  # (P,6,K): edges in front of the face's plane
+    safe = np.where(ahead, major, 1.0)
     u, v = eb / safe, ec / safe
-    r = np.stack([u.min(2), u.max(2), v.min(2), v.max(2)], axis=2)  # (P,6,4)
-    r[~front] = FULL
+    big = np.float32(np.inf)
+    r = np.stack([np.where(ahead, u, big).min(2), np.where(ahead, u, -big).max(2),
+                  np.where(ahead, v, big).min(2), np.where(ahead, v, -big).max(2)], axis=2)  # fmt: skip
+    cp, cf = np.nonzero(ahead.any(axis=2) & ~ahead.all(axis=2))  # faces whose plane cuts the cone
+    if len(cp):
+        # crossings: front edge i, behind edge j, (C,K,K) components along u and v
+        maj, front = major[cp, cf], ahead[cp, cf]
+        m_i, m_j = maj[:, :, None], maj[:, None, :]
+        cross = front[:, :, None] & ~front[:, None, :]
+        for k, e in ((0, eb), (2, ec)):
+            ek = e[cp, cf]
+            comp = ek[:, :, None] * -m_j + ek[:, None, :] * m_i
+            r[cp, cf, k] = np.where((cross & (comp < -1e-9)).any(axis=(1, 2)), -big, r[cp, cf, k])
+            r[cp, cf, k + 1] = np.where((cross & (comp > 1e-9)).any(axis=(1, 2)), big, r[cp, cf, k + 1])
+    r[~ahead.any(axis=2)] = FULL  # (a cone along the plane: the face unless it misses)
     r = np.clip(r, -1.0, 1.0).astype(np.float32)
     r[miss | none[:, None]] = EMPTY
     return r
