@@ -85,3 +85,19 @@ def test_the_planes_are_those_of_the_mirrored_view_not_the_main_one():
     inside = np.array([0.25, 0.2, 5.0, 1.0], np.float32)  # the middle, seen from behind
     assert (cone[0] @ inside >= 0).all()
     assert not (cone[0] @ np.array([-0.25, 0.2, -5.0, 1.0], np.float32) >= 0).all()
+
+
+def test_a_mirror_less_than_a_metre_ahead_gets_its_own_rect():
+    # w (the depth) 0.6 m: projected like any other, not the whole screen
+    _, rect = planar_windows(quad(-0.1, 0.05, -0.04, 0.08, z=-0.6), PROJ, PROJ[None], SIZE, [False])
+    (lx, ly), (hx, hy) = ndc(-0.1, -0.04, -0.6), ndc(0.05, 0.08, -0.6)
+    px, py = 2 * MARGIN_PX / SIZE[0], 2 * MARGIN_PX / SIZE[1]
+    want = [(lx - px + 1) / 2, (ly - py + 1) / 2, (hx + px + 1) / 2, (hy + py + 1) / 2]
+    np.testing.assert_allclose(rect[0], want, atol=1e-5)
+
+
+def test_a_quad_wholly_beside_the_screen_gets_an_empty_rect_on_its_edge():
+    # its bounding sphere may be in view while the quad is not: nothing to draw
+    both = np.concatenate([quad(20.0, 21.0, -0.5, 0.5), quad(-21.0, -20.0, -0.5, 0.5)])
+    _, rect = planar_windows(both, PROJ, np.stack([PROJ, PROJ]), SIZE, [False, False])
+    assert rect[0, 0] == rect[0, 2] == 1.0 and rect[1, 0] == rect[1, 2] == 0.0

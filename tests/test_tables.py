@@ -19,6 +19,7 @@ from engine.components import (
     Transform,
 )
 from engine.math3d import normal_matrices, rotation_ypr
+from engine.render.frame import ObjectTable
 from engine.render.tables import ObjectTables, mirror_table
 from engine.resources import Resources
 
@@ -177,3 +178,19 @@ def test_a_mirrors_shape_sets_its_size_reach_and_mesh(world):
         "mesh:2.0,1.0,1.0:builtin:box",
     ]
     assert np.allclose(m.facing_slack, [0.5, 0, 1, 1])
+
+
+def test_an_empty_object_table_has_every_column_in_its_shape_and_type():
+    t = ObjectTable.empty()
+    got = [(a.shape, a.dtype) for a in (t.entity, t.mesh, t.model, t.normal, t.color, t.material,
+                                         t.sphere, t.hidden_for)]  # fmt: skip
+    f32, i32, i64 = np.dtype(np.float32), np.dtype(np.int32), np.dtype(np.int64)
+    assert got == [((0,), i64), ((0,), i32), ((0, 4, 4), f32), ((0, 3, 3), f32), ((0, 4), f32),
+                   ((0, 4), f32), ((0, 4), f32), ((0,), i64)]  # fmt: skip
+    assert len(t) == 0
+
+
+def test_a_mirrors_row_is_found_by_its_entity(world):
+    made = [_mirror(f"m{i}") for i in range(3)]
+    m = mirror_table(0.0, None)
+    assert [m.row(e) for e in made] == [0, 1, 2]
