@@ -153,19 +153,22 @@ def boxed_mirror(center, yaw, half, box_center, box_half) -> MirrorTable:
     yaw=st.floats(-40, 40), dist=st.floats(1.0, 9.0), side=st.floats(-3, 3),
     lift=st.floats(-1.4, 1.4), low=st.floats(0.3, 2.0), framed=st.booleans(),
     look=st.floats(-30, 30), seed=st.integers(0, 2**16),
+    boxed=st.booleans(),
 )  # fmt: skip
 def test_every_box_point_a_viewer_samples_lies_in_its_face_window(
-    yaw, dist, side, lift, low, framed, look, seed
+    yaw, dist, side, lift, low, framed, look, seed, boxed
 ):
     # A mirror before the -z wall of a box room, corrected against the room: a pixel
     # of the mirror samples the cube toward where its reflected ray leaves the
     # box, seen from the capture point. Every such direction (and the texels
-    # filtering reads beside it) must lie in the windows of its face.
+    # filtering reads beside it) must lie in the windows of its face. Without
+    # the box (``boxed`` False) the cube is sampled along the ray itself.
     from engine.parallax import box_exit
-    from engine.render.cones import box_face_cones, inside_box
+    from engine.render.cones import inside_box, viewer_face_rects
 
     box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
     m = boxed_mirror([0.0, low + 0.6, -3.9], yaw, [1.5, 0.6], box_center, box_half)
+    m.box_enabled[:] = boxed
     assert inside_box(m)[0]  # (one poking through the wall keeps whole faces)
     n, right, up, c = m.normal[0], m.right[0], m.up[0], m.center[0]
     eye = c + dist * n + side * right + lift * up
@@ -176,8 +179,7 @@ def test_every_box_point_a_viewer_samples_lies_in_its_face_window(
     view_proj = perspective(60.0, 16 / 9, 0.1, 100.0) @ look_at(eye, c + look / 20 * right)
     planes = frustum_planes(view_proj)[0][:4] if framed else NO_PLANES
     dirs, valid = clipped_cone(m, np.array([0]), np.float32([eye]), planes[None])
-    gen, gen_valid, _, _ = box_face_cones(m, np.array([0]), np.float32([eye]), dirs, valid)
-    wins = pair_face_rects(gen, gen_valid)  # (a row per box face or piece, 6, 4)
+    _, wins = viewer_face_rects(m, np.array([0]), np.float32([eye]), planes[None])
     rng = np.random.default_rng(seed)
     uv = rng.uniform(-1, 1, (600, 2))
     pts = c + uv[:, :1] * right * 1.5 + uv[:, 1:] * up * 0.6
@@ -187,17 +189,20 @@ def test_every_box_point_a_viewer_samples_lies_in_its_face_window(
     if not len(rays):
         return
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    d = box_exit(pts[inside], rays, box_center, box_half) - c
+    d = box_exit(pts[inside], rays, box_center, box_half) - c if boxed else rays
     du = MARGIN_TEXELS * 2.0 / m.resolution[0]
     for k in range(len(d)):
         a = int(np.abs(d[k]).argmax())
         f = 2 * a + (d[k, a] < 0)
         u = d[k, FACE_AXES[f][1]] / abs(d[k, a])
         v = d[k, FACE_AXES[f][2]] / abs(d[k, a])
-        ok = [lo_u - 1e-4 <= max(u - du, -1) and min(u + du, 1) <= hi_u + 1e-4
-              and lo_v - 1e-4 <= max(v - du, -1) and min(v + du, 1) <= hi_v + 1e-4
-              for lo_u, hi_u, lo_v, hi_v in wins[:, f]]  # fmt: skip
-        assert any(ok), (f, u, v, wins[:, f])
+        # the texels filtering reads around it, in one window or the next (the
+        # windows of two box faces meet where the ray leaves by a box edge)
+        for pu, pv in ((u, v), (u - du, v - du), (u + du, v - du), (u - du, v + du), (u + du, v + du)):
+            pu, pv = np.clip(pu, -1, 1), np.clip(pv, -1, 1)
+            ok = [lo_u - 1e-4 <= pu <= hi_u + 1e-4 and lo_v - 1e-4 <= pv <= hi_v + 1e-4
+                  for lo_u, hi_u, lo_v, hi_v in wins[:, f]]  # fmt: skip
+            assert any(ok), (f, u, v, pu, pv, wins[:, f])
 
 
 def test_a_mirror_poking_through_its_parallax_box_keeps_whole_faces():

@@ -9,6 +9,7 @@ walks and turns.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from engine.app import Engine
 from engine.level.loader import load_level
@@ -17,6 +18,7 @@ from engine.render.null_backend import NullBackend
 from tests.conftest import save_failure
 
 SHOWCASE = levels_dir() / "showcase.json"
+FUNHOUSE = levels_dir() / "examples" / "funhouse_bump.json"
 SIZE = (240, 135)
 
 
@@ -51,7 +53,8 @@ def test_box_parallax_mirrors_render_fewer_faces_than_whole_hemispheres():
         engine.close()
 
 
-def test_box_parallax_windows_render_what_naive_renders_while_the_camera_moves(gl_context):
+@pytest.mark.parametrize("level", ["showcase", "funhouse_bump"])  # (bumped: hemispheres)
+def test_box_parallax_windows_render_what_naive_renders_while_the_camera_moves(gl_context, level):
     frames = 8
     from engine.gl.backend import GLBackend
 
@@ -60,7 +63,7 @@ def test_box_parallax_windows_render_what_naive_renders_while_the_camera_moves(g
         backend = GLBackend(gl_context)
         engine = Engine(backend, size=SIZE, method=method)
         try:
-            engine.load(_room_parallax(load_level(SHOWCASE)))
+            engine.load(_room_parallax(load_level(SHOWCASE)) if level == "showcase" else load_level(FUNHOUSE))
             shots[method] = []
             for f in range(frames):
                 engine.set_view(*_walk(f))
@@ -72,5 +75,5 @@ def test_box_parallax_windows_render_what_naive_renders_while_the_camera_moves(g
     for f, (a, b) in enumerate(zip(shots["naive"], shots["default"])):
         diff = np.abs(a - b).max(axis=-1)
         if diff.max() > 2:
-            save_failure(f"box-windows-{f}", naive=a, default=b)
+            save_failure(f"box-windows-{level}-{f}", naive=a, default=b)
         assert diff.max() <= 2, f"frame {f}: {np.mean(diff > 2):.4f} of the pixels differ"

@@ -35,9 +35,9 @@ its edges' hits on that face, widened by the filtering margin
 
 Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
 kept for later frames must hold every direction, because the camera moves.
-Bumped mirrors and depth-corrected ones (the march reads every direction
-from the capture point to the box) sample other directions and keep whole
-faces.
+Bumped, curved and depth-corrected mirrors (the march reads every direction
+from the capture point to the box) sample other directions and keep their
+front hemisphere's faces (within a bump's bend) or whole ones.
 """
 
 from __future__ import annotations
@@ -69,6 +69,19 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
+def bump_tilt(mirrors: MirrorTable) -> np.ndarray:
+    """(M,) sine of the largest angle the bump can tilt a normal by (0 when flat):
+    mirror.frag adds ``a sin(..)`` along the mirror's right and up to its normal."""
+    amp = mirrors.bump[:, 0] * np.sqrt(2.0)
+    return np.clip(np.sin(np.arctan(amp)), 0.0, 1.0)
+
+
+def bump_bend(mirrors: MirrorTable) -> np.ndarray:
+    """(M,) the largest angle (radians) a bump turns a reflected ray by: twice the
+    normal's tilt (0 without a bump)."""
+    return (2.0 * np.arcsin(bump_tilt(mirrors))).astype(np.float32)
+
+
 def cone_eligible(m: MirrorTable) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones: the
     windows assume a flat rectangle (no bump, no curved shape) and, against a
@@ -78,15 +91,19 @@ def cone_eligible(m: MirrorTable) -> np.ndarray:
             & (~m.box_enabled | inside_box(m)))  # fmt: skip
 
 
-def inside_box(m: MirrorTable) -> np.ndarray:
-    """(M,) whether each mirror's rectangle lies inside its parallax box (a mirror
-    may poke through a wall: the wall hides that part, but its rays start outside)."""
-    corners = (
+def mirror_corners(m: MirrorTable) -> np.ndarray:
+    """(M,4,3) each mirror's corners, in _SIGNS' order."""
+    return (
         m.center[:, None, :]
         + _SIGNS[None, :, 0, None] * m.half_size[:, None, 0, None] * m.right[:, None, :]
         + _SIGNS[None, :, 1, None] * m.half_size[:, None, 1, None] * m.up[:, None, :]
-    )  # (M,4,3)
-    local = np.einsum("mkj,mja->mka", corners - m.box_center[:, None, :], m.box_rotation)
+    )
+
+
+def inside_box(m: MirrorTable) -> np.ndarray:
+    """(M,) whether each mirror's rectangle lies inside its parallax box (a mirror
+    may poke through a wall: the wall hides that part, but its rays start outside)."""
+    local = np.einsum("mkj,mja->mka", mirror_corners(m) - m.box_center[:, None, :], m.box_rotation)
     return (np.abs(local) <= m.box_half[:, None, :] + 1e-4).all(axis=(1, 2))
 
 
@@ -179,13 +196,12 @@ def viewer_face_rects(
     boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
         return pair_mirror, pair_face_rects(dirs, valid)
-    gen, gen_valid, row, face = box_face_cones(
-        m, pair_mirror[boxed], pair_eye[boxed], dirs[boxed], valid[boxed]
-    )
+    src = np.flatnonzero(boxed)
+    gen, gen_valid, row, face = box_face_cones(m, pair_mirror[src], pair_eye[src], dirs[src], valid[src])
     # The pieces of one box face, one window per cube face again: each piece's
     # cone fits a window where the whole's took the whole cube, and one row per
     # viewer and box face keeps merge_windows' work what it was.
-    key = row * 6 + face
+    key = src[row] * 6 + face
     order = np.argsort(key, kind="stable")
     key, piece_rects = key[order], pair_face_rects(gen[order], gen_valid[order])
     starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]]) if len(key) else np.zeros(0, np.int64)
@@ -194,7 +210,7 @@ def viewer_face_rects(
         box_rects[..., 0::2] = np.minimum.reduceat(piece_rects[..., 0::2], starts, axis=0)
         box_rects[..., 1::2] = np.maximum.reduceat(piece_rects[..., 1::2], starts, axis=0)
     rects = np.concatenate([pair_face_rects(dirs[~boxed], valid[~boxed]), box_rects])
-    return np.concatenate([pair_mirror[~boxed], pair_mirror[boxed][key[starts] // 6]]), rects
+    return np.concatenate([pair_mirror[~boxed], pair_mirror[key[starts] // 6]]), rects
 
 
 def box_face_cones(
@@ -331,8 +347,9 @@ def widen_cone(
 
     The generators go onto the plane tangent to the unit sphere at the cone's
     mean direction (``g / (g . axis)``), where each becomes the four corners of
-    a square around it of half-size ``angle * (1 + r^2)`` (an angle ``a`` moves
-    a point at distance ``r`` from the tangent point by at most that much): their
+    a square around it of half-size ``tan(atan(r) + a) - r`` (an angle ``a``
+    moves a point at distance ``r`` from the tangent point by at most that
+    much, about ``a (1 + r^2)`` for a small one; ``r`` the largest): their
     hull holds the cone grown by the angle on every side, also a long thin cone
     seen at a slant, and adds little more. A cone that reaches within ~70
     degrees of its own mean's opposite side is replaced by the six axes (the
@@ -351,7 +368,13 @@ def widen_cone(
     e2 = _cross(axis, e1)
     t = unit / np.where(np.abs(cos) > 1e-6, cos, 1e-6)[..., None]  # on the tangent plane
     r2 = np.where(valid, np.einsum("...kj,...kj->...k", t, t) - 1.0, 0.0).max(axis=-1)
-    grow = (angle * (1.0 + r2))[..., None, None, None]
+    # A turn by ``angle`` moves a point at angle theta from the tangent point by
+    # at most tan(theta + angle) - tan(theta) (outward; less any other way):
+    # angle (1 + r^2) for a filtering margin, more for a bump's bend.
+    theta = np.arctan(np.sqrt(np.maximum(r2, 0.0)))
+    wide |= (theta + angle > np.radians(85.0)) & ~none
+    reach = np.minimum(theta + angle, np.radians(85.0))
+    grow = (np.tan(reach) - np.tan(theta))[..., None, None, None]
     square = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)
     offsets = square[:, 0, None] * e1[..., None, :] + square[:, 1, None] * e2[..., None, :]
     out = t[..., :, None, :] + grow * offsets[..., None, :, :]  # (...,K,4,3)

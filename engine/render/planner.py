@@ -453,7 +453,11 @@ class Planner:
         cone, rect = None, None
         if limit:
             wins = hemisphere_windows(m.normal[owners], f_idx, reach[owners])
-            wins[given] = given_rect[given]
+            # A viewer's window, within the hemisphere's: each holds all its mirror
+            # samples on the face, so both do (a cone's whole face stays a part).
+            lo = np.maximum(given_rect[given][:, 0::2], wins[given][:, 0::2])
+            hi = np.minimum(given_rect[given][:, 1::2], wins[given][:, 1::2])
+            wins[given] = np.stack([lo[:, 0], hi[:, 0], lo[:, 1], hi[:, 1]], axis=1)
             cone = window_planes(m.center[owners], f_idx, wins)
             rect = window_rects(proj @ view, m.center[owners], f_idx, wins)
         return make_views(
