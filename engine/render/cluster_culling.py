@@ -63,14 +63,50 @@ def cluster_visible(
     return inside & ~away
 
 
+class ClusterCache:
+    """:func:`cluster_visible`'s answers, kept while what they depend on stays the
+    same: the instances' transforms and their views' planes and eyes, compared
+    by their bytes (so a kept answer is the one it would compute). A static mesh
+    in a frame where another object moves, or a cube face the capture budget
+    renders again, is not culled again. Answers unused for ``keep`` frames go."""
+
+    def __init__(self, keep: int = 8) -> None:
+        self.keep = keep
+        self._frame = 0
+        self._kept: dict[bytes, tuple[MeshClusters, np.ndarray, int]] = {}
+        self.hits = 0  # answers reused (what the cache saved, for tests and profiles)
+
+    def next_frame(self) -> None:
+        self._frame += 1
+        old = [k for k, (_, _, used) in self._kept.items() if used < self._frame - self.keep]
+        for k in old:
+            del self._kept[k]
+
+    def visible(
+        self, objects: ObjectTable, views: Views, planes: np.ndarray, n: np.ndarray,
+        v: np.ndarray, clusters: MeshClusters,
+    ) -> np.ndarray:  # fmt: skip
+        key = b"".join((objects.model[n].tobytes(), objects.normal[n].tobytes(),
+                        planes[v].tobytes(), views.eye[v].tobytes()))  # fmt: skip
+        hit = self._kept.get(key)
+        if hit is not None and hit[0] is clusters:  # (the same mesh: held, so not another)
+            vis = hit[1]
+            self.hits += 1
+        else:
+            vis = cluster_visible(objects, views, planes, n, v, clusters)
+        self._kept[key] = (clusters, vis, self._frame)
+        return vis
+
+
 def cluster_commands(
     objects: ObjectTable, views: Views, planes: np.ndarray, n_idx: np.ndarray,
     v_idx: np.ndarray, mesh_ids: np.ndarray, counts: np.ndarray,
-    clusters: list[MeshClusters | None],
+    clusters: list[MeshClusters | None], cache: ClusterCache | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """Instances (K,2) and commands (C,4: mesh, instances, first index, index
     count or WHOLE) from instances grouped by mesh (``mesh_ids``, ``counts``),
-    each instance of a clustered mesh drawn as the clusters its view can show."""
+    each instance of a clustered mesh drawn as the clusters its view can show
+    (answers kept in ``cache`` are reused)."""
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     inst_parts, cmd_parts = [], []
     for mesh, start, count in zip(mesh_ids.tolist(), starts.tolist(), counts.tolist()):
@@ -80,7 +116,10 @@ def cluster_commands(
             inst_parts.append(np.stack([n, v], axis=1))
             cmd_parts.append(np.array([[mesh, count, 0, WHOLE]]))
             continue
-        vis = cluster_visible(objects, views, planes, n, v, cl)  # (I,C)
+        if cache is not None:
+            vis = cache.visible(objects, views, planes, n, v, cl)  # (I,C)
+        else:
+            vis = cluster_visible(objects, views, planes, n, v, cl)
         same = np.r_[False, (vis[:, 1:] == vis[:, :-1]).all(axis=0)]
         first = np.flatnonzero(~same)  # runs of clusters seen by the same instances
         last = np.r_[first[1:], len(cl)] - 1

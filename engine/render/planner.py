@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.math3d import cube_face_views_batch, frustum_planes, perspective, reflect_matrix
+from engine.render.cluster_culling import ClusterCache
 from engine.render.cones import (
     WINDOW_COST,
     hemisphere_windows,
@@ -112,6 +113,8 @@ class Planner:
         self._objects_epoch = 0  # bumps whenever the object table changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         self._objects_seen: object = None
+        # The views' culled clusters, kept while they hold; None: culled afresh (to compare)
+        self.cluster_cache: ClusterCache | None = ClusterCache()
 
     def plan(
         self,
@@ -131,6 +134,8 @@ class Planner:
         decided here; the builders below add the captures, the planar pass,
         the main pass, then the commit and the swap, in that order."""
         naive = self.method == "naive"
+        if self.cluster_cache is not None:
+            self.cluster_cache.next_frame()
         m = scene.mirrors
         back = "rec1" if front == "rec0" else "rec0"
         kind = m.kind
@@ -228,7 +233,8 @@ class Planner:
         data = ScenePassData(
             target=Target("planar", "planar", scene.size),
             views=pv,
-            draws=draw_list(scene.objects, m, pv, src, keep=keep, clusters=clusters),
+            draws=draw_list(scene.objects, m, pv, src, keep=keep, clusters=clusters,
+                            cluster_cache=self.cluster_cache),  # fmt: skip
             draw_sky=scene.sky is not None,
             per_object_draws=naive,
             mirrored=True,
@@ -339,6 +345,7 @@ class Planner:
                     sub.layer % 6,
                     sub_keep,
                     None if naive else scene.clusters,
+                    self.cluster_cache,
                 ),  # fmt: skip
                 draw_sky=scene.sky is not None,
                 per_object_draws=naive,

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
-from engine.render.cluster_culling import WHOLE, cluster_commands, view_planes
+from engine.render.cluster_culling import WHOLE, ClusterCache, cluster_commands, view_planes
 from engine.render.cones import FACE_AXES, FACE_SIGN, bump_bend, spheres_in_cones
 from engine.render.frame import DrawList, MirrorKind, MirrorTable, ObjectTable, Views
 
@@ -178,6 +178,7 @@ def draw_list(
     cube_faces: np.ndarray | None = None,
     keep: np.ndarray | None = None,
     clusters: list | None = None,
+    cluster_cache: ClusterCache | None = None,
 ) -> DrawList:
     """Culled (object, view) instances grouped by mesh, and mirror instances.
 
@@ -188,7 +189,7 @@ def draw_list(
     (its sampled cone, see cones.py). Object rows are sorted by mesh (see
     tables.py), so object-major order groups instances by mesh with no sort here.
     ``clusters`` (per mesh, or None): draw only the clusters of each instance
-    that its view can show (cluster_culling.py).
+    that its view can show (cluster_culling.py), reusing ``cluster_cache``'s answers.
     """
     n = len(objects)
     behind = behind_plane  # (the cube-face path folds it into its culling)
@@ -217,7 +218,7 @@ def draw_list(
     if clusters:
         planes = view_planes(views, behind)
         instances, commands = cluster_commands(
-            objects, views, planes, n_idx, v_idx, mesh_ids, counts, clusters
+            objects, views, planes, n_idx, v_idx, mesh_ids, counts, clusters, cluster_cache
         )
     else:
         instances = np.stack([n_idx, v_idx], axis=1).astype(np.int32)
