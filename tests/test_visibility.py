@@ -140,3 +140,81 @@ def test_a_draw_list_of_one_object_and_of_none():
     assert dl.instances.tolist() == [[0, 0]] and dl.commands.tolist() == [[0, 1, 0, -1]]
     empty = draw_list(ObjectTable.empty(), none, views, np.zeros(0, np.int32))
     assert empty.instances.shape == (0, 2) and empty.commands.shape == (0, 4)
+
+
+def _objects(spheres, mesh, hidden=None) -> ObjectTable:
+    t = ObjectTable.empty()
+    n = len(spheres)
+    t.entity, t.mesh = np.arange(10, 10 + n), np.int32(mesh)
+    t.sphere = np.float32(spheres)
+    t.hidden_for = np.full(n, -1) if hidden is None else np.array(hidden)
+    return t
+
+
+def _camera(n: int = 1) -> Views:
+    """Views from the origin down -z, 90 degrees square."""
+    vp = (perspective(90.0, 1.0, 0.1, 100.0) @ look_at([0, 0, 0], [0, 0, -1])).astype(np.float32)
+    views = _views([0, 0, 0], n)
+    views.view, views.proj = np.tile(vp, (n, 1, 1)), np.tile(np.eye(4, dtype=np.float32), (n, 1, 1))
+    return views
+
+
+def _drawn(dl) -> set:
+    return {(int(i), int(v)) for i, v in dl.instances}
+
+
+def test_a_draw_list_keeps_what_is_in_view_and_allowed_grouped_by_mesh():
+    spheres = [[0, 0, -5, 0.5], [0, 0, 5, 0.5], [20, 0, -5, 0.5], [1, 1, -4, 0.3]]
+    objects = _objects(spheres, [0, 0, 1, 1], hidden=[-1, -1, -1, 99])
+    none, src = _mirrors(np.zeros((0, 3))), np.zeros(0, np.int32)
+    dl = draw_list(objects, none, _camera(), src)
+    assert _drawn(dl) == {(0, 0), (3, 0)} and dl.commands.tolist() == [
+        [1, 1, 0, -1],
+        [0, 1, 0, -1],
+    ]  # nearest first
+    keep = np.array([[True, True, True, False]])  # a view's cone: within what is in view
+    assert _drawn(draw_list(objects, none, _camera(), src, keep=keep)) == {(0, 0)}
+    views = _camera()
+    views.hide_for[:] = 99  # the player's own view: not its body
+    assert _drawn(draw_list(objects, none, views, src)) == {(0, 0)}
+    # two meshes of two instances each: one command a mesh, nearest mesh first
+    pairs = _objects(
+        [[0, 0, -9, 0.5], [0, 0, -8, 0.5], [0, 1, -3, 0.5], [0, 1, -4, 0.5]], [0, 0, 1, 1]
+    )
+    dl = draw_list(pairs, none, _camera(), src)
+    assert dl.commands.tolist() == [[1, 2, 0, -1], [0, 2, 0, -1]]
+    assert dl.instances[:, 0].tolist() == [2, 3, 1, 0]  # near first within a mesh too
+
+
+def test_a_draw_list_drops_what_lies_wholly_behind_the_plane_it_is_given():
+    rng = np.random.default_rng(7)
+    z = rng.uniform(-20, -2, 60)
+    centres = np.c_[rng.uniform(-0.5, 0.5, (60, 2)) * -z[:, None], z]
+    r = rng.uniform(0.1, 0.7, 60)
+    objects = _objects(np.c_[centres, r], np.zeros(60, np.int32))  # all well inside the view
+    plane = np.float32([[1 / 3, 2 / 3, -2 / 3, -6.0]])
+    kept = centres @ plane[0, :3] + plane[0, 3] > -r
+    assert 10 < kept.sum() < 50
+    dl = draw_list(objects, _mirrors(np.zeros((0, 3))), _camera(), np.zeros(0, np.int32), plane)
+    assert {i for i, _ in _drawn(dl)} == set(np.flatnonzero(kept).tolist())
+
+
+def test_a_cube_face_view_drops_what_lies_behind_its_mirror():
+    # +X face from the origin, the mirror's plane through it facing -z
+    objects = _objects([[5, 0, -2, 0.5], [5, 0, 2, 0.5]], [0, 0])
+    views = _views([0, 0, 0])
+    views.exclude_mirror[:] = 0
+    plane = np.float32([[0, 0, -1, 0]])
+    dl = draw_list(objects, _mirrors(np.zeros((0, 3))), views, np.zeros(0, np.int32), plane,
+                   cube_faces=np.array([0]))  # fmt: skip
+    assert _drawn(dl) == {(0, 0)}
+
+
+def test_mirrors_are_drawn_in_view_but_not_into_their_own_capture_nor_outside_a_window():
+    m = _mirrors([[0, 0, -5], [20, 0, -5], [-1, 0, -5]])
+    m.half_size[:] = 0.1
+    views = _camera(2)
+    views.exclude_mirror[0] = 0  # view 0 captures mirror 0
+    views.cone[1, 0] = [1, 0, 0, 0.2]  # view 1's window: x >= -0.2
+    dl = draw_list(_objects(np.zeros((0, 4)), []), m, views, np.array([3, 4, 5], np.int32))
+    assert dl.mirrors.tolist() == [[2, 0, 5], [0, 1, 3]]  # (mirror, view, its source)
