@@ -62,3 +62,28 @@ def test_two_writers_of_one_resource_is_an_error():
     g.add(RenderPass("b", "scene", writes=("frame",)))
     with pytest.raises(GraphError, match="written by both 'a' and 'b'"):
         g.compile()
+
+
+def test_a_pass_reading_what_it_writes_depends_on_nothing_but_its_writers():
+    # a commit copies layers within the recursive pool: it reads and writes "cube:front"
+    g = RenderGraph()
+    g.add(RenderPass("capture", "scene", writes=("cube:back",)))
+    g.add(RenderPass("commit", "commit", reads=("cube:back", "cube:front"), writes=("cube:front",)))
+    g.add(RenderPass("main", "scene", reads=("cube:front",), writes=("frame",)))
+    assert names(g.compile()) == ["capture", "commit", "main"]
+
+
+def test_a_cycle_names_only_the_passes_left_waiting():
+    g = RenderGraph()
+    g.add(RenderPass("sky", "scene", writes=("s",)))
+    g.add(RenderPass("a", "scene", reads=("y", "s"), writes=("x",)))
+    g.add(RenderPass("b", "scene", reads=("x",), writes=("y",)))
+    g.add(RenderPass("main", "scene", reads=("x",), writes=("frame",)))
+    with pytest.raises(GraphError) as err:
+        g.compile()
+    assert str(err.value) == "render passes depend on each other in a cycle: a, b, main"
+
+
+def test_a_pass_shows_its_name_and_resources():
+    p = RenderPass("main", "scene", reads=("cube:a", "planar:b"), writes=("frame",))
+    assert repr(p) == "RenderPass('main', reads=['cube:a', 'planar:b'], writes=['frame'])"

@@ -79,3 +79,20 @@ def test_a_levels_textures_are_filtered_as_the_preset_says(quality, gl_context):
     e.close()
     backend.release()
     assert gl_context.error == "GL_NO_ERROR"
+
+
+def test_unknown_quality_lists_the_choices_and_a_renderer_is_named_without_its_details():
+    with pytest.raises(ValueError) as err:
+        choose("ultra", "llvmpipe")
+    assert str(err.value) == "unknown quality 'ultra' (use auto, low, medium, high)"
+    assert choose("high", "llvmpipe (LLVM 15.0.7, 256 bits)").renderer == "llvmpipe"
+    assert (
+        choose("high", "NVIDIA GeForce RTX 4090/PCIe/SSE2").renderer
+        == "NVIDIA GeForce RTX 4090/PCIe/SSE2"
+    )
+    assert choose("high", "").renderer == ""
+
+
+def test_scaled_cube_sizes_are_whole_pixels():
+    sizes = choose("low", "llvmpipe").cube_sizes(np.array([256, 100, 17], np.int32))
+    assert sizes.dtype.kind == "i" and sizes.tolist() == [128, 50, 16]

@@ -19,7 +19,7 @@ from engine.components import (
     Transform,
 )
 from engine.math3d import normal_matrices, rotation_ypr
-from engine.render.frame import ObjectTable
+from engine.render.frame import FULL_RECT, NO_PLANE, MirrorTable, ObjectTable, Views
 from engine.render.tables import ObjectTables, mirror_table
 from engine.resources import Resources
 
@@ -194,3 +194,21 @@ def test_a_mirrors_row_is_found_by_its_entity(world):
     made = [_mirror(f"m{i}") for i in range(3)]
     m = mirror_table(0.0, None)
     assert [m.row(e) for e in made] == [0, 1, 2]
+
+
+def test_a_mirror_table_without_the_surface_columns_is_flat_and_views_clip_nothing():
+    z = np.zeros((2, 3), np.float32)
+    m = MirrorTable(
+        entity=np.array([1, 2]), names=["a", "b"], center=z, normal=z, right=z, up=z,
+        half_size=np.ones((2, 2), np.float32), kind=np.full(2, 2, np.int32), slot=np.zeros(2, np.int32),
+        resolution=np.full(2, 64, np.int32), box_center=z, box_rotation=np.tile(np.eye(3), (2, 1, 1)),
+        box_half=z, box_enabled=np.zeros(2, bool), bump=np.zeros((2, 4)), tint=np.ones((2, 4)),
+        update=["always"] * 2,
+    )  # fmt: skip
+    assert m.depth.tolist() == [False, False] and m.shape.tolist() == [0, 0]
+    assert m.spread.tolist() == [0, 0] and m.bound.tolist() == [0, 0] and m.geometry == ["", ""]
+    eye4 = np.tile(np.eye(4, dtype=np.float32), (3, 1, 1))
+    v = Views(eye4, eye4, np.zeros((3, 3)), np.zeros(3, np.int32), np.full(3, -1, np.int32),
+              np.full(3, -1), np.zeros((3, 4)))  # fmt: skip
+    assert np.array_equal(v.cone, np.tile(NO_PLANE, (3, 4, 1)))  # four planes that cut nothing
+    assert np.array_equal(v.rect, np.tile(FULL_RECT, (3, 1)))  # the whole target
