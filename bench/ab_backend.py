@@ -2,13 +2,16 @@
 
     .venv/bin/python bench/ab_backend.py vertex_lit --mirrors 0,1,2,8
     .venv/bin/python bench/ab_backend.py one_view --level levels/showcase.json
+    .venv/bin/python bench/ab_backend.py point_textures --level levels/showcase.json
 
 Some of the GL backend's savings are attributes that can be turned off to compare
 (``GLBackend.vertex_lit``, ``GLBackend.one_view``). This runs the bench room (or a
 level) with one on and off in alternate frames of one backend, so both see the same
 machine load, and prints the median frame time of each, their ratio and how far the
 last two pictures differ (an optimisation that promises the same image must show
-``max diff 0``).
+``max diff 0``). ``point_textures`` is not a backend attribute: on, the level's
+textures are sampled at the nearest texel of the nearest mip level, the cheapest
+there is, so "off / on" is what the quality preset's filtering costs.
 """
 
 from __future__ import annotations
@@ -17,6 +20,7 @@ import argparse
 import statistics
 import time
 
+import moderngl
 import numpy as np
 
 from engine.bench.runner import BenchOptions, _new_level_run, _new_run
@@ -34,7 +38,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     w, h = (int(v) for v in args.size.split("x"))
     backend = GLBackend()
-    if not isinstance(getattr(backend, args.switch, None), bool):
+    point = args.switch == "point_textures"
+    if not point and not isinstance(getattr(backend, args.switch, None), bool):
         parser.error(f"GLBackend has no boolean attribute {args.switch!r}")
     opts = BenchOptions(size=(w, h))
     configs = [m for m in args.mirrors.split(",") if m] if not args.level else []
@@ -47,7 +52,12 @@ def main(argv: list[str] | None = None) -> int:
         shots: dict[bool, np.ndarray] = {}
         for i in range(args.warmup + args.frames):
             for on in (True, False) if i % 2 == 0 else (False, True):
-                setattr(backend, args.switch, on)
+                if point and backend.textures is not None:
+                    backend.textures.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
+                    if not on:
+                        backend._filter_textures(backend.quality)
+                elif not point:
+                    setattr(backend, args.switch, on)
                 run.engine.world.activate()
                 t0 = time.perf_counter()
                 run.engine.step()
