@@ -12,6 +12,7 @@ from engine.render.visibility import (
     _face_directions,
     cube_faces_visible,
     draw_list,
+    mirror_sees,
     mirrors_in_view,
     mirrors_needed,
     needed_faces,
@@ -191,10 +192,11 @@ def test_a_draw_list_drops_what_lies_wholly_behind_the_plane_it_is_given():
     z = rng.uniform(-20, -2, 60)
     centres = np.c_[rng.uniform(-0.5, 0.5, (60, 2)) * -z[:, None], z]
     r = rng.uniform(0.1, 0.7, 60)
-    objects = _objects(np.c_[centres, r], np.zeros(60, np.int32))  # all well inside the view
+    # all well inside the view, and one in front of the plane but behind the camera
+    objects = _objects(np.r_[np.c_[centres, r], [[30, 30, 5, 0.5]]], np.zeros(61, np.int32))
     plane = np.float32([[1 / 3, 2 / 3, -2 / 3, -6.0]])
     kept = centres @ plane[0, :3] + plane[0, 3] > -r
-    assert 10 < kept.sum() < 50
+    assert 10 < kept.sum() < 50 and (np.float32([30, 30, 5]) @ plane[0, :3] + plane[0, 3]) > 0
     dl = draw_list(objects, _mirrors(np.zeros((0, 3))), _camera(), np.zeros(0, np.int32), plane)
     assert {i for i, _ in _drawn(dl)} == set(np.flatnonzero(kept).tolist())
 
@@ -218,3 +220,20 @@ def test_mirrors_are_drawn_in_view_but_not_into_their_own_capture_nor_outside_a_
     views.cone[1, 0] = [1, 0, 0, 0.2]  # view 1's window: x >= -0.2
     dl = draw_list(_objects(np.zeros((0, 4)), []), m, views, np.array([3, 4, 5], np.int32))
     assert dl.mirrors.tolist() == [[2, 0, 5], [0, 1, 3]]  # (mirror, view, its source)
+
+
+def test_a_mirror_sees_another_whose_front_reaches_it_within_its_spread():
+    # A at the origin facing +z. F 4 m up, turned so that A lies 0.1 m behind F's plane
+    # (A's sphere, 0.14, reaches in front of it): seen. G 4 m up, curved (slack 0.5): A
+    # 1.6 m behind its plane, within 0.5 x 4 + 0.14: seen; H 8 m up: 4.8 m behind, past
+    # 0.5 x 8 + 0.14: not.
+    def turned(z):  # a unit normal whose z part is ``z``, the rest along +x
+        return [np.sqrt(1 - z * z), 0.0, z]
+
+    m = _mirrors([[0, 0, 0], [0, 0, 4], [0, 0, 4], [0, 0, 8]],
+                 normals=[[0, 0, 1], turned(0.025), turned(0.4), turned(0.6)],
+                 spread=[0, 0, np.pi / 6, np.pi / 6])  # fmt: skip
+    m.half_size[:] = 0.1
+    sees = mirror_sees(m)
+    assert sees[0].tolist() == [False, True, True, False]
+    assert sees[:, 0].tolist() == [False, True, True, False]
