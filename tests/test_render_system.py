@@ -298,3 +298,63 @@ def test_update_modes_have_one_owner():
 
     assert set(get_args(UpdateMode)) == set(UPDATE_MODES)
     assert set(get_args(MirrorSpec.model_fields["update"].annotation)) == set(UPDATE_MODES)
+
+
+class _Keeping(NullBackend):
+    """The null backend, keeping each pass as the planner made it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.passes: list = []
+
+    def begin_frame(self, scene, resources) -> None:
+        super().begin_frame(scene, resources)
+        self.passes = []
+
+    def execute(self, render_pass, scene) -> None:
+        super().execute(render_pass, scene)
+        self.passes.append(render_pass)
+
+
+@pytest.mark.parametrize("method", ["default", "naive"])
+def test_a_planar_mirrors_pass_is_the_camera_mirrored_in_its_plane(tmp_path, method):
+    from engine.render.frame import Source
+    from engine.render.planar_windows import planar_windows
+
+    backend = _Keeping()
+    glass = mirror("glass", [0, 1.6, -5.9], 0, "planar")  # facing +z, 2 x 2 m
+    back = mirror("back", [0, 1.6, 5.9], 180, "dynamic")  # behind the player, facing it
+    level = {"room": ROOM, "player": PLAYER, "mirrors": [glass, back], "entities": []}
+    if method == "default":
+        level["sky"] = {"cubemap": "builtin:default"}  # (the naive run: without one)
+    e = engine_for(tmp_path, level, backend)
+    e.render.planner.method = method
+    try:
+        e.step()
+        p = next(p for p in backend.passes if p.name == "planar")
+        d = p.data
+        assert (p.kind, p.writes) == ("scene", ("planar:glass",))
+        assert (d.target.kind, d.target.pool, d.target.size) == ("planar", "planar", (160, 90))
+        assert d.mirrored and d.draw_sky == (method == "default")
+        assert d.per_object_draws == (method == "naive")
+        v = d.views
+        # the eye (0, 1.7, 3) mirrored in the plane z = -5.9; that plane clips
+        assert np.allclose(v.eye, [[0, 1.7, -14.8]], atol=1e-5)
+        assert np.allclose(v.clip, [[0, 0, 1, 5.9]], atol=1e-6)
+        assert v.layer.tolist() == [0] and v.exclude_mirror.tolist() == [0]  # glass: row 0
+        assert v.hide_for.tolist() == [-1]
+        cam = e.render.main_camera()
+        refl = np.diag([1.0, 1.0, -1.0, 1.0])
+        refl[2, 3] = -11.8  # z -> -11.8 - z
+        assert np.allclose(v.view[0], cam.view @ refl, atol=1e-5) and np.allclose(
+            v.proj[0], cam.proj
+        )
+        corners = np.float32([[[-1, 0.6, -5.9], [1, 0.6, -5.9], [1, 2.6, -5.9], [-1, 2.6, -5.9]]])
+        cone, rect = planar_windows(corners, cam.proj @ cam.view, (cam.proj @ cam.view @ refl)[None],
+                                    (160, 90), [False])  # fmt: skip
+        assert np.allclose(v.rect, rect, atol=1e-5) and np.allclose(v.cone, cone, atol=1e-4)
+        assert 0.3 < rect[0, 0] < rect[0, 2] < 0.7  # the mirror's middle of the screen
+        # the dynamic mirror behind the player shows in it, with its cube
+        assert d.draws.mirrors.tolist() == [[1, 0, int(Source.DYNAMIC)]]
+    finally:
+        e.close()
