@@ -358,3 +358,37 @@ def test_a_planar_mirrors_pass_is_the_camera_mirrored_in_its_plane(tmp_path, met
         assert d.draws.mirrors.tolist() == [[1, 0, int(Source.DYNAMIC)]]
     finally:
         e.close()
+
+
+@pytest.mark.parametrize("method", ["default", "naive"])
+def test_budget_faces_are_committed_and_the_other_mirrors_layers_carried_over_the_swap(
+    tmp_path, method
+):
+    backend = _Keeping()
+    level = {"room": ROOM, "player": PLAYER, "entities": [], "capture_budget_ms": 2.0,
+             "mirrors": [WEST, {**EAST, "update": "budget"}]}  # fmt: skip
+    e = engine_for(tmp_path, level, backend)
+    e.render.planner.method = method
+    e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 2 ms buys one
+    try:
+        e.step()
+        by = {p.name: p for p in backend.passes}
+        m = e.render.build_scene().mirrors
+        west, east = (int(m.slot[m.names.index(n)]) for n in ("west", "east"))
+        captured = sorted({int(x) for p in backend.passes if p.name.startswith("capture:")
+                           for x in p.data.views.layer})  # fmt: skip
+        east_faces = [x for x in captured if x // 6 == east]
+        assert len(east_faces) == 1 and [x for x in captured if x // 6 == west]
+        commit, swap = by["commit:recursive"], by["swap:recursive"]
+        # east's faces rendered into the back buffer are copied to the front one ...
+        assert commit.kind == "commit" and (commit.data.src, commit.data.dst) == ("rec1", "rec0")
+        assert sorted(commit.data.layers) == east_faces
+        # ... and, west flipping, all six of east's layers are carried into the new front
+        assert swap.kind == "swap" and swap.data.new_front == "rec1"
+        assert sorted(swap.data.carry) == [6 * east + f for f in range(6)]
+        back = [r for r in swap.reads if r.startswith("cube:west:back")]
+        front = [r for r in swap.writes if r.startswith("cube:west:front")]
+        assert len(back) == len(front) == (6 if method == "naive" else 1)
+        assert "commit:east" in swap.reads and commit.writes == ("commit:east",)
+    finally:
+        e.close()
