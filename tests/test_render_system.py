@@ -392,3 +392,50 @@ def test_budget_faces_are_committed_and_the_other_mirrors_layers_carried_over_th
         assert "commit:east" in swap.reads and commit.writes == ("commit:east",)
     finally:
         e.close()
+
+
+def test_capture_views_are_square_90_degree_cube_faces_from_the_mirror_and_main_is_the_camera(
+    tmp_path,
+):
+    from engine.math3d import cube_face_views, perspective
+    from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, FULL_RECT, NO_PLANE
+    from engine.render.planner import Planner
+
+    backend = _Keeping()
+    level = {"room": ROOM, "player": PLAYER, "entities": [], "sky": {"cubemap": "builtin:default"},
+             "mirrors": [mirror("west", [-5.9, 1.6, -2], 90, "dynamic")]}  # fmt: skip
+    e = engine_for(tmp_path, level, backend)
+    try:
+        e.step()
+        by = {p.name: p for p in backend.passes}
+        cap = by["capture:dynamic"].data
+        v = cap.views
+        faces = v.layer % 6
+        assert np.allclose(v.proj, perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR), atol=1e-6)
+        assert np.allclose(v.view, cube_face_views(np.float32([-5.9, 1.6, -2]))[faces], atol=1e-5)
+        assert np.allclose(v.eye, [[-5.9, 1.6, -2]] * len(v), atol=1e-5)
+        assert (cap.target.kind, cap.target.pool, cap.target.size) == (
+            "cubes",
+            "dynamic",
+            (256, 256),
+        )
+        assert cap.draw_sky and 1 not in faces  # the face behind the west wall's mirror (-X)
+        main = by["main"]
+        mv, cam = main.data.views, e.render.main_camera()
+        assert np.allclose(mv.view, cam.view[None]) and np.allclose(mv.proj, cam.proj[None])
+        assert mv.layer.tolist() == [0] and mv.exclude_mirror.tolist() == [-1]
+        assert np.array_equal(mv.rect, FULL_RECT[None]) and np.array_equal(
+            mv.cone, np.tile(NO_PLANE, (1, 4, 1))
+        )
+        assert np.array_equal(mv.clip, NO_PLANE[None])
+        assert (main.data.target.kind, main.data.target.size) == (
+            "frame",
+            (160, 90),
+        ) and main.data.draw_sky
+        assert main.reads[0] == "sky" and "cube:west" in main.reads and main.writes == ("frame",)
+    finally:
+        e.close()
+    assert Planner().method == "default"
+    with pytest.raises(ValueError) as err:
+        Planner("fancy")
+    assert str(err.value) == "unknown render method 'fancy'"
