@@ -60,7 +60,8 @@ def test_render_quality_changes_what_the_mirrors_show(tmp_path, gl_context):
 @pytest.mark.parametrize("quality", ["low", "medium", "high"])
 def test_a_levels_textures_are_filtered_as_the_preset_says(quality, gl_context):
     # Trilinear filtering and anisotropy cost llvmpipe per textured pixel: only
-    # high blends two mip levels; low and medium take the nearest level, bilinear.
+    # high blends two mip levels; low and medium take the nearest texel of the
+    # nearest level when minified (bilinear when magnified, up close).
     import moderngl
 
     from engine.app import Engine
@@ -73,7 +74,7 @@ def test_a_levels_textures_are_filtered_as_the_preset_says(quality, gl_context):
     e.step()
     preset = PRESETS[quality]
     assert backend.textures is not None
-    mip = moderngl.LINEAR_MIPMAP_LINEAR if quality == "high" else moderngl.LINEAR_MIPMAP_NEAREST
+    mip = moderngl.LINEAR_MIPMAP_LINEAR if quality == "high" else moderngl.NEAREST_MIPMAP_NEAREST
     assert backend.textures.filter == (mip, moderngl.LINEAR)
     assert backend.textures.anisotropy == preset.anisotropy == (8.0 if quality == "high" else 1.0)
     e.close()

@@ -242,7 +242,7 @@ class GLBackend:
 
     def _filter_textures(self, quality: Quality) -> None:
         """Sampler state of the level's textures at ``quality`` (see engine.render.quality)."""
-        mip = moderngl.LINEAR_MIPMAP_LINEAR if quality.trilinear else moderngl.LINEAR_MIPMAP_NEAREST
+        mip = moderngl.LINEAR_MIPMAP_LINEAR if quality.trilinear else moderngl.NEAREST_MIPMAP_NEAREST
         assert self.textures is not None  # (load_textures made them)
         self.textures.filter = (mip, moderngl.LINEAR)
         self.textures.anisotropy = quality.anisotropy

@@ -9,8 +9,10 @@ the level's textures made a frame about 5 times slower than no anisotropy
 (docs/performance.md), because llvmpipe takes up to 8 trilinear samples per
 textured pixel; a GPU's texture units do that for next to nothing. Even
 trilinear filtering alone (two mip levels blended) cost llvmpipe 9-15 % of a
-textured level's frame against bilinear in the nearest level, so only ``high``
-blends levels. The same
+textured level's frame against bilinear in the nearest level, and that another
+5-6 % against the nearest texel of the nearest level, so below ``high`` a
+minified texture is point-sampled from the mip level that fits it (bilinear
+only where magnified, up close). The same
 holds for the cubes' mip chains: rebuilt after every capture, they cost
 llvmpipe about half of the showcase's frame (glGenerateMipmap runs a blit per
 layer and level on the CPU), so only ``high`` keeps them. Likewise the march
@@ -34,7 +36,9 @@ class Quality:
 
     name: str  # the preset: low, medium, high
     anisotropy: float  # most samples along a texture's footprint (1 = none)
-    trilinear: bool  # blend two mip levels (else the nearest level, bilinear within it)
+    # minified textures: two mip levels blended, else the nearest texel of the nearest
+    # level (magnified ones are bilinear either way)
+    trilinear: bool
     cube_scale: float  # fraction of each mirror's authored cube resolution
     cube_mips: bool  # a mip chain on every cube, rebuilt after each capture
     capture_march: bool = True  # depth mirrors march inside captures too (else: the box)
