@@ -439,3 +439,32 @@ def test_capture_views_are_square_90_degree_cube_faces_from_the_mirror_and_main_
     with pytest.raises(ValueError) as err:
         Planner("fancy")
     assert str(err.value) == "unknown render method 'fancy'"
+
+
+def test_a_turned_planar_mirrors_window_is_its_own_quad_and_a_bumped_one_keeps_the_screen(tmp_path):
+    from engine.render.frame import FULL_RECT
+    from engine.render.planar_windows import planar_windows
+
+    backend = _Keeping()
+    turned = {**mirror("turned", [-2, 1.6, -5], 25, "planar"), "size": [3, 1.2]}
+    bumped = {**mirror("bumped", [2.5, 1.6, -5], -20, "planar"),
+              "bump": {"amplitude": 0.05, "frequency": [6, 6], "speed": 1.0}}  # fmt: skip
+    e = engine_for(tmp_path, {"room": ROOM, "player": PLAYER, "mirrors": [turned, bumped],
+                              "entities": []}, backend)  # fmt: skip
+    try:
+        e.step()
+        v = next(p for p in backend.passes if p.name == "planar").data.views
+        m, cam = e.render.build_scene().mirrors, e.render.main_camera()
+        c, n = m.center[0].astype(np.float64), m.normal[0].astype(np.float64)
+        assert np.allclose(v.eye[0], cam.eye - 2 * np.dot(cam.eye - c, n) * n, atol=1e-5)
+        assert np.allclose(v.clip[0], [*n, -np.dot(n, c)], atol=1e-5)
+        r, u = m.right[0] * 1.5, m.up[0] * 0.6  # half of 3 x 1.2
+        corners = np.float32([[c - r - u, c + r - u, c + r + u, c - r + u]])
+        mirrored = (cam.proj @ v.view[0])[None]
+        _, rect = planar_windows(corners, cam.proj @ cam.view, mirrored, (160, 90), [False])
+        assert np.allclose(v.rect[0], rect[0], atol=1e-5) and not np.array_equal(
+            v.rect[0], FULL_RECT
+        )
+        assert np.array_equal(v.rect[1], FULL_RECT)  # bumped: it samples beside its pixels
+    finally:
+        e.close()
