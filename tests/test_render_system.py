@@ -468,3 +468,16 @@ def test_a_turned_planar_mirrors_window_is_its_own_quad_and_a_bumped_one_keeps_t
         assert np.array_equal(v.rect[1], FULL_RECT)  # bumped: it samples beside its pixels
     finally:
         e.close()
+
+
+def test_switching_the_method_between_frames_plans_again(make):
+    # the bench interleaves methods frame by frame: a kept plan is the method's own
+    e, backend = make([WEST, EAST])
+    e.step()
+    e.step()
+    e.render.planner.method = "naive"
+    e.step()
+    assert "capture:west:+x" in [p.name for p in backend.last]
+    e.render.planner.method = "default"
+    e.step()
+    assert "capture:recursive" in [p.name for p in backend.last]
