@@ -6,7 +6,7 @@
 // scene has only directional lights and nothing shines): the light then depends
 // on the normal alone, which is the same at a flat triangle's three corners, so
 // lighting the corners is lighting every pixel, and the fragment shader only
-// writes the colour. On llvmpipe that takes a third off a full-screen pass.
+// writes the colour (on llvmpipe, 0.95-0.98 of the bench room's frame).
 #include "lighting.glsl"
 #endif
 

@@ -65,8 +65,8 @@ class GLBackend:
         self.scene_program_one = self.scene_program
         self.one_view = True  # False: every pass uses scene_program (to compare)
         # Flat-shaded meshes in a scene of directional lights where nothing shines
-        # are lit per vertex (scene.vert's VERTEX_LIT): the same pixels, a third
-        # of a full-screen pass less on llvmpipe. None where the scene has neither.
+        # are lit per vertex (scene.vert's VERTEX_LIT): the same pixels, 0.95-0.98 of
+        # the bench room's frame on llvmpipe. None where the scene does not qualify.
         self.scene_program_lit: moderngl.Program | None = None
         self.scene_program_lit_one: moderngl.Program | None = None
         self.vertex_lit = True  # False: every mesh lit per pixel (to compare)
@@ -289,7 +289,7 @@ class GLBackend:
                 else lit
             )
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
-        for p in {prog, one, lit or prog, lit_one or prog}:
+        for p in {q for q in (prog, one, lit, lit_one) if q is not None}:
             _set(p, "u_ambient", float(lt.ambient))
             _set(p, "u_light_count", len(order))
             for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
@@ -533,9 +533,8 @@ class GLBackend:
             lit = self.meshes.flat[mesh] & (self.scene_program_lit is not None)
             # In the commands' order (runs of one lighting), so the picture is the
             # same as one multi-draw's: one draw per record for the naive method.
-            starts = np.flatnonzero(np.r_[True, lit[1:] != lit[:-1]])
-            if data.per_object_draws:
-                starts = np.arange(len(commands))
+            starts = (np.arange(len(commands)) if data.per_object_draws
+                      else np.flatnonzero(np.r_[True, lit[1:] != lit[:-1]]))  # fmt: skip
             counts = np.diff(np.r_[starts, len(commands)])
             for k, n in zip(starts.tolist(), counts.tolist()):
                 vao = self._vaos[("scene_lit" if lit[k] else "scene") + one]

@@ -69,19 +69,6 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
-def bump_tilt(mirrors: MirrorTable) -> np.ndarray:
-    """(M,) sine of the largest angle the bump can tilt a normal by (0 when flat):
-    mirror.frag adds ``a sin(..)`` along the mirror's right and up to its normal."""
-    amp = mirrors.bump[:, 0] * np.sqrt(2.0)
-    return np.clip(np.sin(np.arctan(amp)), 0.0, 1.0)
-
-
-def bump_bend(mirrors: MirrorTable) -> np.ndarray:
-    """(M,) the largest angle (radians) a bump turns a reflected ray by: twice the
-    normal's tilt (0 without a bump)."""
-    return (2.0 * np.arcsin(bump_tilt(mirrors))).astype(np.float32)
-
-
 def cone_eligible(m: MirrorTable) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones: the
     windows assume a flat rectangle (no bump, no curved shape) and, against a
@@ -91,19 +78,15 @@ def cone_eligible(m: MirrorTable) -> np.ndarray:
             & (~m.box_enabled | inside_box(m)))  # fmt: skip
 
 
-def mirror_corners(m: MirrorTable) -> np.ndarray:
-    """(M,4,3) each mirror's corners, in _SIGNS' order."""
-    return (
-        m.center[:, None, :]
-        + _SIGNS[None, :, 0, None] * m.half_size[:, None, 0, None] * m.right[:, None, :]
-        + _SIGNS[None, :, 1, None] * m.half_size[:, None, 1, None] * m.up[:, None, :]
-    )
-
-
 def inside_box(m: MirrorTable) -> np.ndarray:
     """(M,) whether each mirror's rectangle lies inside its parallax box (a mirror
     may poke through a wall: the wall hides that part, but its rays start outside)."""
-    local = np.einsum("mkj,mja->mka", mirror_corners(m) - m.box_center[:, None, :], m.box_rotation)
+    corners = (
+        m.center[:, None, :]
+        + _SIGNS[None, :, 0, None] * m.half_size[:, None, 0, None] * m.right[:, None, :]
+        + _SIGNS[None, :, 1, None] * m.half_size[:, None, 1, None] * m.up[:, None, :]
+    )  # (M,4,3)
+    local = np.einsum("mkj,mja->mka", corners - m.box_center[:, None, :], m.box_rotation)
     return (np.abs(local) <= m.box_half[:, None, :] + 1e-4).all(axis=(1, 2))
 
 
@@ -351,8 +334,9 @@ def widen_cone(
     moves a point at distance ``r`` from the tangent point by at most that
     much, about ``a (1 + r^2)`` for a small one; ``r`` the largest): their
     hull holds the cone grown by the angle on every side, also a long thin cone
-    seen at a slant, and adds little more. A cone that reaches within ~70
-    degrees of its own mean's opposite side is replaced by the six axes (the
+    seen at a slant, and adds little more. A cone with an edge more than ~70
+    degrees from its mean (WIDE_COS), or that the angle would take past 85, is
+    replaced by the six axes (the
     whole cube); one with no generator stays empty.
     """
     unit = dirs / np.maximum(np.linalg.norm(dirs, axis=-1, keepdims=True), 1e-12)

@@ -12,7 +12,7 @@ import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
 from engine.render.cluster_culling import WHOLE, ClusterCache, cluster_commands, view_planes
-from engine.render.cones import FACE_AXES, FACE_SIGN, bump_bend, spheres_in_cones
+from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
 from engine.render.frame import DrawList, MirrorKind, MirrorTable, ObjectTable, Views
 
 
@@ -29,6 +29,12 @@ def _face_directions(n: int = 9) -> np.ndarray:
 
 
 _FACE_DIRS = _face_directions()
+
+
+def bump_tilt(mirrors: MirrorTable) -> np.ndarray:
+    """(M,) sine of the largest angle the bump can tilt a normal by (0 when flat)."""
+    amp = mirrors.bump[:, 0] * np.sqrt(2.0)
+    return np.clip(np.sin(np.arctan(amp)), 0.0, 1.0)
 
 
 def needed_faces(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
@@ -50,7 +56,8 @@ def sample_reach(mirrors: MirrorTable, margin: float = 0.05) -> np.ndarray:
     reflected where the normal tilts by ``s`` stays within ``90° + s`` of the
     front normal). A curved mirror corrected against a box samples toward box
     points from a capture point its surface may lie behind: every direction."""
-    angle = bump_bend(mirrors) + mirrors.spread
+    tilt = bump_tilt(mirrors)
+    angle = 2 * np.arcsin(tilt) + mirrors.spread
     reach = np.sin(np.minimum(angle, np.pi / 2)) + margin
     return np.where((mirrors.spread > 0) & mirrors.box_enabled, 1.0 + margin, reach)
 
