@@ -146,6 +146,35 @@ def test_baked_lights_render_what_the_light_uniforms_do(gl_backend):
     assert diff.max() == 0
 
 
+def test_the_frame_reads_top_row_first_with_or_without_the_drivers_row_inversion(
+    tmp_path, gl_backend
+):
+    # GL_MESA_pack_invert hands the rows over top first; without it the backend
+    # flips them itself. Either way: the same picture (the sky's brighter top
+    # quarter at the top), a new array each read, and the cubes still read in
+    # GL's own row order afterwards (the inversion is switched off again).
+    data = {"sky": {"cubemap": "builtin:axes"}, "player": {"model": None},
+            "mirrors": [{"position": [0, 0, -3], "size": [2, 2], "reflection": "dynamic",
+                         "resolution": 32}]}  # fmt: skip
+    e = engine_for(tmp_path, data, gl_backend, size=(64, 48))
+    e.set_view((0, 0, 0), (1, 0, 0), fov_y=90.0)
+    e.step()
+    assert gl_backend.pack_invert  # Mesa has it: the branch the tests run on
+    cube_before = gl_backend.read_cube("dynamic", 0)
+    shots = {}
+    for invert in (True, False):
+        gl_backend.pack_invert = invert
+        shots[invert] = gl_backend.read_frame()
+    gl_backend.pack_invert = True
+    again = gl_backend.read_frame()
+    assert again is not shots[True] and not np.shares_memory(again, shots[True])
+    np.testing.assert_array_equal(shots[True], shots[False])
+    img = shots[True].astype(float)
+    assert img[:12].mean() > img[-12:].mean() + 5  # the sky face's top at the top
+    np.testing.assert_array_equal(gl_backend.read_cube("dynamic", 0), cube_before)
+    e.close()
+
+
 def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(gl_backend):
     # The showcase: its main view is a pass of one view (read at a constant index),
     # its captures many (at each instance's); the one-view program changes no pixel.

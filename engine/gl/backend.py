@@ -97,6 +97,7 @@ class GLBackend:
         self.pools: dict[str, LayeredPool] = {}
         self.frame: FrameTarget | None = None
         self._readback: bytearray | None = None  # read_frame's buffer
+        self.pack_invert = "GL_MESA_pack_invert" in self.ctx.extensions
         self.sky_tex: moderngl.TextureCube | None = None
         self.sky_ref: object = ()
         self.textures: moderngl.TextureArray | None = None
@@ -614,11 +615,21 @@ class GLBackend:
     def read_frame(self) -> np.ndarray:
         """The frame as (H, W, 4) uint8, top row first: a new array each call.
 
-        Read into one buffer kept for the frame's size, then flipped in one copy:
-        a fresh ``bytes`` per read and a copy of it cost 2.4 ms a frame at
-        1280x720 on this machine, this 0.55 ms (the bench reads every frame)."""
+        Where the driver has GL_MESA_pack_invert (Mesa's, llvmpipe included) the
+        rows come top first and land straight in the new array: 0.8-1.0 ms a
+        frame at 1280x720 on this machine against 1.1-1.4 for reading into a
+        kept buffer and flipping it in one copy (the bench reads every frame; a
+        fresh ``bytes`` per read and a copy of it cost 2.4 ms)."""
         frame = self._frame_target()
         w, h = frame.size
+        if self.pack_invert:
+            out = np.empty((h, w, 4), np.uint8)
+            gl.pixel_store(gl.GL_PACK_INVERT_MESA, 1)
+            try:
+                frame.fbo.read_into(out, components=4)
+            finally:
+                gl.pixel_store(gl.GL_PACK_INVERT_MESA, 0)  # read_cube wants GL's order
+            return out
         if self._readback is None or len(self._readback) != w * h * 4:
             self._readback = bytearray(w * h * 4)
         frame.fbo.read_into(self._readback, components=4)

@@ -45,6 +45,7 @@ GL_RED = 0x1903
 GL_UNSIGNED_BYTE = 0x1401
 GL_FLOAT = 0x1406
 GL_DEPTH_BUFFER_BIT, GL_COLOR_BUFFER_BIT = 0x00000100, 0x00004000
+GL_PACK_INVERT_MESA = 0x8758  # GL_MESA_pack_invert: glReadPixels returns the top row first
 
 
 @cache
@@ -190,6 +191,10 @@ def bind_framebuffer(fbo: int, width: int, height: int) -> None:
     """
     _fn("glBindFramebuffer", _U, _U)(GL_FRAMEBUFFER, fbo)
     _fn("glViewport", _I, _I, _I, _I)(0, 0, width, height)
+
+
+def pixel_store(pname: int, value: int) -> None:
+    _fn("glPixelStorei", _U, _I)(pname, value)
 
 
 def scissor(x: int, y: int, w: int, h: int) -> None:
