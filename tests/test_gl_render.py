@@ -259,6 +259,59 @@ def test_flat_meshes_lit_per_vertex_have_the_pixels_of_per_pixel_lighting(
     assert diff.max() <= 1 and (diff > 0).mean() < 0.001
 
 
+def test_draws_in_which_nothing_shines_use_the_matte_program_and_keep_their_pixels(gl_backend):
+    # The showcase: its room is matte at this quality (its 0.05 sheen is below
+    # Quality.min_specular), the ball and the pill shine. The room's draw takes the
+    # program without highlight code; the picture is the scene program's.
+    assert gl_backend.quality.min_specular > 0.05  # medium, what auto is on llvmpipe
+    level = load_level(levels_dir() / "showcase.json")
+    shots, used = {}, {}
+    for on in (True, False):
+        gl_backend.matte = on
+        e = Engine(gl_backend, size=(320, 180))
+        e.load(level)
+        shots[on] = frame(e, steps=3)[..., :3].astype(int)
+        used[on] = gl_backend.scene_program_matte is not gl_backend.scene_program
+        e.close()
+    gl_backend.matte = True
+    assert used == {True: True, False: False}
+    assert shots[True].std() > 10
+    diff = np.abs(shots[True] - shots[False])
+    if diff.max() > 1:
+        save_failure("matte", matte=shots[True], scene=shots[False])
+    assert diff.max() <= 1 and (diff > 0).mean() < 0.001
+
+
+def test_a_highlight_fainter_than_the_qualitys_floor_is_not_drawn_and_others_are(
+    tmp_path, gl_backend
+):
+    # A room (its sheen: specular 0.05) lit by a point light over the floor, and a
+    # shiny ball (0.5). With no floor the room's highlight brightens the floor
+    # below the light; at medium it is gone, and the ball's stays as it was.
+    from dataclasses import replace
+
+    data = {"room": {"min": [-3, 0, -3], "max": [3, 3, 3]}, "ambient": 0.2,
+            "lights": [{"kind": "point", "position": [0, 2.5, -1], "intensity": 1.0, "range": 8}],
+            "player": {"model": None},
+            "entities": [{"mesh": "builtin:sphere", "position": [1.2, 0.6, -1.5],
+                          "color": [0.2, 0.3, 0.8], "specular": 0.5, "shininess": 24}]}  # fmt: skip
+    medium = gl_backend.quality
+    shots = {}
+    for floor in (0.0, medium.min_specular):
+        gl_backend.quality = replace(medium, min_specular=floor)
+        e = engine_for(tmp_path, data, gl_backend, size=(160, 120))
+        e.set_view((0, 1.6, 2.5), (0, 0.3, -1.0))
+        shots[floor] = frame(e, steps=2)[..., :3].astype(int)
+        e.close()
+    gl_backend.quality = medium
+    sheen = shots[0.0] - shots[medium.min_specular]
+    assert sheen.min() >= -1  # nothing darker
+    assert sheen.max() >= 6  # the floor's highlight, drawn only without the floor
+    ball = sheen[:, 100:, :]  # the right side of the view: the ball and the wall behind
+    ball_px = shots[0.0][:, 100:, 2] > shots[0.0][:, 100:, 0] + 40  # blue: the ball
+    assert ball_px.sum() > 50 and np.abs(ball[ball_px]).max() <= 1
+
+
 def test_a_light_that_changes_every_frame_is_drawn_as_it_is_without_a_program_a_frame(
     tmp_path, gl_backend
 ):

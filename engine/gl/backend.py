@@ -13,6 +13,7 @@ from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.lights import KEEP as KEEP_BAKED
 from engine.gl.lights import LightBaker
 from engine.gl.packing import (
+    INSTANCE_AT,
     indirect_commands,
     instance_bytes,
     instance_format,
@@ -70,6 +71,15 @@ class GLBackend:
         self.scene_program_lit: moderngl.Program | None = None
         self.scene_program_lit_one: moderngl.Program | None = None
         self.vertex_lit = True  # False: every mesh lit per pixel (to compare)
+        # Draws of objects none of which shines (at this quality: Quality.shines)
+        # use a variant without the highlight code, which a CPU rasteriser would
+        # otherwise run on every pixel of them. The same as scene_program where
+        # nothing in the scene shines.
+        self.scene_program_matte = self.scene_program
+        self.scene_program_matte_one = self.scene_program
+        self.matte = True  # False: one program for shiny and matte draws (to compare)
+        self._shiny = np.zeros(0, bool)  # per object row: whether it shines
+        self._rows_key: tuple = ()  # what the object rows were packed from
         self._scene_defines: dict[str, int | str] = {}
         self.light_baker = LightBaker()  # the lights as constants while they hold still
         self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
@@ -111,7 +121,6 @@ class GLBackend:
         self.stats = FrameStats()
         self.profile = profile
         self._queries: list[tuple[str, moderngl.Query]] = []
-        self._objects_table: object = None
         self._spare_queries: list[moderngl.Query] = []  # moderngl 5 queries cannot be released
         self.last_pass_ms: dict[str, float] = {}  # GPU ms per pass of the previous frame
         gl.enable(gl.GL_TEXTURE_CUBE_MAP_SEAMLESS)
@@ -121,7 +130,8 @@ class GLBackend:
         key = (self.programs.generation, self.meshes.version, self.instances.version,
                self.mirror_instances.version, id(self.scene_program),
                id(self.scene_program_one), id(self.scene_program_lit),
-               id(self.scene_program_lit_one), self.curved.version)  # fmt: skip
+               id(self.scene_program_lit_one), id(self.scene_program_matte),
+               id(self.scene_program_matte_one), self.curved.version)  # fmt: skip
         if key == self._vao_key:
             return
         for v in (*self._vaos.values(), *self._mirror_vaos.values()):
@@ -131,6 +141,8 @@ class GLBackend:
         self._vaos = {
             "scene": self._scene_vao(self.scene_program),
             "scene_one": self._scene_vao(self.scene_program_one),
+            "scene_matte": self._scene_vao(self.scene_program_matte),
+            "scene_matte_one": self._scene_vao(self.scene_program_matte_one),
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
@@ -268,9 +280,13 @@ class GLBackend:
         for name in ("dynamic", "rec0", "rec1"):
             self._ensure_pool(name, True, (res[name], res[name]), cap[name])
         self._ensure_pool("planar", False, scene.size, cap["planar"])
-        if scene.objects_changed or self._objects_table is not scene.objects:
+        rows_key = (scene.objects, self.quality.min_specular)
+        if scene.objects_changed or rows_key != self._rows_key:
             self._object_rows = object_rows(scene.objects)  # else: as they were
-            self._objects_table = scene.objects
+            self._shiny = self.quality.shines(scene.objects.material[:, 0])
+            spec = INSTANCE_AT["in_obj_material"]  # a highlight too faint is none
+            self._object_rows[~self._shiny, spec] = 0.0
+            self._rows_key = rows_key
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
         self.curved.ensure(scene.mirrors.geometry, resources)
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
@@ -278,19 +294,22 @@ class GLBackend:
         order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:MAX_LIGHTS]  # directional first
         baked = self.light_baker.defines(lt.ambient, lt.vectors[order], lt.colors[order])
         prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5, baked)
-        one = self.scene_program_one = (
-            self.programs.variant("scene", _one_view(self._scene_defines)) if self.one_view else prog
-        )
+        defines = self._scene_defines
+        matte_defines = _matte(defines) if self.matte else defines
+
+        def variants(family: dict[str, int | str]) -> tuple[moderngl.Program, moderngl.Program]:
+            """A family's program and its one-view variant (or itself, one_view off)."""
+            full = self.programs.variant("scene", family) if family != defines else prog
+            return full, self.programs.variant("scene", _one_view(family)) if self.one_view else full
+
+        one = self.scene_program_one = variants(defines)[1]
+        matte, matte_one = variants(matte_defines)
+        self.scene_program_matte, self.scene_program_matte_one = matte, matte_one
         lit = lit_one = None
-        if self.vertex_lit and _lit_per_vertex(self._scene_defines):
-            lit = self.programs.variant("scene", _vertex_lit(self._scene_defines))
-            lit_one = (
-                self.programs.variant("scene", _one_view(_vertex_lit(self._scene_defines)))
-                if self.one_view
-                else lit
-            )
+        if self.vertex_lit and _lit_per_vertex(matte_defines):
+            lit, lit_one = variants(_vertex_lit(matte_defines))
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
-        for p in {q for q in (prog, one, lit, lit_one) if q is not None}:
+        for p in {q for q in (prog, one, matte, matte_one, lit, lit_one) if q is not None}:
             _set(p, "u_ambient", float(lt.ambient))
             _set(p, "u_light_count", len(order))
             for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
@@ -325,7 +344,7 @@ class GLBackend:
         self._scene_defines = {
             "DIRECTIONAL_LIGHTS": int((~point).sum()),
             "POINT_LIGHTS": int(point.sum()),
-            "SPECULAR": int((mat[:, 0] > 0).any()),
+            "SPECULAR": int(self._shiny.any()),
             "TEXTURED": int((mat[:, 2] >= 0).any()),
             **(baked or {}),
         }
@@ -335,7 +354,7 @@ class GLBackend:
             self._baked.append(self._scene_defines)
             while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their programs
                 gone = self._baked.pop(0)
-                for family in (gone, _vertex_lit(gone)):
+                for family in (gone, _matte(gone), _vertex_lit(_matte(gone))):
                     self.programs.drop_variant("scene", family)
                     self.programs.drop_variant("scene", _one_view(family))
         return self.programs.variant("scene", self._scene_defines)
@@ -531,14 +550,23 @@ class GLBackend:
             self.indirect.write(commands.tobytes())
             one = "_one" if len(data.views) == 1 else ""
             mesh = cmds[:, 0] if not data.per_object_draws else np.repeat(cmds[:, 0], cmds[:, 1])
-            lit = self.meshes.flat[mesh] & (self.scene_program_lit is not None)
-            # In the commands' order (runs of one lighting), so the picture is the
-            # same as one multi-draw's: one draw per record for the naive method.
+            # Each record's program: lit per vertex (a flat mesh, nothing in it
+            # shines, directional lights only), matte (nothing in it shines) or
+            # the scene's. In the records' order (runs of one program), so the
+            # picture is the same as one multi-draw's; per record for the naive method.
+            shiny = self._shiny[inst[:, 0]]
+            if not data.per_object_draws:  # any of a record's instances
+                first, n_inst = commands[:, 4].astype(np.int64), commands[:, 1].astype(np.int64)
+                seen = np.r_[0, np.cumsum(shiny)]
+                shiny = seen[first + n_inst] > seen[first]
+            kind = np.where(shiny, 0, 1)
+            if self.scene_program_lit is not None:
+                kind = np.where(self.meshes.flat[mesh] & ~shiny, 2, kind)
             starts = (np.arange(len(commands)) if data.per_object_draws
-                      else np.flatnonzero(np.r_[True, lit[1:] != lit[:-1]]))  # fmt: skip
+                      else np.flatnonzero(np.r_[True, kind[1:] != kind[:-1]]))  # fmt: skip
             counts = np.diff(np.r_[starts, len(commands)])
             for k, n in zip(starts.tolist(), counts.tolist()):
-                vao = self._vaos[("scene_lit" if lit[k] else "scene") + one]
+                vao = self._vaos[("scene", "scene_matte", "scene_lit")[kind[k]] + one]
                 vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, n, k)
             self.stats.draw_calls += len(starts)
             self.stats.instances += len(inst)
@@ -782,6 +810,11 @@ def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
 def _one_view(defines: dict[str, int | str]) -> dict[str, int | str]:
     """The scene program's defines for a pass of one view (see scene.vert)."""
     return {**defines, "ONE_VIEW": 1}
+
+
+def _matte(defines: dict[str, int | str]) -> dict[str, int | str]:
+    """The scene program's defines for draws in which nothing shines."""
+    return {**defines, "SPECULAR": 0}
 
 
 def _vertex_lit(defines: dict[str, int | str]) -> dict[str, int | str]:

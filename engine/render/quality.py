@@ -1,4 +1,4 @@
-"""Quality presets: what a renderer may spend on texture filtering and cube size.
+"""Quality presets: what a renderer may spend on filtering, cube size and highlights.
 
 One table owns the presets; the GL backend maps them to sampler state, the
 render system scales each mirror's cube resolution by ``cube_scale``, and the
@@ -18,7 +18,12 @@ llvmpipe about half of the showcase's frame (glGenerateMipmap runs a blit per
 layer and level on the CPU), so only ``high`` keeps them. Likewise the march
 of depth-parallax mirrors seen inside another mirror's capture: on llvmpipe it
 made the bench room's 8 recursive depth mirrors ~1.45 times as slow as ``room``
-(docs/performance.md); below ``high`` those bounces use the box.
+(docs/performance.md); below ``high`` those bounces use the box. And highlights: a draw with any
+shiny object in it runs the highlight code on every pixel (llvmpipe runs both
+sides of a branch), and the room, with its faint 0.05 sheen, covers most of a
+frame; below ``high`` a highlight that faint is not drawn, so the room's draws
+take the matte program (the shipped levels' frames 0.86-0.91 of their time,
+the pictures within a few levels: docs/performance.md).
 """
 
 from __future__ import annotations
@@ -42,6 +47,9 @@ class Quality:
     cube_scale: float  # fraction of each mirror's authored cube resolution
     cube_mips: bool  # a mip chain on every cube, rebuilt after each capture
     capture_march: bool = True  # depth mirrors march inside captures too (else: the box)
+    # highlights fainter than this (a material's specular) are not drawn: those
+    # materials are matte, and draws of matte objects only skip the highlight code
+    min_specular: float = 0.0
     requested: str = ""  # what was asked for: a preset's name or "auto"
     renderer: str = ""  # the GL_RENDERER the choice was made for
 
@@ -52,6 +60,11 @@ class Quality:
             return f"auto: {self.name} ({self.renderer})" if self.renderer else f"auto: {self.name}"
         return self.name
 
+    def shines(self, specular: np.ndarray) -> np.ndarray:
+        """Which materials (their specular) get highlights at this quality."""
+        specular = np.asarray(specular)
+        return (specular > 0) & (specular >= self.min_specular)
+
     def cube_sizes(self, resolution: np.ndarray) -> np.ndarray:
         """Mirrors' cube face sizes at this quality (never below the schema's least)."""
         if self.cube_scale == 1.0:
@@ -60,12 +73,16 @@ class Quality:
         return np.maximum(scaled, MIN_CUBE_RESOLUTION).astype(np.int32)
 
 
+# Below high, a highlight this faint is not drawn (the room's own sheen, 0.05):
+# the highlight code ran on every pixel of a draw with any shiny object in it,
+# and the room covers most of a frame.
+FAINT_SPECULAR = 0.1
 # fmt: off
 PRESETS: dict[str, Quality] = {
     "low": Quality("low", anisotropy=1.0, trilinear=False, cube_scale=0.5, cube_mips=False,
-                   capture_march=False),
+                   capture_march=False, min_specular=FAINT_SPECULAR),
     "medium": Quality("medium", anisotropy=1.0, trilinear=False, cube_scale=1.0, cube_mips=False,
-                      capture_march=False),
+                      capture_march=False, min_specular=FAINT_SPECULAR),
     "high": Quality("high", anisotropy=8.0, trilinear=True, cube_scale=1.0, cube_mips=True),
 }
 # fmt: on
