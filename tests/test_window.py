@@ -30,6 +30,7 @@ from engine.level.loader import load_level
 from engine.paths import levels_dir
 from engine.platform.hud import PassTimes, pass_lines
 from engine.platform.window import (
+    HUD_REFRESH_S,
     MAX_FRAME_S,
     NO_DISPLAY,
     FixedStep,
@@ -303,6 +304,41 @@ def test_hud_draws_over_the_frame_but_not_into_screenshots(showcase, tmp_path, c
     assert with_hud[corner].mean() < shot[corner].mean() - 10
     bottom = (slice(SIZE[1] - 8, SIZE[1]), slice(None))  # below the HUD: the same
     assert np.abs(with_hud[bottom].astype(int) - shot[bottom].astype(int)).mean() < 1
+
+
+def test_the_hud_changes_the_window_only_inside_what_it_drew(showcase):
+    # The backend blends the HUD's image inside Hud.rect only (a scissor): every
+    # pixel the HUD changes lies in it, and the panel's own corner does change.
+    showcase.hud_visible = True
+    with_hud = show(showcase, dt=0.0).astype(int)
+    x0, y0, x1, y1 = showcase.hud.rect
+    drawn = showcase.hud.image(showcase.hud_lines())[..., 3] > 0  # (the rect: of this image)
+    dx1, dy1 = showcase.hud.rect[2:]
+    assert not drawn[dy1:].any() and not drawn[:, dx1:].any()  # the rect holds all it shows
+    showcase.hud_visible = False
+    without = show(showcase, dt=0.0).astype(int)
+    assert (x0, y0) == (0, 0) and 0 < x1 <= SIZE[0] and 0 < y1 <= SIZE[1]
+    changed = np.abs(with_hud - without).max(axis=2) > 0
+    ys, xs = np.nonzero(changed)
+    assert changed[:4, :4].all()  # the panel's corner
+    assert xs.max() < x1 and ys.max() < y1
+    if y1 < SIZE[1]:
+        assert not changed[y1:].any()
+
+
+def test_hud_text_changes_at_the_meters_pace_not_every_frame(showcase):
+    # Draw counts and the budget's numbers change every frame; drawing the HUD's
+    # text again each frame cost ~8 ms at 1280x720, so they follow the fps line
+    # (the pass times keep their own clock of the same pace).
+    showcase.hud_visible = True
+    texts = []
+    for _ in range(24):
+        show(showcase, dt=0.02)  # 0.48 s: the meter refreshes every HUD_REFRESH_S
+        texts.append(showcase.hud.text)
+    showcase.hud_visible = False
+    changes = sum(a != b for a, b in zip(texts, texts[1:]))
+    assert 1 <= changes <= 2 * (24 * 0.02 / HUD_REFRESH_S + 1)  # was every frame: 23
+    assert any("budget" in line for line in texts[-1])  # the showcase's budget line is there
 
 
 def test_f1_toggles_the_hud(showcase):

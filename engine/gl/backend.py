@@ -689,23 +689,33 @@ class GLBackend:
         return layers[slot * per : (slot + 1) * per].copy()
 
     # -- window ---------------------------------------------------------------
-    def present(self, screen_size: tuple[int, int], overlay: np.ndarray | None = None) -> bool:
+    def present(
+        self,
+        screen_size: tuple[int, int],
+        overlay: np.ndarray | None = None,
+        overlay_rect: tuple[int, int, int, int] | None = None,
+    ) -> bool:
         """Draw the frame target onto the window's default framebuffer, then ``overlay``.
 
         The frame fills the window, filtered: one rendered at a fraction of the
         window's size (``funhouse play --scale``) is upscaled. The overlay, an
         (H, W, 4) uint8 image top row first at the window's own size (the HUD),
         is alpha-blended over it, so its text stays sharp at any scale; it is
-        re-uploaded only when a different array is passed. A draw rather than a
-        blit: a blit would also copy depth, which must match the window's depth
-        format exactly.
+        re-uploaded only when a different array is passed. ``overlay_rect``
+        (x0, y0, x1, y1: pixels, top left origin, x1 and y1 excluded) bounds
+        what it shows: only those pixels are blended (a scissor), where the
+        whole window's cost a CPU rasteriser ~10 ms at 1280x720. A draw rather
+        than a blit: a blit would also copy depth, which must match the
+        window's depth format exactly.
         """
         if self.frame is None:
             return False
         self.ctx.screen.use()
         self._draw_image(self.frame.color, screen_size, top_first=False, blend=False)
         if overlay is not None and overlay.shape[1::-1] == tuple(screen_size):
-            self._draw_image(self._overlay_texture(overlay), screen_size, top_first=True, blend=True)
+            x0, y0, x1, y1 = overlay_rect or (0, 0, *screen_size)
+            self._draw_image(self._overlay_texture(overlay), screen_size, top_first=True,
+                             blend=True, scissor=(x0, screen_size[1] - y1, x1 - x0, y1 - y0))  # fmt: skip
         self.frame.fbo.use()
         return True
 
@@ -723,9 +733,15 @@ class GLBackend:
         return self._overlay[0]
 
     def _draw_image(
-        self, tex: moderngl.Texture, size: tuple[int, int], top_first: bool, blend: bool
+        self,
+        tex: moderngl.Texture,
+        size: tuple[int, int],
+        top_first: bool,
+        blend: bool,
+        scissor: tuple[int, int, int, int] | None = None,
     ) -> None:
-        """One full-screen triangle of ``tex`` into the bound framebuffer."""
+        """One full-screen triangle of ``tex`` into the bound framebuffer, only
+        inside ``scissor`` (x, y from the bottom left, w, h) if given."""
         gen = self.programs.generation
         if self._overlay_vao is None or self._overlay_vao[0] != gen:
             if self._overlay_vao is not None:
@@ -733,7 +749,7 @@ class GLBackend:
             self._overlay_vao = (gen, self.ctx.vertex_array(self.programs["overlay"], []))
         ctx = self.ctx
         ctx.viewport = (0, 0, *size)
-        ctx.scissor = None
+        ctx.scissor = scissor
         _set(self.programs["overlay"], "u_top_first", top_first)
         tex.use(UNITS["overlay"])
         ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
@@ -742,6 +758,7 @@ class GLBackend:
             ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
         self._overlay_vao[1].render(moderngl.TRIANGLES, vertices=3)
         ctx.disable(moderngl.BLEND)
+        ctx.scissor = None
 
     def memory_report(self) -> dict[str, int]:
         out = {name: pool.bytes for name, pool in self.pools.items()}

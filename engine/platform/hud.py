@@ -2,8 +2,10 @@
 
 Text is drawn on the CPU so the renderer needs no font code; the backend blends
 the image over the frame. The image is rebuilt only when what it shows changes
-(the window refreshes its numbers a few times a second), so a still HUD costs
-one textured triangle per frame.
+(the window refreshes its numbers a few times a second), and ``rect`` bounds
+what it drew: the backend blends only those pixels. Blending the whole window's
+worth cost llvmpipe about 10 ms a frame at 1280x720 (the showcase in the window:
+25 frames a second with the HUD, 43 without).
 """
 
 from __future__ import annotations
@@ -33,6 +35,9 @@ class Hud:
 
     size: tuple[int, int] = (1280, 720)
     text: tuple[str, ...] = ()  # the lines, then the errors, of the image last built
+    # what the image last built has drawn: (x0, y0, x1, y1) in pixels, top left
+    # origin, x1 and y1 excluded; None: nothing
+    rect: tuple[int, int, int, int] | None = None
     _key: tuple = ()
     _image: np.ndarray | None = None
     _fonts: dict[int, ImageFont.ImageFont | ImageFont.FreeTypeFont] = field(default_factory=dict)
@@ -63,15 +68,24 @@ class Hud:
         self._key = key
         self.text = tuple(lines) + tuple(errors)
         if not lines and not errors and not shapes:
-            self._image = None
+            self._image, self.rect = None, None
             return None
         w, h = self.size
         img = Image.new("RGBA", (w, h), (0, 0, 0, 0))
         draw = ImageDraw.Draw(img)
+        boxes = []
         for poly in shapes:
             pts = list(zip(poly[0::2], poly[1::2]))
-            draw.line([*pts, pts[0]], fill=OUTLINE, width=max(2, h // 300))
-        self._text(draw, [(t, TEXT) for t in lines] + [(t, ERROR) for t in errors])
+            width = max(2, h // 300)
+            draw.line([*pts, pts[0]], fill=OUTLINE, width=width)
+            xs, ys = poly[0::2], poly[1::2]
+            boxes.append((min(xs) - width, min(ys) - width, max(xs) + width + 1, max(ys) + width + 1))
+        panel = self._text(draw, [(t, TEXT) for t in lines] + [(t, ERROR) for t in errors])
+        if panel is not None:
+            boxes.append(panel)
+        x0, y0 = (max(0, min(b[k] for b in boxes)) for k in (0, 1))
+        x1, y1 = min(w, max(b[2] for b in boxes)), min(h, max(b[3] for b in boxes))
+        self.rect = (x0, y0, x1, y1) if x1 > x0 and y1 > y0 else None
         self._image = np.asarray(img)
         return self._image
 
@@ -84,17 +98,22 @@ class Hud:
             self._ruler = ImageDraw.Draw(Image.new("L", (1, 1)))
         return self._ruler.textlength(text, font=self.font()) <= self.size[0] - 2 * self._pad()
 
-    def _text(self, draw: ImageDraw.ImageDraw, rows: list[tuple[str, tuple]]) -> None:
+    def _text(
+        self, draw: ImageDraw.ImageDraw, rows: list[tuple[str, tuple]]
+    ) -> tuple[int, int, int, int] | None:
+        """Draw the rows on their panel; the panel's box (x0, y0, x1, y1), x1 and y1 excluded."""
         if not rows:
-            return
+            return None
         font = self.font()
         pad = self._pad()
         step = font_size(self.size[1]) + pad // 2
         width = max(draw.textlength(t, font=font) for t, _ in rows)
         width = min(width, self.size[0] - 2 * pad)
-        draw.rectangle((0, 0, width + 2 * pad, pad + step * len(rows) + pad // 2), fill=PANEL)
+        right, bottom = int(np.ceil(width + 2 * pad)), pad + step * len(rows) + pad // 2
+        draw.rectangle((0, 0, right, bottom), fill=PANEL)
         for i, (t, colour) in enumerate(rows):
             draw.text((pad, pad + i * step), t, font=font, fill=colour)
+        return 0, 0, right + 1, bottom + 1
 
 
 @dataclass

@@ -109,6 +109,7 @@ class Meter:
 
     window: float = METER_S
     shown: tuple[float, float] = (0.0, 0.0)
+    refreshed: bool = False  # whether the last add() refreshed ``shown``
     _frames: deque = field(default_factory=deque)  # (dt, work ms) of the last frames
     _span: float = 0.0  # the dts in _frames, summed
     _since: float = 0.0
@@ -128,7 +129,8 @@ class Meter:
         while len(self._frames) > 1 and self._span - self._frames[0][0] >= self.window:
             self._span -= self._frames.popleft()[0]
         self._since += dt
-        if self._since >= HUD_REFRESH_S or self.shown == (0.0, 0.0):
+        self.refreshed = self._since >= HUD_REFRESH_S or self.shown == (0.0, 0.0)
+        if self.refreshed:
             self.shown, self._since = (self.fps, self.ms), 0.0
 
 
@@ -221,6 +223,7 @@ class GameWindow:
         self.meter = Meter()
         self.hud = Hud(self.framebuffer_size())
         self.hud_visible = True
+        self._counts: list[str] | None = None  # the HUD's counts, as last shown
         self.pass_times = PassTimes(HUD_REFRESH_S)
         self._timed_passes: list[str] | None = None  # the passes of the frame being timed
         self.running = True
@@ -319,7 +322,8 @@ class GameWindow:
             self._write_screenshot()
         if engine.size != self.render_size():  # rendered for the size before a resize
             return False
-        shown = self.backend.present(self.framebuffer_size(), self._overlay())
+        overlay = self._overlay()
+        shown = self.backend.present(self.framebuffer_size(), overlay, self.hud.rect)
         self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
         return shown
 
@@ -390,27 +394,38 @@ class GameWindow:
             return pass_lines(self.engine.render.report.pass_names, None, self.hud.fits)
         return pass_lines(*shown, fits=self.hud.fits)
 
-    def hud_lines(self) -> list[str]:
+    def _frame_counts(self) -> list[str]:
+        """The HUD's lines of this frame's counts: the passes, draws and budget."""
         engine, stats = self.engine, self.backend.stats
-        engine.world.activate()
-        fps, ms = self.meter.shown
         mirrors = len(esper.get_component(Mirror))
         entities = sum(1 for _ in esper.get_entities())
-        w, h = engine.size
-        scaled = f" (x{self.scale:g} of {self.hud.size[0]}x{self.hud.size[1]})"
-        scaled = scaled if self.scale != 1 else ""
-        lines = [
-            f"{fps:5.1f} fps  {ms:5.1f} ms   {w}x{h}{scaled}  quality {self.backend.quality.label}",
-            f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
-            f"  draws {stats.draw_calls}",
-            *self.pass_lines(),
-        ]
+        lines = [f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
+                 f"  draws {stats.draw_calls}"]  # fmt: skip
         budget = engine.render.budget_report
         if budget is not None:
             median, worst = budget.staleness
             lines.append(  # the age: frames since each face of a seen budget mirror was drawn
                 f"budget {budget.faces} faces ~{budget.spent_ms:.1f} ms, age {median:.0f} (worst {worst})"
             )
+        return lines
+
+    def hud_lines(self) -> list[str]:
+        engine = self.engine
+        engine.world.activate()
+        fps, ms = self.meter.shown
+        # Counts that change every frame are shown at the frame rate's pace: a
+        # HUD whose text changes is drawn again (Pillow, ~8 ms at 1280x720).
+        if self.meter.refreshed or self._counts is None:
+            self._counts = self._frame_counts()
+        w, h = engine.size
+        scaled = f" (x{self.scale:g} of {self.hud.size[0]}x{self.hud.size[1]})"
+        scaled = scaled if self.scale != 1 else ""
+        lines = [
+            f"{fps:5.1f} fps  {ms:5.1f} ms   {w}x{h}{scaled}  quality {self.backend.quality.label}",
+            self._counts[0],
+            *self.pass_lines(),
+            *self._counts[1:],
+        ]
         if self.hooks is not None:
             lines += self.hooks.hud_lines()
         if not self.captured:
