@@ -223,7 +223,13 @@ class GameWindow:
         self.meter = Meter()
         self.hud = Hud(self.framebuffer_size())
         self.hud_visible = True
-        self._counts: list[str] | None = None  # the HUD's counts, as last shown
+        # The HUD's lines as last shown: made again at the meter's pace, or at once
+        # after input (a key can change what they say). Made every frame, the
+        # counts changed the text every frame, and drawing it (Pillow) and the
+        # lines themselves (the toggles' and the editor's state, the pass times'
+        # wrapping) cost the showcase's window ~12 ms a frame at 1280x720.
+        self._lines: list[str] | None = None
+        self._lines_passes: object = None  # the pass times they show (None: none yet)
         self.pass_times = PassTimes(HUD_REFRESH_S)
         self._timed_passes: list[str] | None = None  # the passes of the frame being timed
         self.running = True
@@ -369,6 +375,7 @@ class GameWindow:
     def say(self, text: str) -> None:
         """A status message: on the console and, for a few seconds, on the HUD."""
         self.message, self._message_until = text, time.monotonic() + MESSAGE_S
+        self._lines = None
         print(text, flush=True)
 
     def _profile(self, on: bool) -> None:
@@ -394,38 +401,27 @@ class GameWindow:
             return pass_lines(self.engine.render.report.pass_names, None, self.hud.fits)
         return pass_lines(*shown, fits=self.hud.fits)
 
-    def _frame_counts(self) -> list[str]:
-        """The HUD's lines of this frame's counts: the passes, draws and budget."""
+    def hud_lines(self) -> list[str]:
         engine, stats = self.engine, self.backend.stats
+        engine.world.activate()
+        fps, ms = self.meter.shown
         mirrors = len(esper.get_component(Mirror))
         entities = sum(1 for _ in esper.get_entities())
-        lines = [f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
-                 f"  draws {stats.draw_calls}"]  # fmt: skip
+        w, h = engine.size
+        scaled = f" (x{self.scale:g} of {self.hud.size[0]}x{self.hud.size[1]})"
+        scaled = scaled if self.scale != 1 else ""
+        lines = [
+            f"{fps:5.1f} fps  {ms:5.1f} ms   {w}x{h}{scaled}  quality {self.backend.quality.label}",
+            f"entities {entities}  mirrors {mirrors}  scene passes {stats.scene_passes}"
+            f"  draws {stats.draw_calls}",
+            *self.pass_lines(),
+        ]
         budget = engine.render.budget_report
         if budget is not None:
             median, worst = budget.staleness
             lines.append(  # the age: frames since each face of a seen budget mirror was drawn
                 f"budget {budget.faces} faces ~{budget.spent_ms:.1f} ms, age {median:.0f} (worst {worst})"
             )
-        return lines
-
-    def hud_lines(self) -> list[str]:
-        engine = self.engine
-        engine.world.activate()
-        fps, ms = self.meter.shown
-        # Counts that change every frame are shown at the frame rate's pace: a
-        # HUD whose text changes is drawn again (Pillow, ~8 ms at 1280x720).
-        if self.meter.refreshed or self._counts is None:
-            self._counts = self._frame_counts()
-        w, h = engine.size
-        scaled = f" (x{self.scale:g} of {self.hud.size[0]}x{self.hud.size[1]})"
-        scaled = scaled if self.scale != 1 else ""
-        lines = [
-            f"{fps:5.1f} fps  {ms:5.1f} ms   {w}x{h}{scaled}  quality {self.backend.quality.label}",
-            self._counts[0],
-            *self.pass_lines(),
-            *self._counts[1:],
-        ]
         if self.hooks is not None:
             lines += self.hooks.hud_lines()
         if not self.captured:
@@ -459,7 +455,12 @@ class GameWindow:
                 outlines.append(px)
         if not self.hud_visible:  # errors stay visible: they say why an edit did nothing
             return self.hud.image([], self.hud_errors(), outlines)
-        return self.hud.image(self.hud_lines(), self.hud_errors(), outlines)
+        # The pass times keep their own clock: taken up with the meter's, except the
+        # first ones after the HUD appears (shown at once).
+        first = self._lines_passes is None and self.pass_times.shown is not None
+        if self._lines is None or self.meter.refreshed or first:
+            self._lines, self._lines_passes = self.hud_lines(), self.pass_times.shown
+        return self.hud.image(self._lines, self.hud_errors(), outlines)
 
     # -- screenshots and live reload ---------------------------------------------
     def _write_screenshot(self) -> None:
@@ -550,6 +551,7 @@ class GameWindow:
     def capture(self, on: bool) -> None:
         """Capture the pointer for mouse look (or give it back)."""
         self.captured = on
+        self._lines = None  # the HUD says whether it is
         self.window.set_exclusive_mouse(on)
 
     def quit(self) -> None:
@@ -575,6 +577,7 @@ class GameWindow:
         ctrl = bool(modifiers & (k.MOD_CTRL | k.MOD_COMMAND))
         shift = bool(modifiers & k.MOD_SHIFT)
         quitting = (name == "escape" and not self.captured) or (name == "q" and not ctrl)
+        self._lines = None  # what the HUD says may change with any key
         if not quitting and name not in SILENT_KEYS:
             self._quit_armed = False  # "press again to quit" means again, not later
         if name == "escape":
