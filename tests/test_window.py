@@ -33,6 +33,7 @@ from engine.platform.window import (
     HUD_REFRESH_S,
     MAX_FRAME_S,
     NO_DISPLAY,
+    PROFILE_EVERY,
     FixedStep,
     Meter,
     run_window,
@@ -482,9 +483,12 @@ def test_hud_gives_the_gpu_time_of_every_pass(showcase):
     assert showcase.engine.size == (320, 180)
     press(showcase, showcase.keys.F1)
     assert showcase.hud_visible
-    for _ in range(3):
+    timed = []
+    for _ in range(2 * PROFILE_EVERY + 1):
         show(showcase)
-    assert showcase.backend.profile  # timer queries only while the HUD is up
+        timed.append(showcase.backend.profile)
+    # timer queries while the HUD is up, in the first frame and one of every PROFILE_EVERY
+    assert timed == [i % PROFILE_EVERY == 0 for i in range(len(timed))]
     # The times shown are those of the last frame timed (queries are read a frame
     # late); the showcase's capture budget may choose other passes from frame to frame.
     names = showcase.pass_times.shown[0]

@@ -39,6 +39,7 @@ NO_DISPLAY = (
     "no display: `funhouse play` needs a window; "
     "use `funhouse render LEVEL -o shot.png` to render headless"
 )
+PROFILE_EVERY = 4  # the HUD's pass times: GPU timer queries in one frame of this many
 HUD_REFRESH_S = 0.25  # how often the HUD's numbers change (the image is rebuilt then)
 MESSAGE_S = 4.0  # how long a status message stays on the HUD, in seconds (not frames)
 MAX_ERROR_LINES = 12  # HUD lines the errors may take once wrapped
@@ -232,6 +233,8 @@ class GameWindow:
         self._lines_passes: object = None  # the pass times they show (None: none yet)
         self.pass_times = PassTimes(HUD_REFRESH_S)
         self._timed_passes: list[str] | None = None  # the passes of the frame being timed
+        self._profiling, self._profile_frame = False, 0  # pass times wanted; frames since
+        self._untimed_s = 0.0  # seconds of frames since the pass times last took one
         self.running = True
         self.minimized = False
         self.captured = False
@@ -379,10 +382,14 @@ class GameWindow:
         print(text, flush=True)
 
     def _profile(self, on: bool) -> None:
-        """GPU timer queries around every pass while the HUD shows their times."""
-        if self.backend.profile != on:
-            self.backend.profile = on
+        """GPU timer queries around every pass while the HUD shows their times: in
+        one frame of PROFILE_EVERY (the first at once), as they cost llvmpipe
+        ~1.2 ms a frame in the showcase's window."""
+        if on != self._profiling:
+            self._profiling, self._profile_frame, self._untimed_s = on, 0, 0.0
             self.pass_times.reset()  # times from an earlier showing are stale
+        self.backend.profile = on and self._profile_frame % PROFILE_EVERY == 0
+        self._profile_frame += 1
 
     def _collect_pass_times(self, dt: float) -> None:
         """After a frame: the GPU times of the frame before it.
@@ -390,8 +397,10 @@ class GameWindow:
         The backend reads a frame's queries back when the next frame begins, not
         right after each pass: the CPU waits at most for the previous frame to finish.
         """
-        if self._timed_passes is not None:
-            self.pass_times.add(self._timed_passes, self.backend.last_pass_ms, dt)
+        self._untimed_s += dt
+        if self._timed_passes is not None:  # (the time since the last add: PassTimes' clock)
+            self.pass_times.add(self._timed_passes, self.backend.last_pass_ms, self._untimed_s)
+            self._untimed_s = 0.0
         self._timed_passes = self.engine.render.report.pass_names if self.backend.profile else None
 
     def pass_lines(self) -> list[str]:
