@@ -97,3 +97,14 @@ def test_unknown_quality_lists_the_choices_and_a_renderer_is_named_without_its_d
 def test_scaled_cube_sizes_are_whole_pixels():
     sizes = choose("low", "llvmpipe").cube_sizes(np.array([256, 100, 17], np.int32))
     assert sizes.dtype.kind == "i" and sizes.tolist() == [128, 50, 16]
+
+
+def test_below_high_a_highlight_fainter_than_the_floor_is_not_drawn():
+    # docs: below high a highlight fainter than FAINT_SPECULAR (0.1: the room's 0.05
+    # sheen) is matte; high draws every specular above 0; a specular of 0 never shines.
+    specular = [0.0, 0.05, 0.1, 0.5, 1.0, 2.0]
+    assert PRESETS["high"].shines(specular).tolist() == [False, True, True, True, True, True]
+    for name in ("low", "medium"):
+        assert PRESETS[name].min_specular == 0.1
+        shiny = PRESETS[name].shines(np.array(specular))  # float64: 0.1 exactly at the floor
+        assert shiny.tolist() == [False, False, True, True, True, True]
