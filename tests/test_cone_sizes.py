@@ -735,3 +735,92 @@ def test_the_cone_key_changes_with_every_input_of_the_windows():
         assert cone_inputs(m) != base
     turned = mirrors([([0, 1, 0], 30, 0, [1, 1], 64)])
     assert cone_inputs(turned) != base
+
+
+@pytest.mark.parametrize("boxed_viewer", [False, True])
+def test_a_viewer_with_a_corner_of_the_cone_left_is_not_widened_by_its_neighbours(boxed_viewer):
+    # A batch where one viewer's plane cuts its mirror down to a corner (a triangle:
+    # fewer real directions than the whole rectangle of the viewer beside it): its
+    # windows are those of the triangle alone (clipped polygon by polygon), not
+    # widened by the corners its plane cut off; with a boxed mirror's viewer in the
+    # batch too.
+    m = _boxed(
+        [([0.0, 1.6, 0.0], 0.0, 0.0, [1.0, 1.0], 64), ([0.0, 1.6, -4.6], 0.0, 0.0, [0.5, 0.5], 64)],
+        np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5]),
+    )  # fmt: skip
+    m.box_enabled[0] = False
+    c = m.center[0]
+    eye = np.float32([0.2, 1.7, 2.0])
+    cut = np.array(NO_PLANES)  # keep x + y <= -0.8 about the centre: the (-1, -1) corner
+    cut[1] = [-1.0, -1.0, 0.0, c[0] + c[1] - 0.8]
+    viewers = [(0, eye, cut), (0, eye, NO_PLANES)]
+    viewers += [(1, [0.3, 1.5, -1.0], NO_PLANES)] * boxed_viewer
+    pm = np.array([v[0] for v in viewers])
+    pe = np.float32([v[1] for v in viewers])
+    pp = np.stack([v[2] for v in viewers]).astype(np.float32)
+    owners, rects = viewer_face_rects(m, pm, pe, pp)
+    assert owners.tolist()[:2] == [0, 0] and (1 in owners) == boxed_viewer
+    for k in (0, 1):
+        ref_dirs, ref_valid = _reference_cone(m, 0, eye.astype(np.float64), pp[k])
+        want = pair_face_rects(ref_dirs[None], ref_valid[None])[0]
+        assert np.allclose(rects[k], want, atol=3e-4), (k, rects[k], want)
+    # on the +Z face (the cone runs from the mirrored eye behind the mirror through
+    # it, along +z) the triangle's window stops short of the rectangle's on both axes
+    tri, whole = rects[0, 4], rects[1, 4]
+    assert tri[1] < whole[1] - 0.1 and tri[3] < whole[3] - 0.1
+
+
+@pytest.mark.parametrize("offset, inside", [(0.01, True), (0.0, True), (-0.01, False)])
+def test_a_mirror_is_inside_its_box_while_every_corner_is(offset, inside):
+    # A 1.6 x 0.5 m mirror turned both ways, against each of the six walls of a box in
+    # turn: the wall `offset` beyond the mirror's farthest corner that way (flush:
+    # inside), the other walls far. Which corner is farthest depends on the wall.
+    from engine.render.cones import inside_box
+
+    m = _boxed([([0.5, 1.5, -0.5], 30.0, 20.0, [0.8, 0.25], 64)], [0, 0, 0], [4, 4, 4])
+    c, right, up = (a[0].astype(np.float64) for a in (m.center, m.right, m.up))
+    corners = np.array(
+        [c + s * 0.8 * right + t * 0.25 * up for s, t in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+    )
+    far = []
+    for axis in range(3):
+        for sign in (1.0, -1.0):
+            wall = (sign * corners[:, axis]).max() + offset  # the wall, along sign * axis
+            m.box_center[0] = c
+            m.box_center[0, axis] = sign * (wall - 4.0)
+            far.append(int((sign * corners[:, axis]).argmax()))
+            assert inside_box(m).tolist() == [inside], (axis, sign)
+    assert len(set(far)) > 2  # not only the two corners of one diagonal
+
+
+def test_a_cone_crossing_a_faces_plane_reaches_the_edge_its_crossing_points_to():
+    # Two generators in the xz plane, one in front of the +Z face (u = x / z = 0.75),
+    # one behind it: the cone between them crosses z = 0 along -m_j g_i + m_i g_j =
+    # (0.6 * 0.85 - 0.8 * 0.527, 0, 0), +x. So on the +Z face the window runs from the
+    # front generator to the face's edge at u = 1; v stays 0 (the crossing has no y).
+    front = np.array([0.6, 0.0, 0.8])
+    behind = np.array([-np.sqrt(1 - 0.85**2), 0.0, -0.85])
+    for flip in (1.0, -1.0):  # and mirrored in x: to the edge at u = -1
+        gens = np.float32([front, behind]) * [flip, 1.0, 1.0]
+        got = pair_face_rects(gens[None], np.ones((1, 2), bool))[0, 4]
+        want = [0.75, 1.0, 0.0, 0.0] if flip > 0 else [-1.0, -0.75, 0.0, 0.0]
+        assert np.allclose(got, want, atol=1e-5), (flip, got)
+        # the same in v: the generators turned into the yz plane
+        got = pair_face_rects(gens[None, :, [1, 0, 2]], np.ones((1, 2), bool))[0, 4]
+        assert np.allclose(got, [0.0, 0.0, *want[:2]], atol=1e-5), (flip, got)
+
+
+def test_a_boxed_viewer_whose_planes_cut_its_mirror_away_gets_no_rows():
+    # The plane keeps only what lies 5 m to the mirror's left: nothing of it. Beside it
+    # in the batch, another viewer of the same mirror sees it whole.
+    m = _boxed([([0.0, 1.6, -4.6], 0.0, 0.0, [0.5, 0.5], 64)], [0, 1.75, 0], [5, 1.75, 5])
+    away = np.array(NO_PLANES)
+    away[0] = [-1.0, 0.0, 0.0, -5.0]  # -x - 5 >= 0: x <= -5
+    eye = np.float32([0.2, 1.7, 0.0])
+    owners, rects = viewer_face_rects(m, np.array([0]), eye[None], away[None])
+    assert owners.shape == (0,) and rects.shape == (0, 6, 4)
+    owners, rects = viewer_face_rects(
+        m, np.array([0, 0]), np.stack([eye, eye]), np.stack([away, NO_PLANES]).astype(np.float32)
+    )
+    alone = viewer_face_rects(m, np.array([0]), eye[None], NO_PLANES[None])
+    assert owners.tolist() == alone[0].tolist() and np.allclose(rects, alone[1])
