@@ -824,3 +824,94 @@ def test_a_boxed_viewer_whose_planes_cut_its_mirror_away_gets_no_rows():
     )
     alone = viewer_face_rects(m, np.array([0]), eye[None], NO_PLANES[None])
     assert owners.tolist() == alone[0].tolist() and np.allclose(rects, alone[1])
+
+
+def _box_wall_rects(m: MirrorTable, eye) -> tuple[dict, int]:
+    """The rectangle box_face_cones gives each box face (b0, b1, e0, e1 in the box
+    frame, its pieces' union), read back from its cones: each corner's four widened
+    generators average to the corner's direction from the capture point, which meets
+    the face's plane at the corner. And how many rows viewer_face_rects gives."""
+    from engine.render.cones import box_face_cones
+
+    eye = np.float32(eye)
+    dirs, valid = clipped_cone(m, np.array([0]), eye[None], NO_PLANES[None])
+    gen, gen_valid, _, face = box_face_cones(m, np.array([0]), eye[None], dirs, valid)
+    c, bc, bh = (a[0].astype(np.float64) for a in (m.center, m.box_center, m.box_half))
+    out: dict = {}
+    for g, ok, f in zip(gen, gen_valid, face.tolist()):
+        assert ok.all(), f  # (no piece wide enough to take the whole cube here)
+        t = g.reshape(4, 4, 3).mean(axis=1).astype(np.float64)
+        a, b, e = FACE_AXES[f]
+        p = c + (bc[a] + FACE_SIGN[f] * bh[a] - c[a]) / t[:, a : a + 1] * t - bc
+        r = np.array([p[:, b].min(), p[:, b].max(), p[:, e].min(), p[:, e].max()])
+        q = out.get(f, r)
+        out[f] = np.r_[np.minimum(q, r)[0::2], np.maximum(q, r)[1::2]][[0, 2, 1, 3]]
+    owners, _ = viewer_face_rects(m, np.array([0]), eye[None], NO_PLANES[None])
+    return out, len(owners)
+
+
+@pytest.mark.parametrize(
+    "center, yaw, half, eye, slack",
+    [
+        # A: a low mirror on the near wall, 1.5 m off the left one; the eye 1.5 m in front,
+        # 0.2 m above its centre: the cone crosses the floor's plane. On the floor the
+        # rays run across x (from -0.2 to +0.9 m per metre forward) and forward in z,
+        # toward the far wall 9 m away, while their hits lie 1.2 m from the near wall.
+        ([-3.0, 1.0, -4.5], 0.0, [0.8, 0.6], [-3.5, 1.2, -3.0], 1.0),
+        # B: a wide strip 0.8 m under the ceiling, 2.2 m from the far wall, turned 30
+        # degrees; the eye 0.6 m above it: the cone crosses the planes of the +x wall
+        # (the rays the eye sees through the strip's left part run along it) and the floor.
+        ([0.6, 2.7, 2.8], 30.0, [1.0, 0.3], [1.0, 3.3, 3.0], 4.0),
+    ],
+)  # fmt: skip
+def test_a_box_face_the_cone_crosses_gets_the_rectangle_its_rays_leave_by(
+    center, yaw, half, eye, slack
+):
+    # Off centre, a box face's rectangle stretches along the crossing only as far as
+    # the other axis' far edge allows: the gap toward the edge the crossing points
+    # to, here a few times the one toward the other edge. Reference: the rays from
+    # the mirrored eye through a 300 x 300 grid of the mirror, where box_exit says
+    # each leaves the box. Every box face they leave by has a rectangle holding their
+    # exits there, at most `slack` metres larger on any side (the stretch is a bound:
+    # the largest gap times the steepest crossing, from the hits' extreme); each
+    # exit's direction from the capture point (and the texels filtering reads around
+    # it) lies in a window of its cube face; one row per box face.
+    from engine.parallax import box_exit
+
+    box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
+    m = _boxed([(center, yaw, 0.0, half, 1024)], box_center, box_half)
+    c, n, right, up = (a[0].astype(np.float64) for a in (m.center, m.normal, m.right, m.up))
+    eye = np.float64(eye)
+    s, t = (g.reshape(-1, 1) for g in np.meshgrid(np.linspace(-1, 1, 300), np.linspace(-1, 1, 300)))
+    pts = c + s * half[0] * right + t * half[1] * up
+    rays = pts - (eye - 2 * np.dot(eye - c, n) * n)
+    exits = box_exit(pts, rays / np.linalg.norm(rays, axis=1, keepdims=True), box_center, box_half)
+    rects, rows = _box_wall_rects(m, eye)
+    walls = set()
+    for f in range(6):
+        a, b, e = FACE_AXES[f]
+        on = np.abs(exits[:, a] - (box_center[a] + FACE_SIGN[f] * box_half[a])) < 1e-6
+        if not on.any():
+            continue
+        walls.add(f)
+        p = exits[on] - box_center
+        ref = np.array([p[:, b].min(), p[:, b].max(), p[:, e].min(), p[:, e].max()])
+        r, why = rects[f], (f, rects[f], ref)
+        assert (r[0::2] <= ref[0::2] + 1e-3).all() and (r[1::2] >= ref[1::2] - 1e-3).all(), why
+        assert (r[0::2] >= ref[0::2] - slack).all() and (r[1::2] <= ref[1::2] + slack).all(), why
+    assert walls <= set(rects) and len(walls) >= 3
+    assert rows == len(rects)  # the pieces of a face merged into one row each
+    _, wins = viewer_face_rects(m, np.array([0]), np.float32(eye)[None], NO_PLANES[None])
+    d = exits - c
+    major = np.abs(d).argmax(axis=1)
+    face = 2 * major + (d[np.arange(len(d)), major] < 0)
+    du = MARGIN_TEXELS * 2.0 / m.resolution[0]
+    for f in np.unique(face):
+        a, b, e = FACE_AXES[f]
+        sel = face == f
+        u, v = (d[sel, k] / np.abs(d[sel, a]) for k in (b, e))
+        held = np.zeros(len(u), bool)
+        for lo_u, hi_u, lo_v, hi_v in wins[:, f]:
+            held |= ((lo_u - 1e-4 <= np.maximum(u - du, -1)) & (np.minimum(u + du, 1) <= hi_u + 1e-4)
+                     & (lo_v - 1e-4 <= np.maximum(v - du, -1)) & (np.minimum(v + du, 1) <= hi_v + 1e-4))  # fmt: skip
+        assert held.all(), (f, int((~held).sum()), u[~held][:3], v[~held][:3], wins[:, f])
