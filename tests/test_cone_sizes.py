@@ -862,6 +862,11 @@ def _box_wall_rects(m: MirrorTable, eye) -> tuple[dict, int]:
         # degrees; the eye 0.6 m above it: the cone crosses the planes of the +x wall
         # (the rays the eye sees through the strip's left part run along it) and the floor.
         ([0.6, 2.7, 2.8], 30.0, [1.0, 0.3], [1.0, 3.3, 3.0], 4.0),
+        # C: a mirror 1.6 m right of the middle of the near wall, the eye 0.7 m in front
+        # and 0.8 m to its left: the cone crosses the +x wall's plane in directions that
+        # all run forward (+z) but up and down (y from -2.3 to +2.5 per metre): mixed,
+        # two of them run straight along z, so the rectangle reaches the wall's far end.
+        ([1.6, 1.9, -3.6], 0.0, [1.0, 0.8], [0.8, 2.0, -2.9], 10.0),
     ],
 )  # fmt: skip
 def test_a_box_face_the_cone_crosses_gets_the_rectangle_its_rays_leave_by(

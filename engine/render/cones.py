@@ -216,7 +216,9 @@ def box_face_cones(
     stretched to infinity along the second ones: the bounding box of that,
     clipped to the face, holds every point a ray leaves by there (a stretch
     reaches along one axis only as far as where it leaves the face's span of
-    the other: past it, those rays left by another face). Nothing leaves where
+    the other: past it, those rays left by another face; but directions on both
+    sides of the other axis mix into one along the axis alone, which reaches the
+    face's edge). Nothing leaves where
     no edge goes that way. The rectangle is then widened by the filtering
     margin, angularly, around the capture point.
     """
@@ -268,6 +270,18 @@ def box_face_cones(
         lo = np.minimum(lo, np.where(use, lo[..., None, None] + np.minimum(slope, 0.0) * gap, big).min(axis=(2, 3)))
         lo = np.where((pair & flat & (par < -1e-9)).any(axis=(2, 3)), -big, lo)
         hi = np.where((pair & flat & (par > 1e-9)).any(axis=(2, 3)), big, hi)
+        # Crossings on both sides of the other axis: a mix of two runs along this
+        # axis alone (unbounded) when, in the face's (this, other) plane, the arc
+        # between the nearest of each side passes through +this (or -this).
+        ang = np.arctan2(o_par, par)  # (P,6,K,K): in (0, pi) above the axis, below it < 0
+        above, below = pair & (o_par > 1e-9), pair & (o_par < -1e-9)
+        both = above.any(axis=(2, 3)) & below.any(axis=(2, 3))
+        lo_a = np.where(above, ang, np.inf).min(axis=(2, 3))
+        hi_a = np.where(above, ang, -np.inf).max(axis=(2, 3))
+        lo_b = np.where(below, ang, np.inf).min(axis=(2, 3))
+        hi_b = np.where(below, ang, -np.inf).max(axis=(2, 3))
+        hi = np.where(both & (lo_a - hi_b < np.pi), big, hi)
+        lo = np.where(both & (hi_a - lo_b > np.pi), -big, lo)
         bounds += [np.maximum(lo, -spans[k][..., 0]), np.minimum(hi, spans[k][..., 0])]
     lo_b, hi_b, lo_e, hi_e = bounds
     real = some & (lo_b <= hi_b) & (lo_e <= hi_e)  # (P,6)
