@@ -867,6 +867,9 @@ def _box_wall_rects(m: MirrorTable, eye) -> tuple[dict, int]:
         # all run forward (+z) but up and down (y from -2.3 to +2.5 per metre): mixed,
         # two of them run straight along z, so the rectangle reaches the wall's far end.
         ([1.6, 1.9, -3.6], 0.0, [1.0, 0.8], [0.8, 2.0, -2.9], 10.0),
+        # D: C turned half a turn about the vertical, on the far wall: its crossings of
+        # the -x wall's plane run toward -z, the rectangle reaches the wall's near end.
+        ([-1.6, 1.9, 3.6], 180.0, [1.0, 0.8], [-0.8, 2.0, 2.9], 10.0),
     ],
 )  # fmt: skip
 def test_a_box_face_the_cone_crosses_gets_the_rectangle_its_rays_leave_by(
