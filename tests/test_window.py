@@ -928,3 +928,16 @@ def test_a_gamepad_plugged_in_while_playing_walks_looks_and_presses_keys(display
         assert "gamepad disconnected: Spare Pad" in gw.hud_lines()
     finally:
         gw.close()
+
+
+def test_the_frame_rate_starts_with_the_second_frame(display):
+    # The first frame's dt is the time since the loop began (next to nothing: the
+    # HUD read 362844.7 fps for its first quarter second); the meter starts after it.
+    gw = open_window(ONE_MIRROR)
+    try:
+        show(gw, dt=1e-6)
+        assert gw.meter.shown == (0.0, 0.0)
+        show(gw, dt=0.05)
+        assert gw.meter.shown[0] == pytest.approx(20.0)
+    finally:
+        gw.close()

@@ -224,6 +224,7 @@ class GameWindow:
         self.meter = Meter()
         self.hud = Hud(self.framebuffer_size())
         self.hud_visible = True
+        self._drawn_once = False  # a frame shown: the meter times the ones after it
         # The HUD's lines as last shown: made again at the meter's pace, or at once
         # after input (a key can change what they say). Made every frame, the
         # counts changed the text every frame, and drawing it (Pillow) and the
@@ -333,7 +334,11 @@ class GameWindow:
             return False
         overlay = self._overlay()
         shown = self.backend.present(self.framebuffer_size(), overlay, self.hud.rect)
-        self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
+        # The first frame's dt is no frame's length (the time since the loop began:
+        # next to nothing, a frame rate of thousands on the HUD): the meter starts after it.
+        if self._drawn_once:
+            self.meter.add(dt, (time.perf_counter() - start) * 1000.0)
+        self._drawn_once = True
         return shown
 
     def read_screen(self) -> np.ndarray:
