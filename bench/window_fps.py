@@ -27,6 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from engine.bench.progress import Progress  # noqa: E402
+from engine.errors import FunhouseError  # noqa: E402
 from engine.level.loader import load_level  # noqa: E402
 from engine.paths import levels_dir  # noqa: E402
 
@@ -96,7 +97,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--size", default="1280x720")
     args = parser.parse_args(argv)
     size = tuple(int(v) for v in args.size.split("x"))
-    loaded = load_level(args.level)
+    try:
+        loaded = load_level(args.level)
+    except FunhouseError as exc:  # a level with a typo, a missing file: one line
+        sys.exit(f"window_fps: {exc}")
     with display():
         from engine.platform.window import GameWindow
         from game.editor import GameKeys
