@@ -290,6 +290,18 @@ def test_window_shows_the_level_as_render_does(showcase, tmp_path):
     assert showcase.ctx.error == "GL_NO_ERROR"
 
 
+def test_at_scale_one_the_window_shows_the_rendered_frame_pixel_for_pixel(showcase):
+    # One texel a pixel: the frame is copied onto the window unfiltered (nearest),
+    # which is the same picture, and cheaper on a CPU rasteriser.
+    showcase.hud_visible = False
+    screen = show(showcase)
+    frame = showcase.backend.read_frame()[..., :3]
+    import moderngl
+
+    assert showcase.backend.frame.color.filter == (moderngl.NEAREST, moderngl.NEAREST)
+    np.testing.assert_array_equal(screen, frame)
+
+
 def test_hud_draws_over_the_frame_but_not_into_screenshots(showcase, tmp_path, capsys):
     showcase.hud_visible = True
     showcase.screenshot_dir = tmp_path

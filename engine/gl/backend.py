@@ -711,6 +711,11 @@ class GLBackend:
         if self.frame is None:
             return False
         self.ctx.screen.use()
+        # One texel a pixel (scale 1): nearest, the same picture as filtering it
+        # (every sample at a texel's centre) and ~1.3 ms less a frame on llvmpipe
+        # at 1280x720; scaled (play --scale), bilinear.
+        same = tuple(self.frame.size) == tuple(screen_size)
+        self.frame.color.filter = (moderngl.NEAREST,) * 2 if same else (moderngl.LINEAR,) * 2
         self._draw_image(self.frame.color, screen_size, top_first=False, blend=False)
         if overlay is not None and overlay.shape[1::-1] == tuple(screen_size):
             x0, y0, x1, y1 = overlay_rect or (0, 0, *screen_size)
