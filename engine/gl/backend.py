@@ -733,6 +733,7 @@ class GLBackend:
                 if tex is not None:
                     tex.release()
                 tex = self.ctx.texture((w, h), 4)
+                tex.filter = (moderngl.NEAREST, moderngl.NEAREST)  # (at the window's size: 1:1)
             tex.write(np.ascontiguousarray(rgba, np.uint8).tobytes())
             self._overlay = (tex, rgba)
         return self._overlay[0]
