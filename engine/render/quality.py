@@ -22,7 +22,7 @@ made the bench room's 8 recursive depth mirrors ~1.45 times as slow as ``room``
 shiny object in it runs the highlight code on every pixel (llvmpipe runs both
 sides of a branch), and the room, with its faint 0.05 sheen, covers most of a
 frame; below ``high`` a highlight that faint is not drawn, so the room's draws
-take the matte program (the shipped levels' frames 0.86-0.91 of their time,
+take the matte program (the shipped levels' frames 0.80-0.92 of their time,
 the pictures within a few levels: docs/performance.md).
 """
 
