@@ -41,7 +41,7 @@ TESTS: dict[str, list[str]] = {
                "test_depth_march.py", "test_gpu_memory.py", "test_systems.py", "test_null_backend.py",
                "test_curved_mirrors.py", "test_frame_scene.py", "test_main_camera.py", "test_controls.py",
                "test_memo.py", "test_over_time.py", "test_tables.py", "test_visibility.py",
-               "test_pools.py", "test_cluster_cache.py", "test_cone_sizes.py"],
+               "test_pools.py", "test_cluster_cache.py", "test_cone_sizes.py", "test_planner_passes.py"],
     "level": ["test_level.py", "test_bad_levels.py", "test_editor.py", "test_shipped_levels.py",
               "test_hotreload.py", "test_budget.py"],
     "assets": ["test_assets.py", "test_clusters.py", "test_level.py"],

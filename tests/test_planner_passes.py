@@ -1,0 +1,251 @@
+"""The planner's pass data on the null backend, checked against what each pass
+must hold for a scene (docs/testing.md: the planner's mutants that only the GL
+tests caught): clip planes, sources and reads, the sky, the carry of a mirror
+in slot 0, a moved mirror, and the capture windows from this frame's viewers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from engine.render.frame import FULL_RECT, NO_PLANE, POOL_SOURCE, Source
+from tests.helpers import engine_for
+from tests.test_render_system import EAST, PLAYER, ROOM, WEST, _Keeping, mirror
+
+
+@pytest.fixture
+def make(tmp_path):
+    engines = []
+
+    def build(mirrors, method="default", sky=False, **level):
+        backend = _Keeping()
+        data = {"room": ROOM, "player": PLAYER, "mirrors": list(mirrors), "entities": [], **level}
+        if sky:
+            data["sky"] = {"cubemap": "builtin:default"}
+        folder = tmp_path / str(len(engines))
+        folder.mkdir()
+        e = engine_for(folder, data, backend)
+        e.render.planner.method = method
+        engines.append(e)
+        return e, backend
+
+    yield build
+    for e in engines:
+        e.close()
+
+
+def by_name(backend):
+    return {p.name: p for p in backend.passes}
+
+
+def sources(p, m):
+    """{mirror name: source} of the mirrors a pass draws."""
+    return {m.names[i]: int(s) for i, _, s in p.data.draws.mirrors.tolist()}
+
+
+@pytest.mark.parametrize("method", ["default", "naive"])
+def test_a_capture_has_no_clip_plane(make, method):
+    # a cube face sees all round its capture point: nothing is clipped by a plane
+    e, backend = make([{**WEST, "reflection": "dynamic"}], method)
+    e.step()
+    caps = [p for p in backend.passes if p.name.startswith("capture:")]
+    assert caps and (len(caps) > 1) == (method == "naive")
+    for p in caps:
+        assert np.array_equal(p.data.views.clip, np.tile(NO_PLANE, (len(p.data.views), 1)))
+
+
+@pytest.mark.parametrize("method", ["default", "naive"])
+def test_only_a_level_with_a_sky_draws_it(make, method):
+    glass = mirror("glass", [0, 1.6, -5.9], 0, "planar")
+    for sky in (False, True):
+        e, backend = make([{**WEST, "reflection": "dynamic"}, glass], method, sky=sky)
+        e.step()
+        passes = [p for p in backend.passes if p.kind == "scene"]
+        assert {p.name for p in passes} >= {"main", "planar"}
+        assert any(p.name.startswith("capture:") for p in passes)
+        assert all(p.data.draw_sky == sky for p in passes)
+
+
+def test_a_budget_mirror_in_slot_0_is_carried_whole_over_the_swap(make):
+    # east first: slot 0 of the recursive pool; west flips, east's 6 layers carried
+    e, backend = make([{**EAST, "update": "budget"}, WEST], capture_budget_ms=2.0)
+    e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 2 ms buys one
+    e.step()
+    m = e.render.build_scene().mirrors
+    east = int(m.slot[m.names.index("east")])
+    assert east == 0
+    swap = by_name(backend)["swap:recursive"]
+    assert sorted(swap.data.carry) == list(range(6))
+
+
+def test_a_mirror_the_budget_gives_no_face_is_not_captured(make):
+    # both on the budget, which buys one face: only that face's mirror is captured
+    e, backend = make([{**WEST, "update": "budget"}, {**EAST, "update": "budget"}],
+                      capture_budget_ms=2.0)  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0
+    e.step()
+    by = by_name(backend)
+    cap, commit = by["capture:recursive"], by["commit:recursive"]
+    assert len(cap.data.views) == 1
+    m = e.render.build_scene().mirrors
+    owner = m.names[int(cap.data.views.exclude_mirror[0])]
+    assert cap.writes == (f"cube:{owner}:back",)
+    assert commit.writes == (f"commit:{owner}",)
+
+
+def test_the_main_pass_samples_a_flipped_mirror_where_it_was_just_captured(make):
+    # frame 1 captures into rec1, frame 2 into rec0: main reads the buffer written
+    e, backend = make([WEST, EAST])
+    for _ in range(4):
+        e.step()
+        by = by_name(backend)
+        pool = by["capture:recursive"].data.target.pool
+        m = e.render.build_scene().mirrors
+        main = by["main"]
+        src = sources(main, m)
+        assert src and all(s == int(POOL_SOURCE[pool]) for s in src.values())
+        assert {f"cube:{n}:back" for n in src} <= set(main.reads)
+        assert not any(r.endswith(":front") for r in main.reads)
+
+
+def test_what_each_capture_shows_of_the_other_mirrors(make):
+    # dynamic cubes are all captured in one pass: inside it, another dynamic
+    # mirror shows the sky; a recursive capture shows them with this frame's cube
+    north = mirror("north", [0, 1.6, -5.9], 0, "recursive")
+    west, east = ({**x, "reflection": "dynamic"} for x in (WEST, EAST))
+    e, backend = make([west, east, north])
+    e.step()
+    by, m = by_name(backend), e.render.build_scene().mirrors
+    dyn, rec = by["capture:dynamic"], by["capture:recursive"]
+    front = "rec0"  # the first frame's
+    d = sources(dyn, m)
+    assert d.get("east") == int(Source.SKY) or d.get("west") == int(Source.SKY)
+    assert d.get("north") == int(POOL_SOURCE[front])
+    assert not any(r in ("cube:west", "cube:east") for r in dyn.reads)
+    r = sources(rec, m)
+    assert r.get("west") == int(Source.DYNAMIC) and r.get("east") == int(Source.DYNAMIC)
+    assert {"cube:west", "cube:east"} <= set(rec.reads)
+
+
+def test_inside_a_planar_pass_other_planar_mirrors_show_the_sky(make):
+    # two planar mirrors turned to each other: each is in the other's mirrored view
+    a = mirror("a", [-2, 1.6, -5.5], 35, "planar")
+    b = mirror("b", [2, 1.6, -5.5], -35, "planar")
+    e, backend = make([a, b])
+    e.step()
+    p = by_name(backend)["planar"]
+    drawn = p.data.draws.mirrors
+    assert len(drawn) and all(int(s) == int(Source.SKY) for s in drawn[:, 2])
+    assert not any(r.startswith("planar:") for r in p.reads)
+    assert {"planar:a", "planar:b"} <= set(by_name(backend)["main"].reads)
+
+
+def test_the_naive_method_reads_each_face_of_a_cube(make):
+    glass = mirror("glass", [0, 1.6, -5.9], 0, "planar")
+    e, backend = make([{**WEST, "reflection": "dynamic"}, glass], "naive")
+    e.step()
+    by = by_name(backend)
+    faces = {f"cube:west#{f}" for f in ("+x", "-x", "+y", "-y", "+z", "-z")}
+    assert faces <= set(by["main"].reads) and faces <= set(by["planar"].reads)
+    assert "cube:west" not in by["main"].reads + by["planar"].reads
+
+
+def test_a_mirror_moved_in_place_is_captured_from_where_it_is(make):
+    import esper
+
+    from engine.components import Transform
+
+    e, backend = make([{**WEST, "reflection": "dynamic", "update": "always"}])
+    e.step()
+    cap = by_name(backend)["capture:dynamic"]
+    assert np.allclose(cap.data.views.eye, [-5.9, 1.6, -2], atol=1e-5)
+    e.world.activate()
+    esper.component_for_entity(e.spawned.mirrors[0], Transform).position = np.float32(
+        [-5.9, 1.6, -1]
+    )
+    e.step()
+    cap = by_name(backend)["capture:dynamic"]
+    assert np.allclose(cap.data.views.eye, [-5.9, 1.6, -1], atol=1e-5)
+
+
+def test_a_planar_mirrors_window_is_its_own_quad_unless_its_bump_has_an_amplitude(make):
+    from engine.render.planar_windows import planar_windows
+
+    # a bump of no amplitude is flat, whatever its frequency
+    flat = {**mirror("flat", [-2, 1.6, -5], 25, "planar"), "size": [3, 1.2],
+            "bump": {"amplitude": 0.0, "frequency": [6, 6], "speed": 1.0}}  # fmt: skip
+    e, backend = make([flat])
+    e.step()
+    v = by_name(backend)["planar"].data.views
+    m, cam = e.render.build_scene().mirrors, e.render.main_camera()
+    c = m.center[0].astype(np.float64)
+    r, u = m.right[0] * 1.5, m.up[0] * 0.6  # half of 3 x 1.2
+    corners = np.float32([[c - r - u, c + r - u, c + r + u, c - r + u]])
+    cone, rect = planar_windows(corners, cam.proj @ cam.view, (cam.proj @ v.view[0])[None],
+                                (160, 90), [False])  # fmt: skip
+    assert not np.array_equal(v.rect[0], FULL_RECT)
+    assert np.allclose(v.rect[0], rect[0], atol=1e-5) and np.allclose(v.cone[0], cone[0], atol=1e-4)
+
+
+def test_a_captures_windows_are_its_viewers_within_the_hemisphere_it_can_sample(make):
+    """Clipped captures (every frame, flat): a view per window the frame's viewers
+    reach (the camera within its frustum, the planar mirror's camera mirrored by
+    hand, the other cube mirrors within their reach: cones.sampled_windows), cut
+    to the face's front hemisphere; mirrors kept for later frames: one view per
+    needed face, the whole hemisphere; no view borrows another mirror's window."""
+    from engine.math3d import cube_face_views, frustum_planes, perspective
+    from engine.render.cones import WINDOW_COST, hemisphere_windows, sampled_windows, window_rects
+    from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR
+    from engine.render.visibility import MirrorFacts
+
+    mirrors = [
+        {**WEST, "update": "always"},  # recursive, clipped
+        {**mirror("north", [-3.5, 1.6, -5.9], 0, "dynamic"), "update": "auto"},  # whole faces
+        {**EAST, "reflection": "dynamic", "update": "always"},  # clipped
+        {**mirror("south", [2, 1.6, 5.9], 180, "dynamic"), "update": "auto",
+         "bump": {"amplitude": 0.1, "frequency": [4, 4]}},  # a viewer reaching behind its plane
+        mirror("glass", [-0.5, 1.6, -5.9], 0, "planar"),
+    ]  # fmt: skip
+    e, backend = make(mirrors)
+    e.set_view((0.5, 1.6, 2), (-5.9, 1.6, -3.5), 60)
+    e.step()
+    scene, cam = e.render.build_scene(), e.render.main_camera()
+    m = scene.mirrors
+    vp = cam.proj @ cam.view
+    facts = MirrorFacts.of(m, vp, cam.eye)
+    names = list(m.names)
+    rows = np.int64(sorted(names.index(n) for n in e.render.report.captured))
+    g = names.index("glass")
+    assert facts.in_view[g]
+    eye = np.float64(cam.eye)
+    planar_eye = np.float64([eye[0], eye[1], -11.8 - eye[2]])  # mirrored in z = -5.9
+    clipped, w = sampled_windows(m, rows, facts.in_view, cam.eye, facts.sees, {g: planar_eye},
+                                 frustum_planes(vp)[0], facts.reach, WINDOW_COST)  # fmt: skip
+    assert clipped[names.index("west")] and clipped[names.index("east")]
+    assert not clipped[names.index("north")] and not clipped[names.index("south")]
+    proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
+    checked = 0
+    for p in (p for p in backend.passes if p.name.startswith("capture:")):
+        v = p.data.views
+        got = sorted(zip(v.layer.tolist(), np.round(v.rect, 4).tolist(), strict=True))
+        want = []
+        pool = rows[m.kind[rows] == m.kind[v.exclude_mirror[0]]]
+        for i in sorted(set(v.exclude_mirror.tolist()) | set(pool.tolist())):
+            c, n = m.center[i], m.normal[i]
+            for f in np.flatnonzero(facts.faces[i]):
+                hemi = hemisphere_windows(n[None], np.int64([f]), facts.reach[i : i + 1])[0]
+                wins = [hemi]
+                if clipped[i]:
+                    sel = (w.mirror == i) & (w.face == f)
+                    wins = [np.float32([max(b[0], hemi[0]), min(b[1], hemi[1]),
+                                        max(b[2], hemi[2]), min(b[3], hemi[3])])
+                            for b in w.bounds[sel]]  # fmt: skip
+                for win in wins:
+                    face_vp = proj @ cube_face_views(c)[f]
+                    rect = window_rects(face_vp[None], c[None], np.int64([f]), win[None])[0]
+                    want.append((6 * int(m.slot[i]) + int(f), np.round(rect, 4).tolist()))
+        assert len(got) == len(want)
+        for (gl, gr), (wl, wr) in zip(got, sorted(want), strict=True):
+            assert gl == wl and np.allclose(gr, wr, atol=2e-4)
+        checked += len(got)
+    assert checked
