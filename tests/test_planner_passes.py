@@ -249,3 +249,13 @@ def test_a_captures_windows_are_its_viewers_within_the_hemisphere_it_can_sample(
             assert gl == wl and np.allclose(gr, wr, atol=2e-4)
         checked += len(got)
     assert checked
+
+
+@pytest.mark.parametrize("resolution", [64, 512])
+def test_a_capture_renders_at_its_pool_resolution(make, resolution):
+    # each capture pass's target is its pool's face size (the mirror's resolution at
+    # this quality), whatever the default a pool without one would get
+    e, backend = make([{**WEST, "reflection": "dynamic", "resolution": resolution}])
+    e.step()
+    caps = [p for p in backend.passes if p.name.startswith("capture:")]
+    assert caps and all(p.data.target.size == (resolution, resolution) for p in caps)
