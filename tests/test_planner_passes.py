@@ -168,11 +168,14 @@ def test_a_mirror_moved_in_place_is_captured_from_where_it_is(make):
     assert np.allclose(cap.data.views.eye, [-5.9, 1.6, -1], atol=1e-5)
 
 
-def test_a_planar_mirrors_window_is_its_own_quad_unless_its_bump_has_an_amplitude(make):
+@pytest.mark.parametrize("roll", [0.0, 20.0])
+def test_a_planar_mirrors_window_is_its_own_quad_unless_its_bump_has_an_amplitude(make, roll):
     from engine.render.planar_windows import planar_windows
 
-    # a bump of no amplitude is flat, whatever its frequency
+    # a bump of no amplitude is flat, whatever its frequency; rolled, each corner of
+    # the quad is the screen's extreme in its own direction, so all four count
     flat = {**mirror("flat", [-2, 1.6, -5], 25, "planar"), "size": [3, 1.2],
+            "rotation": [25, 0, roll],
             "bump": {"amplitude": 0.0, "frequency": [6, 6], "speed": 1.0}}  # fmt: skip
     e, backend = make([flat])
     e.step()
