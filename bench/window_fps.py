@@ -16,9 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
-import shutil
 import statistics
-import subprocess
 import sys
 import time
 from collections.abc import Iterator
@@ -27,9 +25,10 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from engine.bench.progress import Progress  # noqa: E402
-from engine.errors import FunhouseError  # noqa: E402
+from engine.errors import DisplayUnavailableError, FunhouseError  # noqa: E402
 from engine.level.loader import load_level  # noqa: E402
 from engine.paths import levels_dir  # noqa: E402
+from engine.platform.xvfb import start_xvfb  # noqa: E402
 
 WARMUP = 20
 
@@ -40,26 +39,11 @@ def display() -> Iterator[None]:
     if os.environ.get("DISPLAY"):
         yield
         return
-    if shutil.which("Xvfb") is None:
-        sys.exit("window_fps: no DISPLAY and no Xvfb (apt-get install xvfb)")
-    read, write = os.pipe()
-    server = subprocess.Popen(
-        ["Xvfb", "-displayfd", str(write), "-screen", "0", "1400x900x24", "-nolisten", "tcp"],
-        pass_fds=(write,), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-    )  # fmt: skip
-    os.close(write)
-    number = b""
-    deadline = time.monotonic() + 20
-    while not number.endswith(b"\n") and time.monotonic() < deadline:
-        chunk = os.read(read, 16)
-        if not chunk:
-            break
-        number += chunk
-    os.close(read)
-    if not number.strip():
-        server.kill()
-        sys.exit("window_fps: Xvfb did not start")
-    os.environ["DISPLAY"] = f":{number.decode().strip()}"
+    try:
+        server, name = start_xvfb("1400x900x24")
+    except DisplayUnavailableError as exc:
+        sys.exit(f"window_fps: no DISPLAY, and {exc}")
+    os.environ["DISPLAY"] = name
     try:
         yield
     finally:

@@ -39,6 +39,7 @@ from engine.platform.window import (
     run_window,
     screenshot_path,
 )
+from engine.platform.xvfb import start_xvfb
 from engine.render.null_backend import NullBackend
 from game.cli import main
 
@@ -157,27 +158,12 @@ def display():
     """A private Xvfb server; DISPLAY points at it while this module runs."""
     if shutil.which("Xvfb") is None:
         pytest.skip("Xvfb is not installed (apt-get install xvfb) - real-window tests need it")
-    read, write = os.pipe()
-    server = subprocess.Popen(
-        ["Xvfb", "-displayfd", str(write), "-screen", "0", "800x600x24", "-nolisten", "tcp"],
-        pass_fds=(write,),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    os.close(write)
-    number = b""
-    deadline = time.monotonic() + 20
-    while not number.endswith(b"\n") and time.monotonic() < deadline:
-        chunk = os.read(read, 16)
-        if not chunk:
-            break
-        number += chunk
-    os.close(read)
-    if not number.strip():
-        server.kill()
-        pytest.fail("Xvfb did not start")
+    try:
+        server, name = start_xvfb("800x600x24")
+    except DisplayUnavailableError as exc:
+        pytest.fail(str(exc))
     saved = os.environ.get("DISPLAY")
-    os.environ["DISPLAY"] = f":{number.decode().strip()}"
+    os.environ["DISPLAY"] = name
     try:
         with _keep_egl_current():
             yield os.environ["DISPLAY"]

@@ -703,8 +703,8 @@ class GLBackend:
         is alpha-blended over it, so its text stays sharp at any scale; it is
         re-uploaded only when a different array is passed. ``overlay_rect``
         (x0, y0, x1, y1: pixels, top left origin, x1 and y1 excluded) bounds
-        what it shows: only those pixels are blended (a scissor), where the
-        whole window's cost a CPU rasteriser ~10 ms at 1280x720. A draw rather
+        what it shows: only those pixels are blended (a scissor; the whole
+        window's cost a CPU rasteriser ~3 ms at 1280x720). A draw rather
         than a blit: a blit would also copy depth, which must match the
         window's depth format exactly.
         """

@@ -3,9 +3,8 @@
 Text is drawn on the CPU so the renderer needs no font code; the backend blends
 the image over the frame. The image is rebuilt only when what it shows changes
 (the window refreshes its numbers a few times a second), and ``rect`` bounds
-what it drew: the backend blends only those pixels. Blending the whole window's
-worth cost llvmpipe about 10 ms a frame at 1280x720 (the showcase in the window:
-25 frames a second with the HUD, 43 without).
+what it drew: the backend blends only those pixels (blending the whole window
+cost llvmpipe about 3 ms a frame at 1280x720).
 """
 
 from __future__ import annotations
@@ -74,9 +73,9 @@ class Hud:
         img = Image.new("RGBA", (w, h), (0, 0, 0, 0))
         draw = ImageDraw.Draw(img)
         boxes = []
+        width = max(2, h // 300)
         for poly in shapes:
             pts = list(zip(poly[0::2], poly[1::2]))
-            width = max(2, h // 300)
             draw.line([*pts, pts[0]], fill=OUTLINE, width=width)
             xs, ys = poly[0::2], poly[1::2]
             boxes.append((min(xs) - width, min(ys) - width, max(xs) + width + 1, max(ys) + width + 1))
