@@ -496,3 +496,111 @@ def test_under_a_tight_budget_the_face_the_camera_now_samples_comes_next(make):
     assert face() == 4  # +Z
     e.set_view((3, 1.6, -2), (0, 1.6, -3.9))
     assert face() == 1  # -X
+
+
+# -- found by mutation testing (docs/testing.md, engine/systems) ---------------------
+
+
+def test_a_curved_mirrors_slack_is_its_own_distance_to_each_object_not_to_all(make):
+    """A vertical cylinder 2 m wide of curvature 0.5 has normals up to
+    asin(0.5 x 1) = 30 degrees from its front, so it shows what lies up to
+    about 30 degrees behind its plane (``facing_slack`` 0.5 times the distance
+    to the object), not what lies straight behind it; a second mirror far off
+    does not widen that reach (each mirror's slack is its own distance)."""
+    curved = mirror("a", [0, 1.6, 0], 90, "dynamic", update="auto", shape="cylinder",
+                    curvature=0.5)  # fmt: skip
+    # facing the -Z wall, 0.5 m from it: whatever moves below lies behind it
+    far = mirror("b", [5, 1.6, -3.5], 180, "dynamic", update="auto")
+    e, _ = make({"mirrors": [curved, far], "entities": [STILL_BALL],
+                 "player": {"position": [3, 0, 4], "yaw": 30}})  # fmt: skip
+    scene = e.render.build_scene()
+    assert scene.mirrors.facing_slack[scene.mirrors.names.index("a")] == pytest.approx(0.5)
+    assert captures(e, 14)[-1] == []
+    ball = e.spawned.entities[0]
+    # 3 m straight behind "a" (its front 2.5 m behind the plane, slack 0.5 x 3 = 1.5 m)
+    move(e, ball, [-3, 1.6, 0])
+    assert captures(e, 2) == [[], []]
+    # wholly behind its plane (0.6 m, radius 0.5) but 17 degrees off it, 2.1 m away:
+    # within the 30 degrees (slack 1.04 m), so the cylinder can show it
+    move(e, ball, [-0.6, 1.6, 2])
+    assert captures(e, 1) == [["a"]]
+
+
+def test_the_budget_report_counts_a_mirror_seen_only_inside_another(make):
+    """A budget mirror behind the camera, shown by a mirror ahead, is on screen
+    (a quarter of that one's coverage): the report's ages hold its 5 faces (not
+    the one toward the wall behind it)."""
+    e, _ = make({"mirrors": [
+        mirror("ahead", [0, 1.6, -3.9], 0, "recursive"),
+        mirror("behind", [0, 1.6, 7.9], 180, "dynamic", update="budget", resolution=64),
+    ], "capture_budget_ms": 1000.0})  # fmt: skip
+    e.step()
+    assert sorted(e.render.report.visible) == ["ahead", "behind"]
+    report = e.render.budget_report
+    assert report.faces == 5 and report.ages.tolist() == [0] * 5
+
+
+def _first_budget_faces(e, frames: int, name: str) -> list[int]:
+    """The face each frame renders of mirror ``name``, on a budget that buys one a frame."""
+    e.render.budget.ms_per_mpixel = 20.0 * 64  # a 64 px face: 5 ms, over the 0.1 ms budget
+    m = e.render.build_scene().mirrors
+    slot = int(m.slot[m.names.index(name)])
+    out = []
+    for _ in range(frames):
+        e.step()
+        assert e.render.budget_report.faces == 1
+        (layer,) = (layer for p in e.backend.last if p.name.startswith("capture")
+                    for layer in p.layers if layer // 6 == slot)  # fmt: skip
+        out.append(layer % 6)
+    return out
+
+
+def test_the_budget_weighs_faces_by_what_the_camera_samples_on_screen(make):
+    """Looking past the west mirror at a grazing angle, the camera sees its part
+    whose reflections reach -Z most (its window there the larger); the whole
+    mirror's reflections would reach +X most. The first face rendered is the
+    one the camera samples most of what is on screen."""
+    from engine.math3d import frustum_planes
+    from engine.render.budget import camera_face_share
+
+    e, _ = make({"mirrors": [mirror("w", [-5.9, 1.6, 0], 90, "dynamic", update="budget",
+                                    resolution=64)],
+                 "capture_budget_ms": 0.1})  # fmt: skip
+    e.set_view((-4.9, 1.6, 1.5), (-5.9, 1.6, 0.2), 20)
+    cam, m = e.render.main_camera(), e.render.build_scene().mirrors
+    planes = frustum_planes(cam.proj @ cam.view)[0]
+    on_screen = camera_face_share(m, np.array([0]), cam.eye, planes)[0]
+    whole = camera_face_share(m, np.array([0]), cam.eye, None)[0]
+    assert on_screen.argmax() == 5 and whole.argmax() == 0
+    assert _first_budget_faces(e, 1, "w") == [5]
+
+
+def test_a_budget_mirror_seen_only_inside_another_gets_no_share_of_the_camera(make):
+    """Mirror "b" lies beyond the camera's far plane (3 m), inside its four sides, seen only
+    in "a": the camera samples none of its faces directly, however it is turned,
+    so turning the camera until "b" lies beside its sides too changes nothing of
+    the order its faces are rendered in (seen directly, "b" would get the camera's
+    share on -X and +Z)."""
+    from engine.math3d import frustum_planes, look_at, perspective
+    from engine.render.budget import camera_face_share
+    from engine.render.planner import ViewCamera
+    from engine.render.visibility import MirrorFacts
+
+    orders = []
+    for target, inside in (((2, 1.6, -1), True), ((2, 1.6, 0.73), False)):
+        e, _ = make({"mirrors": [
+            mirror("a", [2.2, 1.6, 0.3], 186, "dynamic", update="always"),
+            mirror("b", [3.5, 1.6, -3.5], -45, "dynamic", update="budget", resolution=64),
+        ], "capture_budget_ms": 0.1})  # fmt: skip
+        eye = np.float32([0, 1.6, 0])
+        cam = ViewCamera(look_at(eye, np.float32(target)), perspective(60, 16 / 9, 0.05, 3.0), eye)
+        e.render.camera_override = cam
+        m = e.render.build_scene().mirrors
+        vp = cam.proj @ cam.view
+        facts = MirrorFacts.of(m, vp, cam.eye)
+        assert facts.in_view.tolist() == [True, False] and facts.needed.all()
+        share = camera_face_share(m, np.array([1]), cam.eye, frustum_planes(vp)[0])[1]
+        assert (share[[1, 4]] > 0.1).all() if inside else not share.any()
+        orders.append(_first_budget_faces(e, 6, "b"))
+    assert sorted(orders[0]) == list(range(6))
+    assert orders[0] == orders[1]
