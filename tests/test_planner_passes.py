@@ -190,42 +190,25 @@ def test_a_planar_mirrors_window_is_its_own_quad_unless_its_bump_has_an_amplitud
     assert np.allclose(v.rect[0], rect[0], atol=1e-5) and np.allclose(v.cone[0], cone[0], atol=1e-4)
 
 
-def test_a_captures_windows_are_its_viewers_within_the_hemisphere_it_can_sample(make):
-    """Clipped captures (every frame, flat): a view per window the frame's viewers
-    reach (the camera within its frustum, the planar mirror's camera mirrored by
-    hand, the other cube mirrors within their reach: cones.sampled_windows), cut
-    to the face's front hemisphere; mirrors kept for later frames: one view per
-    needed face, the whole hemisphere; no view borrows another mirror's window."""
+def _windows_match_their_viewers(e, backend, planar_eyes=None):
+    """Each capture pass's views against what this frame's viewers reach
+    (cones.sampled_windows given the camera's frustum and the mirrors' reach),
+    cut to each face's front hemisphere, a view per window; mirrors not clipped:
+    one view per needed face, the whole hemisphere. Returns the mirrors, the
+    facts, and which were clipped."""
     from engine.math3d import cube_face_views, frustum_planes, perspective
     from engine.render.cones import WINDOW_COST, hemisphere_windows, sampled_windows, window_rects
     from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR
     from engine.render.visibility import MirrorFacts
 
-    mirrors = [
-        {**WEST, "update": "always"},  # recursive, clipped
-        {**mirror("north", [-3.5, 1.6, -5.9], 0, "dynamic"), "update": "auto"},  # whole faces
-        {**EAST, "reflection": "dynamic", "update": "always"},  # clipped
-        {**mirror("south", [2, 1.6, 5.9], 180, "dynamic"), "update": "auto",
-         "bump": {"amplitude": 0.1, "frequency": [4, 4]}},  # a viewer reaching behind its plane
-        mirror("glass", [-0.5, 1.6, -5.9], 0, "planar"),
-    ]  # fmt: skip
-    e, backend = make(mirrors)
-    e.set_view((0.5, 1.6, 2), (-5.9, 1.6, -3.5), 60)
-    e.step()
     scene, cam = e.render.build_scene(), e.render.main_camera()
     m = scene.mirrors
     vp = cam.proj @ cam.view
     facts = MirrorFacts.of(m, vp, cam.eye)
     names = list(m.names)
     rows = np.int64(sorted(names.index(n) for n in e.render.report.captured))
-    g = names.index("glass")
-    assert facts.in_view[g]
-    eye = np.float64(cam.eye)
-    planar_eye = np.float64([eye[0], eye[1], -11.8 - eye[2]])  # mirrored in z = -5.9
-    clipped, w = sampled_windows(m, rows, facts.in_view, cam.eye, facts.sees, {g: planar_eye},
+    clipped, w = sampled_windows(m, rows, facts.in_view, cam.eye, facts.sees, planar_eyes or {},
                                  frustum_planes(vp)[0], facts.reach, WINDOW_COST)  # fmt: skip
-    assert clipped[names.index("west")] and clipped[names.index("east")]
-    assert not clipped[names.index("north")] and not clipped[names.index("south")]
     proj = perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
     checked = 0
     for p in (p for p in backend.passes if p.name.startswith("capture:")):
@@ -252,6 +235,97 @@ def test_a_captures_windows_are_its_viewers_within_the_hemisphere_it_can_sample(
             assert gl == wl and np.allclose(gr, wr, atol=2e-4)
         checked += len(got)
     assert checked
+    return m, facts, clipped
+
+
+def test_a_captures_windows_are_its_viewers_within_the_hemisphere_it_can_sample(make):
+    """Clipped captures (every frame, flat): a view per window the frame's viewers
+    reach (the camera within its frustum, the planar mirror's camera mirrored by
+    hand, the other cube mirrors within their reach: cones.sampled_windows), cut
+    to the face's front hemisphere; mirrors kept for later frames: one view per
+    needed face, the whole hemisphere; no view borrows another mirror's window."""
+    mirrors = [
+        {**WEST, "update": "always"},  # recursive, clipped
+        {**mirror("north", [-3.5, 1.6, -5.9], 0, "dynamic"), "update": "auto"},  # whole faces
+        {**EAST, "reflection": "dynamic", "update": "always"},  # clipped
+        {**mirror("south", [2, 1.6, 5.9], 180, "dynamic"), "update": "auto",
+         "bump": {"amplitude": 0.1, "frequency": [4, 4]}},  # a viewer reaching behind its plane
+        mirror("glass", [-0.5, 1.6, -5.9], 0, "planar"),
+    ]  # fmt: skip
+    e, backend = make(mirrors)
+    e.set_view((0.5, 1.6, 2), (-5.9, 1.6, -3.5), 60)
+    e.step()
+    names = list(e.render.build_scene().mirrors.names)
+    g = names.index("glass")
+    eye = np.float64(e.render.main_camera().eye)
+    planar_eye = np.float64([eye[0], eye[1], -11.8 - eye[2]])  # mirrored in z = -5.9
+    m, facts, clipped = _windows_match_their_viewers(e, backend, {g: planar_eye})
+    assert facts.in_view[g]
+    assert clipped[names.index("west")] and clipped[names.index("east")]
+    assert not clipped[names.index("north")] and not clipped[names.index("south")]
+
+
+BUMPY = {**mirror("bumpy", [3, 1.6, -2], 0, "dynamic"), "update": "auto",
+         "bump": {"amplitude": 0.1, "frequency": [4, 4]}}  # fmt: skip
+
+
+@pytest.mark.parametrize("others, view", [
+    # a bumped cube mirror whose plane (z = -2) halves "east": it samples up to
+    # its reach behind that plane, so sees part of the half behind
+    ([BUMPY], ((0, 1.6, 3), (3, 1.6, -2), 40)),
+    # grazing: the camera's reflections reach the +Z face, whose hemisphere
+    # window (x < 0 in front of "east") is cut along u only
+    ([], ((4, 1.6, -5.5), (5.9, 1.6, -2), 60)),
+])  # fmt: skip
+def test_a_captures_windows_hold_what_other_mirrors_and_grazing_views_reach(make, others, view):
+    e, backend = make([{**EAST, "reflection": "dynamic", "update": "always"}, *others])
+    e.set_view(*view)
+    e.step()
+    m, facts, clipped = _windows_match_their_viewers(e, backend)
+    assert clipped[list(m.names).index("east")]
+    if others:
+        bumpy = list(m.names).index("bumpy")
+        assert facts.reach[bumpy] > 0.3 and facts.sees[bumpy, list(m.names).index("east")]
+
+
+def test_a_captures_windows_hold_the_reflections_of_the_mirror_on_screen_only(make):
+    """Standing 1 m in front of "east" (x = 5.9, z from -3 to -1), looking toward
+    its -z end with a 40-degree lens: the screen shows its part z < about -2.3.
+    Every direction the camera's rays reflect to there lies in a window of the
+    capture; the reflections of its part z > -1.8, well off screen, in none (no
+    other viewer samples the mirror; a window is a rectangle of the face, so
+    points off screen beside the part shown may still fall in one)."""
+    e, backend = make([{**EAST, "reflection": "dynamic", "update": "always"}])
+    e.set_view((4.9, 1.6, -2), (5.9, 1.6, -3.2), 40)
+    e.step()
+    cam = e.render.main_camera()
+    vp = np.float64(cam.proj @ cam.view)
+    eye = np.float64([4.9, 1.6, -2])
+    assert np.allclose(cam.eye, eye)
+    views = by_name(backend)["capture:dynamic"].data.views
+    center = np.float64([5.9, 1.6, -2])
+    assert np.allclose(views.eye, center, atol=1e-5)
+
+    def in_a_window(d):
+        p = np.append(center + d, 1.0)
+        return any((np.float64(planes) @ p >= -1e-6).all() for planes in views.cone)
+
+    on, off = 0, 0
+    for y in np.linspace(0.7, 2.5, 7):
+        for z in np.linspace(-2.95, -1.05, 20):
+            hit = np.float64([5.9, y, z])
+            clip = vp @ np.append(hit, 1.0)
+            r = hit - eye
+            r[0] = -r[0]  # reflected in the plane x = 5.9
+            ndc = np.abs(clip[:2] / clip[3]).max() if clip[3] > 0 else np.inf  # behind: off
+            if ndc < 0.98:
+                assert in_a_window(r), (y, z)
+                on += 1
+            elif z > -1.8:  # 28 degrees and more past the screen's edge
+                assert ndc > 1.3
+                assert not in_a_window(r), (y, z)
+                off += 1
+    assert on > 20 and off > 20
 
 
 @pytest.mark.parametrize("resolution", [64, 512])
@@ -262,3 +336,47 @@ def test_a_capture_renders_at_its_pool_resolution(make, resolution):
     e.step()
     caps = [p for p in backend.passes if p.name.startswith("capture:")]
     assert caps and all(p.data.target.size == (resolution, resolution) for p in caps)
+
+
+def test_the_naive_main_pass_reads_each_face_of_a_cube_just_captured(make):
+    # a flipped recursive mirror is sampled where it was just captured (back),
+    # which the naive method writes face by face: main reads those six, every frame
+    e, backend = make([WEST, EAST], "naive")
+    faces = ("+x", "-x", "+y", "-y", "+z", "-z")
+    for _ in range(2):  # front rec0, then rec1
+        e.step()
+        main = by_name(backend)["main"]
+        for n in ("west", "east"):
+            assert {f"cube:{n}:back#{f}" for f in faces} <= set(main.reads)
+            assert f"cube:{n}:back" not in main.reads
+            written = {w for p in backend.passes if p.name.startswith(f"capture:{n}:")
+                       for w in p.writes}  # fmt: skip
+            assert written == {f"cube:{n}:back#{f}" for f in faces}
+
+
+BOX = {"mesh": "builtin:box", "scale": 0.05}  # a 5 cm cube: bounding radius 4.3 cm
+# 0.1 m behind the plane z = -5.8, 5 m along it: wholly behind, though only
+# 1.1 degrees off the plane (inside the filtering margin of a flat mirror's window)
+BEHIND = {**BOX, "position": [5, 1.6, -5.9]}
+# in front of the mirror, low and to its left
+FRONT = {**BOX, "position": [-3, 0.3, -5]}
+
+
+@pytest.mark.parametrize("extra, shows_behind", [
+    ({}, False),
+    ({"bump": {"amplitude": 0.0, "frequency": [6, 6]}}, False),  # no amplitude: flat
+    ({"bump": {"amplitude": 0.1, "frequency": [6, 6]}}, True),  # tilted normals
+    ({"shape": "cylinder", "curvature": 0.5}, True),  # normals up to 30 degrees off
+])  # fmt: skip
+def test_a_capture_draws_what_its_mirror_can_show_behind_its_plane(make, extra, shows_behind):
+    """A flat mirror never shows what lies wholly behind its plane: its capture
+    leaves it out. A bumped or curved one reflects rays that go behind it: its
+    capture draws it. Either draws what lies in front of it."""
+    north = {**mirror("north", [0, 1.6, -5.8], 0, "dynamic"), "update": "auto", **extra}
+    e, backend = make([north], entities=[BEHIND, FRONT])
+    e.step()
+    cap = next(r for r in backend.last if r.name == "capture:dynamic")
+    drawn = {ent for d in cap.draws for ent in d.entities}
+    behind, front = e.spawned.entities
+    assert front in drawn
+    assert (behind in drawn) == shows_behind
