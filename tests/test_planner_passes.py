@@ -380,3 +380,84 @@ def test_a_capture_draws_what_its_mirror_can_show_behind_its_plane(make, extra, 
     behind, front = e.spawned.entities
     assert front in drawn
     assert (behind in drawn) == shows_behind
+
+
+def test_a_flat_mirrors_capture_draws_no_cluster_wholly_behind_its_plane(make):
+    """A 1 m ball halved by the plane of a flat mirror, 4 m along it: the capture
+    draws the ball (it pokes out in front), but only clusters of it that reach in
+    front of the plane; some of those wholly behind it lie within the filtering
+    margin of the mirror's windows (0.05 x 4 m = 0.2 m behind the plane there)."""
+    from engine.render.cluster_culling import WHOLE
+
+    ball = {"mesh": "builtin:sphere", "position": [4, 1.6, -5.8]}
+    north = {**mirror("north", [0, 1.6, -5.8], 0, "dynamic"), "update": "auto"}
+    e, backend = make([north], entities=[ball])
+    e.step()
+    scene = e.render.build_scene()
+    ob = scene.objects
+    row = int(np.flatnonzero(ob.entity == e.spawned.entities[0])[0])
+    cl = scene.clusters[int(ob.mesh[row])]
+    assert len(cl) >= 8
+    model = np.float64(ob.model[row])
+    centre = cl.sphere[:, :3] @ model[:3, :3].T + model[:3, 3]
+    radius = cl.sphere[:, 3]  # scale 1
+    z = centre[:, 2] + 5.8  # signed distance to the plane z = -5.8 (normal +z)
+    behind, near_behind = z < -radius, (z < -radius) & (z > -radius - 0.2)
+    assert near_behind.any()
+    draws = by_name(backend)["capture:dynamic"].data.draws
+    assert draws.instances[:, 0].tolist().count(row) > 0
+    drawn = np.zeros(len(cl), bool)
+    at = 0
+    for mesh, k, lo, count in draws.commands.tolist():
+        rows = draws.instances[at : at + k, 0]
+        at += k
+        if mesh == ob.mesh[row] and (rows == row).any():
+            drawn |= True if count == WHOLE else (cl.first >= lo) & (cl.first < lo + count)
+    assert at == len(draws.instances)
+    assert drawn.any() and not (drawn & behind).any()
+
+
+def test_a_planar_pass_draws_only_the_mirrors_seen_through_its_mirror(make):
+    """The planar pass looks from the eye mirrored in the glass, through the
+    glass: a mirror wholly outside the pyramid from that eye through the glass's
+    four edges cannot show in it, though it lies in the mirrored camera's
+    frustum, and is not drawn there. The camera is pitched and turned, so no
+    plane of the pass's window lies along an axis."""
+    from engine.math3d import frustum_planes, reflect_matrix, spheres_visible
+
+    glass = {**mirror("glass", [-2, 1.6, -5], 25, "planar"), "size": [3, 1.2],
+             "rotation": [25, 0, 20]}  # fmt: skip
+    spots = [([4, 1.6, 5.9], 180), ([-4, 1.6, 5.9], 180), ([5.9, 1.6, 2], -90),
+             ([-5.9, 1.6, 2], 90), ([0, 3, 5.9], 180), ([2, 1.6, 4], 180),
+             ([-5.9, 1.6, -4], 90), ([5.9, 1.6, -4], -90)]  # fmt: skip
+    others = [mirror(f"m{i}", p, yaw, "static") for i, (p, yaw) in enumerate(spots)]
+    e, backend = make([glass, *others])
+    e.set_view((0.3, 1.2, 2.5), (-2.2, 2.1, -5), 60)
+    e.step()
+    p = by_name(backend)["planar"]
+    assert (np.abs(p.data.views.cone[0, :, :3]) > 1e-3).all()
+    m = e.render.build_scene().mirrors
+    g = list(m.names).index("glass")
+    c, r, u = (np.float64(a[g]) for a in (m.center, m.right, m.up))
+    corners = [c - 1.5 * r - 0.6 * u, c + 1.5 * r - 0.6 * u, c + 1.5 * r + 0.6 * u,
+               c - 1.5 * r + 0.6 * u]  # fmt: skip
+    refl = np.float64(reflect_matrix(m.center[g], m.normal[g]))
+    eye = refl[:3, :3] @ np.float64(e.render.main_camera().eye) + refl[:3, 3]
+    inward = c + 0.1 * (c - eye)  # on the ray from that eye through the glass's centre
+    outside = []
+    for i in range(len(m)):
+        if i == g:
+            continue
+        centre, radius = np.float64(m.center[i]), float(m.sphere_radius[i])
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            n = np.cross(a - eye, b - eye)
+            n /= np.linalg.norm(n)
+            n = n if n @ (inward - eye) > 0 else -n
+            if n @ (centre - eye) < -radius:
+                outside.append(i)
+                break
+    spheres = np.hstack([m.center, m.sphere_radius[:, None]]).astype(np.float32)
+    in_frustum = spheres_visible(frustum_planes(p.data.views.view_proj), spheres)[0]
+    drawn = set(p.data.draws.mirrors[:, 0].tolist())
+    assert len([i for i in outside if in_frustum[i]]) >= 3
+    assert drawn and not drawn & set(outside)
