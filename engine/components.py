@@ -165,6 +165,12 @@ class RoomBounds:
 
     min: np.ndarray
     max: np.ndarray
+    # The walls' plain colours when the entity's mesh is the level's room box
+    # (engine/assets/primitives.py room_box), (6, 3) in room_faces() order: then
+    # a depth mirror shades the wall where its capture did not see it (the
+    # fill, shaders/room.glsl). None: some other mesh; the fill guesses.
+    colors: np.ndarray | None = None
+    ceiling: bool = True  # False: open to the sky above
 
 
 @dataclass

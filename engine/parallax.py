@@ -10,6 +10,8 @@ and by tools.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 EPS = 1e-8
@@ -95,7 +97,15 @@ def _tol(q: np.ndarray) -> np.ndarray:
     return DEPTH_TOL_ABS + DEPTH_TOL_REL * major(q)
 
 
-def depth_march(p, d, capture, t_box, seen_z, box=None) -> tuple[np.ndarray, np.ndarray]:
+class March(NamedTuple):
+    """What :func:`depth_march` found for each ray."""
+
+    direction: np.ndarray  # (..., 3) the cube lookup direction from the capture point
+    hit: np.ndarray  # (...,) a surface or an object's hidden side was found
+    unseen: np.ndarray  # (...,) ``room``: it passed behind an object to a box point hidden too
+
+
+def depth_march(p, d, capture, t_box, seen_z, box=None, room: bool = False) -> March:
     """The cube lookup directions of rays ``p + t d`` marched through depths.
 
     ``seen_z(q)`` (vectorised over (..., 3)) is the face depth (:func:`major`)
@@ -103,9 +113,11 @@ def depth_march(p, d, capture, t_box, seen_z, box=None) -> tuple[np.ndarray, np.
     ray leaves the box; ``box`` (center, half_size, rotation or None) the room
     box, for the guess where the capture saw neither the ray's hit nor its box
     point (without it, the last step's direction in front of the silhouette).
-    Returns (directions (..., 3), hit (...,) bool: a surface or an object's
-    hidden side was found; else the box's direction or the guess). The same
-    steps as ``depth_direction`` in shaders/parallax.glsl.
+    ``room``: the box is the level's room, which the mirror shades itself
+    where the capture saw neither (shaders/room.glsl): those rays keep their
+    box point, flagged ``unseen``, instead of the guess. Where nothing was hit
+    the direction is the box's. The same steps as ``depth_direction`` in
+    shaders/parallax.glsl (``room``: its ROOM_FILL variant).
     """
     o = np.asarray(p, np.float64) - np.asarray(capture, np.float64)
     d = np.asarray(d, np.float64)
@@ -139,11 +151,16 @@ def depth_march(p, d, capture, t_box, seen_z, box=None) -> tuple[np.ndarray, np.
     surface = found & (fb - fa < _tol(q)) & (np.einsum("...i,...i->...", q, q) > 1e-12)
     hidden_side = found & ~surface & (fb < DEPTH_THICK)
     at_box = o + d * t_box[..., None]
-    edge = o + d * a0[..., None]
-    guess = depth_fill(at_box, edge, capture, seen_z, box)
-    out = np.where(found[..., None], guess, at_box)
+    behind_object = found & ~surface & ~hidden_side
+    if room:
+        unseen = behind_object & (np.abs(major(at_box) - seen_z(at_box)) >= _tol(at_box))
+        guess = at_box
+    else:
+        unseen = np.zeros(t_box.shape, bool)
+        guess = depth_fill(at_box, o + d * a0[..., None], capture, seen_z, box)
+    out = np.where(behind_object[..., None], guess, at_box)
     out = np.where(hidden_side[..., None], o + d * b[..., None], out)
-    return np.where(surface[..., None], q, out), surface | hidden_side
+    return March(np.where(surface[..., None], q, out), surface | hidden_side, unseen)
 
 
 def depth_fill(at_box, edge, capture, seen_z, box=None) -> np.ndarray:

@@ -1,5 +1,8 @@
 #version 450
 #include "parallax.glsl"
+#ifdef ROOM_FILL  // depth mirrors in a level's room box (engine/gl/backend.py)
+#include "room.glsl"
+#endif
 
 layout(binding = 1) uniform samplerCubeArray u_dynamic;
 layout(binding = 2) uniform samplerCubeArray u_rec0;
@@ -115,8 +118,22 @@ void main() {
     float t_box = box_exit_t(v_world, r, v_box_center, v_box_half, v_box_axes[0],
                              v_box_axes[1], v_box_axes[2]);
     vec3 box = v_world + r * t_box - v_capture.xyz;
+    bool unseen;
     dir = depth_direction(DEPTH_CUBE, layer, v_world, r, v_capture.xyz, t_box, v_box_center,
-                          v_box_half, v_box_axes[0], v_box_axes[1], v_box_axes[2]);
+                          v_box_half, v_box_axes[0], v_box_axes[1], v_box_axes[2], unseen);
+#ifdef ROOM_FILL
+    // Where the capture saw neither the ray's hit nor its wall, the wall is
+    // shaded here (room.glsl); its texture's footprint from the box point's
+    // derivatives, smooth across the silhouettes where the march jumps.
+    vec3 wall = box + v_capture.xyz;
+    vec3 wall_x = dFdx(wall), wall_y = dFdy(wall);
+    if (unseen) {
+        vec4 w = room_shade(wall, wall_x, wall_y, normalize(r));
+        vec3 sky = u_has_sky ? texture(u_sky, r).rgb : u_clear_color;
+        f_color = vec4((w.a > 0.0 ? w.rgb : sky) * v_tint, 1.0);
+        return;
+    }
+#endif
 #if MIRROR_LOD0
     f_color = vec4(textureLod(COLOR_CUBE, vec4(dir, layer), 0.0).rgb * v_tint, 1.0);
     return;

@@ -90,9 +90,14 @@ vec3 depth_fill(samplerCubeArray depth, float layer, vec3 box, vec3 edge, vec3 c
 // the depth jumps is a silhouette: the ray went behind an object, into what
 // the capture point cannot see. Less than DEPTH_THICK behind it, the ray has
 // met the object's hidden side (its silhouette is the guess); farther, it
-// passed behind the object, and the box is used (see depth_fill).
+// passed behind the object, and the box is used (see depth_fill). ``unseen``:
+// the box point, returned, is hidden from the capture too; only with
+// ROOM_FILL (the box is the level's room, which the caller shades: room.glsl),
+// else depth_fill guesses and ``unseen`` stays false.
 vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 capture,
-                     float t_box, vec3 center, vec3 half_size, vec3 ax, vec3 ay, vec3 az) {
+                     float t_box, vec3 center, vec3 half_size, vec3 ax, vec3 ay, vec3 az,
+                     out bool unseen) {
+    unseen = false;
     vec3 o = p - capture;
     float t_end = t_box * DEPTH_REACH;
     float a = 0.0, fa = -1.0, b = 0.0, fb = 0.0;
@@ -130,5 +135,12 @@ vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 c
     bool surface = fb - fa < DEPTH_TOL_ABS + DEPTH_TOL_REL * max(max(aq.x, aq.y), aq.z);
     if (surface && dot(q, q) > 1e-12) return q;
     if (fb < DEPTH_THICK) return o + d * b;  // the object's hidden side
+#ifdef ROOM_FILL
+    vec3 ab = abs(box);
+    unseen = abs(behind_captured(depth, layer, box))
+             >= DEPTH_TOL_ABS + DEPTH_TOL_REL * max(max(ab.x, ab.y), ab.z);
+    return box;
+#else
     return depth_fill(depth, layer, box, o + d * a0, capture, center, half_size, ax, ay, az);
+#endif
 }

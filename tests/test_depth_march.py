@@ -4,6 +4,7 @@ of the ray with the captured depths, and the shader against numpy."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -60,7 +61,7 @@ def test_march_finds_what_brute_force_finds(at, slant, ball, radius):
     ball = np.array(ball)
     seen_z = scene_z(ball, radius)
     t_box = box_exit_t(p, d, CENTER, HALF)
-    got, hit = depth_march(p[None], d[None], C, np.array([t_box]), seen_z)
+    got, hit, _ = depth_march(p[None], d[None], C, np.array([t_box]), seen_z)
     want, t_want = brute(p, d, t_box, seen_z)
     if want is None:  # nothing in the way: the box
         np.testing.assert_allclose(got[0], p - C + d * t_box, atol=1e-9)
@@ -81,7 +82,7 @@ def test_march_finds_what_brute_force_finds(at, slant, ball, radius):
 def test_march_on_an_example_hits_the_ball_front():
     ball, r = np.array([0.0, 1.4, -1.0]), 0.3
     p, d = np.array([[0.0, 1.4, C[2]]]), np.array([[0.0, 0.0, 1.0]])
-    got, hit = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), scene_z(ball, r))
+    got, hit, _ = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), scene_z(ball, r))
     assert hit[0]
     np.testing.assert_allclose(got[0], ball - [0, 0, r] - C, atol=1e-3)
 
@@ -96,7 +97,7 @@ def test_march_meets_a_hidden_side_and_guesses_behind_an_object():
     # Seen at a slant, into its flank that C does not see (met at (0.39, 1.4, -1.6)).
     p = np.array([[1.3, 1.4, C[2]]])
     d = np.array([[-0.7, 0.0, 1.0]]) / np.linalg.norm([-0.7, 0.0, 1.0])
-    got, hit = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), seen_z, box)
+    got, hit, _ = depth_march(p, d, C, box_exit_t(p, d, CENTER, HALF), seen_z, box)
     assert hit[0]
     np.testing.assert_allclose(got[0] + C, [0.39, 1.4, -1.6], atol=0.03)
     # Past the ball (0.36 m beside it) into its shadow: the far wall there is
@@ -106,7 +107,7 @@ def test_march_meets_a_hidden_side_and_guesses_behind_an_object():
     t_box = box_exit_t(p, d, CENTER, HALF)
     at_box = p - C + d * t_box[:, None]
     assert major(at_box)[0] - seen_z(at_box)[0] > 1.0  # the ball hides it
-    got, hit = depth_march(p, d, C, t_box, seen_z, box)
+    got, hit, _ = depth_march(p, d, C, t_box, seen_z, box)
     assert not hit[0]
     wall = got[0] + C
     assert abs(wall[2] - (CENTER[2] + HALF[2])) < 1e-9  # the same wall
@@ -114,8 +115,35 @@ def test_march_meets_a_hidden_side_and_guesses_behind_an_object():
     assert np.linalg.norm(wall - (at_box[0] + C)) <= 2 ** 6 * DEPTH_FILL_STEP
 
 
-def test_shader_matches_numpy(gl_context):
-    """depth_direction in parallax.glsl, on a cube of depths, against depth_march."""
+def test_in_a_room_a_ray_behind_an_object_keeps_its_hidden_box_point_to_be_shaded():
+    """With ``room`` (the level's room box, shaded by the mirror), a ray that passed
+    behind the ball to a wall point the ball hides from C too keeps that point,
+    flagged unseen, instead of a guess elsewhere; a ray past the ball to a wall
+    point C saw, or one onto the ball, is not unseen; without ``room`` none is."""
+    ball, r = np.array([0.0, 1.4, -1.5]), 0.4
+    seen_z = scene_z(ball, r)
+    box = (CENTER, HALF, None)
+    p = np.array([[-0.9, 1.4, C[2]], [-0.9, 1.4, C[2]], [0.0, 1.4, C[2]]])
+    d = np.array([[0.1, 0.0, 1.0], [-0.4, 0.0, 1.0], [0.0, 0.0, 1.0]])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    t_box = box_exit_t(p, d, CENTER, HALF)
+    at_box = p - C + d * t_box[:, None]
+    hidden = major(at_box) - seen_z(at_box) > 1.0
+    assert hidden.tolist() == [True, False, True]  # the third's box point: behind the ball
+    got, hit, unseen = depth_march(p, d, C, t_box, seen_z, box, room=True)
+    assert unseen.tolist() == [True, False, False]  # the third meets the ball
+    assert hit.tolist() == [False, False, True]
+    np.testing.assert_allclose(got[:2], at_box[:2])
+    guess, _, none = depth_march(p, d, C, t_box, seen_z, box)
+    assert not none.any()
+    assert np.linalg.norm(guess[0] - at_box[0]) > 0.1  # the guess: another point of the wall
+    np.testing.assert_allclose(guess[1:], got[1:])
+
+
+@pytest.mark.parametrize("room", [False, True])
+def test_shader_matches_numpy(gl_context, room):
+    """depth_direction in parallax.glsl, on a cube of depths, against depth_march
+    (``room``: its ROOM_FILL variant, and which rays it leaves unseen)."""
     from engine.gl import rawgl as gl
     from engine.gl.shaders import load_source
     from engine.render.planner import CAPTURE_FAR as f
@@ -140,13 +168,16 @@ def test_shader_matches_numpy(gl_context):
     p = np.column_stack([rng.uniform(-1, 1, m), rng.uniform(0.6, 2.2, m), np.full(m, C[2])])
     d = np.column_stack([rng.uniform(-0.8, 0.8, m), rng.uniform(-0.6, 0.6, m), np.ones(m)])
     t_box = box_exit_t(p, d, CENTER, HALF)
-    want, _ = depth_march(p, d, C, t_box, cube_depths(z), (CENTER, HALF, None))
+    want, _, want_unseen = depth_march(
+        p, d, C, t_box, cube_depths(z), (CENTER, HALF, None), room=room
+    )
     want /= np.linalg.norm(want, axis=1, keepdims=True)
 
-    inc = load_source("parallax.glsl", defines=DEPTH_SHADER_DEFINES).text.split("\n", 1)[1]
+    defines = {**DEPTH_SHADER_DEFINES, **({"ROOM_FILL": 1} if room else {})}
+    inc = load_source("parallax.glsl", defines=defines).text.split("\n", 1)[1]
     prog = gl_context.compute_shader(
         "#version 450\n"
-        + "\n".join(f"#define {k} {v}" for k, v in DEPTH_SHADER_DEFINES.items())
+        + "\n".join(f"#define {k} {v}" for k, v in defines.items())
         + """
 layout(local_size_x = 64) in;
 layout(std430, binding = 0) readonly buffer In { vec4 rays[]; };
@@ -160,15 +191,16 @@ uniform vec3 half_size;
         + """
 void main() {
     uint i = gl_GlobalInvocationID.x;
+    bool unseen;
     vec3 dir = depth_direction(depth, 0.0, rays[2 * i].xyz, rays[2 * i + 1].xyz, capture,
                                rays[2 * i].w, center, half_size, vec3(1, 0, 0),
-                               vec3(0, 1, 0), vec3(0, 0, 1));
-    dirs[i] = vec4(normalize(dir), 0.0);
+                               vec3(0, 1, 0), vec3(0, 0, 1), unseen);
+    dirs[i] = vec4(normalize(dir), unseen ? 1.0 : 0.0);
 }"""
     )
-    prog["capture"].value = tuple(float(v) for v in C)
-    prog["center"].value = tuple(float(v) for v in CENTER)
-    prog["half_size"].value = tuple(float(v) for v in HALF)
+    for name, value in (("capture", C), ("center", CENTER), ("half_size", HALF)):
+        if name in prog:  # (the box's centre and size only for depth_fill's guess)
+            prog[name].value = tuple(float(v) for v in value)
     rays = np.zeros((m, 2, 4), "f4")
     rays[:, 0, :3], rays[:, 0, 3], rays[:, 1, :3] = p, t_box, d
     src, out = gl_context.buffer(rays.tobytes()), gl_context.buffer(reserve=m * 16)
@@ -176,11 +208,14 @@ void main() {
     out.bind_to_storage_buffer(1)
     gl.bind_texture(0, gl.GL_TEXTURE_CUBE_MAP_ARRAY, tex)
     prog.run(group_x=m // 64)
-    got = np.frombuffer(out.read(), "f4").reshape(m, 4)[:, :3]
+    got4 = np.frombuffer(out.read(), "f4").reshape(m, 4)
+    got, got_unseen = got4[:, :3], got4[:, 3] > 0.5
     gl.bind_texture(0, gl.GL_TEXTURE_CUBE_MAP_ARRAY, 0)
     gl.delete_texture(tex)
     for obj in (src, out, prog):
         obj.release()
     close = np.linalg.norm(got - want, axis=1) < 2e-3
     assert close.mean() >= 0.97, f"{1 - close.mean():.3f} of the rays differ"  # texel ties
+    assert (got_unseen == want_unseen).mean() >= 0.97
+    assert want_unseen.any() == room  # (some rays do pass behind the ball)
     assert gl_context.error == "GL_NO_ERROR"

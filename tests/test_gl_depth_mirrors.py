@@ -95,6 +95,40 @@ def test_the_players_reflection_is_as_tall_as_in_the_planar_mirror(tmp_path, gl_
     assert abs((r_bottom - r_top) - height) > 0.05 * height  # the box gets it wrong
 
 
+def test_a_wall_hidden_from_the_capture_behind_an_object_is_drawn_as_the_planar_mirror_does(
+    tmp_path, gl_backend
+):
+    """A column 0.9 m before the mirror hides a strip of the far wall from the
+    capture point, which the mirrored eye sees beside the column's reflection.
+    The depth mirror shades that wall itself (the level's room: its colour, grid
+    and light), so there it shows what the planar mirror shows; guessing from
+    the capture instead (``room_fill`` off) gives the wall's colour without its
+    grid, and the floor's smeared."""
+    column = {"mesh": "builtin:box", "position": [0.0, 1.3, -2.1], "scale": [0.35, 2.6, 0.35],
+              "color": [0.1, 0.1, 1.0]}  # fmt: skip
+    view = {"eye": (1.0, 1.5, -0.2), "target": (0.0, 1.4, -3.0)}
+    planar_level = level_with(mirror("planar", "none"), (column,))
+    mask = mirror_mask(tmp_path, gl_backend, planar_level, **view)
+    planar = shot(tmp_path, gl_backend, planar_level, **view)
+    got = {}
+    for fill in (True, False):
+        gl_backend.room_fill = fill
+        got[fill] = shot(tmp_path, gl_backend, level_with(mirror(), (column,)), **view)
+
+    def blue(img):
+        return (img[..., 2] > 150) & (img[..., 0] < 80)
+
+    # The band: mirror pixels, not the column, where the two ways differ.
+    band = mask & ~blue(planar) & ~blue(got[True])
+    band &= np.abs(got[True] - got[False]).max(axis=-1) > 8
+    assert band.sum() > 800, band.sum()  # ~2000 at 320x180
+    err = {f: np.abs(got[f] - planar).max(axis=-1)[band] for f in got}
+    if np.median(err[True]) > 2 or err[True].mean() > err[False].mean() / 3:
+        save_failure("depth-room-fill", planar=planar, fill=got[True], guess=got[False])
+    assert np.median(err[True]) <= 2, np.median(err[True])  # measured 0
+    assert err[True].mean() <= err[False].mean() / 3, (err[True].mean(), err[False].mean())
+
+
 MIPS_QUALITY = "high"  # the preset with cube mip chains (auto on llvmpipe has none)
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 
 from .data import ImageData, MeshData, SkyData
 from .models import MAX_MODEL_BYTES, load_model
-from .primitives import BUILTIN_MESHES, room_box
+from .primitives import BUILTIN_MESHES, room_box, room_faces
 from .resolve import BUILTIN_PREFIX, resolve_ref
 from .sky import load_sky, load_sky_folder, sky_folder, sky_roots
 from .textures import BUILTIN_TEXTURES, load_image
@@ -30,6 +30,7 @@ __all__ = [
     "load_sky",
     "resolve_ref",
     "room_box",
+    "room_faces",
 ]
 
 

@@ -232,6 +232,19 @@ _ROOM_FACES = {
 }
 
 
+def room_faces() -> tuple[tuple[str, ...], np.ndarray, np.ndarray]:
+    """The room's faces by the wall a point is on, ``2 * axis + (1 on the max side)``
+    (-x, +x, floor, ceiling, -z, +z): their keys and the unit axes their texture
+    coordinates run along (uv = (p . u, p . v) in metres, as :func:`room_box`
+    lays them), (6, 3) each. What the depth mirrors' fill shades (shaders/room.glsl)."""
+    keys, us, vs = [""] * 6, np.zeros((6, 3)), np.zeros((6, 3))
+    for key, (corner, fu, fv) in _ROOM_FACES.items():
+        axis = int(np.flatnonzero(np.cross(fu, fv))[0])
+        at = 2 * axis + int(corner[axis])  # the face's own coordinate: 0 min, 1 max
+        keys[at], us[at], vs[at] = key, np.sign(fu), np.sign(fv)
+    return tuple(keys), us, vs
+
+
 def room_box(
     min: Sequence[float],
     max: Sequence[float],

@@ -84,6 +84,8 @@ class GLBackend:
         self.light_baker = LightBaker()  # the lights as constants while they hold still
         self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
         self._mirror_uniforms: dict[str, object] = {}
+        self._room_fill = 0  # 1: depth mirrors shade the level's room where unseen (room.glsl)
+        self.room_fill = True  # False: they guess from the capture there, as without a room
         self.meshes = MeshBuffers(self.ctx)
         self.instances = GrowingBuffer(self.ctx)
         self.indirect = GrowingBuffer(self.ctx)
@@ -177,7 +179,8 @@ class GLBackend:
         mirrors' meshes (engine/gl/curved.py), reflecting about the interpolated
         normal per pixel; flat mirrors keep the quad and the interpolated ray."""
         lod0 = int(lod0 or not self.quality.cube_mips)
-        key = (source, bump, parallax, lod0, curved)
+        fill = self._room_fill if parallax == 2 else 0
+        key = (source, bump, parallax, lod0, curved, fill)
         vao = self._mirror_vaos.get(key)
         if vao is None:
             defines: dict[str, int | str] = {
@@ -187,6 +190,8 @@ class GLBackend:
                 defines["MIRROR_CURVED"] = 1
             if parallax == 2:
                 defines.update(DEPTH_SHADER_DEFINES)
+            if fill:
+                defines["ROOM_FILL"] = 1
             prog = self.programs.variant(mirror_program(source), defines)
             for name, value in self._mirror_uniforms.items():
                 _set(prog, name, value)
@@ -323,6 +328,7 @@ class GLBackend:
             "u_back_color": BACK_COLOR,
             "u_clear_color": tuple(float(c) for c in scene.clear_color[:3]),
             "u_viewport": (float(scene.size[0]), float(scene.size[1])),
+            **self._fill_uniforms(scene, order),
         }
         if uniforms != self._mirror_uniforms:  # to every mirror program built so far
             self._mirror_uniforms = uniforms
@@ -331,6 +337,36 @@ class GLBackend:
                     _set(vao.program, name, value)
         r, g, b = (float(c) for c in scene.clear_color[:3])
         self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
+
+    def _fill_uniforms(self, scene: FrameScene, order: np.ndarray) -> dict[str, object]:
+        """What the room fill of depth mirrors reads (shaders/room.glsl): the room
+        and the lights (its highlight as faint as the quality draws: none below
+        it); none without a room (``_room_fill`` 0: no program reads them)."""
+        room = scene.room
+        self._room_fill = int(room is not None and self.room_fill)
+        if room is None or not self.room_fill:
+            return {}
+        lt = scene.lights
+        mat = [float(v) for v in room.material]
+        if not self.quality.shines(np.array([mat[0]]))[0]:
+            mat[0] = 0.0
+
+        def rows(a: np.ndarray, n: int) -> tuple:
+            padded = np.zeros((n, a.shape[1]), np.float32)
+            padded[: len(a)] = a
+            return tuple(tuple(float(v) for v in r) for r in padded)
+
+        return {
+            "u_room_min": tuple(float(v) for v in room.min),
+            "u_room_max": tuple(float(v) for v in room.max),
+            "u_room_color": rows(room.colors, 6),
+            "u_room_material": tuple(mat),
+            "u_room_ceiling": bool(room.ceiling),
+            "u_ambient": float(lt.ambient),
+            "u_light_count": len(order),
+            "u_light_vec": rows(lt.vectors[order], MAX_LIGHTS),
+            "u_light_col": rows(lt.colors[order], MAX_LIGHTS),
+        }
 
     def _scene_variant(
         self, scene: FrameScene, point: np.ndarray, baked: dict[str, str] | None = None
@@ -859,8 +895,13 @@ def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
 
 
 def _set(prog: moderngl.Program, name: str, value) -> None:
+    """Set a uniform the program has; an array (a tuple of rows) as long as the
+    program keeps it (a compiler may shorten it to what is read)."""
     if name in prog:
-        _uniform(prog, name).value = value
+        u = _uniform(prog, name)
+        if u.array_length > 1 and isinstance(value, tuple):
+            value = value[: u.array_length]
+        u.value = value
 
 
 def _filter_views(inst, cmds, mirrors, lo: int, hi: int):

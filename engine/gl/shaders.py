@@ -10,6 +10,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from engine.assets import room_faces
 from engine.errors import ShaderError
 from engine.gl.packing import glsl_structs, instance_glsl
 from engine.level.schema import MAX_LIGHTS
@@ -19,9 +20,26 @@ from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, MirrorKind, Source
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$')
 # ``#include <name>``: text the engine generates, written once in Python
 _GENERATED_INCLUDE = re.compile(r"^\s*#include\s+<([^>]+)>\s*$")
-GENERATED = {  # text written once in engine/gl/packing.py
-    "std430": glsl_structs,  # the storage buffers' structs
+
+
+def room_faces_glsl() -> str:
+    """The room box's texture axes per face (engine/assets/primitives.py, whose
+    mesh lays them), as ``#include <room_faces>`` declares them for room.glsl."""
+    _, us, vs = room_faces()
+
+    def rows(a) -> str:
+        return ", ".join("vec3(" + ", ".join(f"{v:.1f}" for v in r) + ")" for r in a)
+
+    return (
+        f"const vec3 k_room_u[6] = vec3[6]({rows(us)});\n"
+        f"const vec3 k_room_v[6] = vec3[6]({rows(vs)});\n"
+    )
+
+
+GENERATED = {  # text written once in Python
+    "std430": glsl_structs,  # the storage buffers' structs (engine/gl/packing.py)
     "instance": instance_glsl,  # the scene program's per-instance vertex attributes
+    "room_faces": room_faces_glsl,  # the room mesh's texture axes (the depth fill)
 }
 # Mesa: "0:12(5): error: ..."; NVIDIA: "0(12) : error ..."; AMD/Intel: "ERROR: 0:12: ..."
 _LOCATIONS = [
@@ -66,9 +84,7 @@ class ShaderSource:
         return (self.files[0] if self.files else Path("?"), line)
 
 
-def load_source(
-    name: str, folder: Path | None = None, defines: dict | None = None
-) -> ShaderSource:
+def load_source(name: str, folder: Path | None = None, defines: dict | None = None) -> ShaderSource:
     """Read ``folder/name`` and expand ``#include "file"`` (once per file).
 
     :data:`ENGINE_DEFINES`, then ``defines`` (a program variant), become

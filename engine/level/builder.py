@@ -15,7 +15,7 @@ import esper
 import numpy as np
 
 from engine import components as c
-from engine.assets import room_box
+from engine.assets import room_box, room_faces
 from engine.level.loader import LoadedLevel
 from engine.level.schema import AxisBox, MirrorSpec, OrientedBox
 from engine.math3d import normalize, rotation_ypr
@@ -136,7 +136,12 @@ def build_level(loaded: LoadedLevel, resources: Resources) -> Spawned:
             c.Material(
                 np.array([1, 1, 1], F32), texture=_texture(r.texture, loaded), specular=0.05
             ),
-            c.RoomBounds(np.array(r.min, F32), np.array(r.max, F32)),
+            c.RoomBounds(
+                np.array(r.min, F32),
+                np.array(r.max, F32),
+                np.array([colors[k] for k in room_faces()[0]], F32),
+                r.ceiling,
+            ),
         )
 
     for i, e in enumerate(lv.entities):

@@ -177,6 +177,19 @@ class LightTable:
 
 
 @dataclass(eq=False)
+class RoomShade:
+    """The level's room box as the scene draws it, for the depth mirrors' fill:
+    where a capture did not see the wall a reflected ray meets, the mirror
+    shades that wall itself (shaders/room.glsl) instead of guessing from texels."""
+
+    min: np.ndarray  # (3,)
+    max: np.ndarray  # (3,)
+    colors: np.ndarray  # (6,3) the walls' colours times the room's, room_faces() order
+    material: np.ndarray  # (4,) specular, shininess, texture layer (-1 none), uv scale
+    ceiling: bool = True  # False: rays out of its top see the sky
+
+
+@dataclass(eq=False)
 class FrameScene:
     """Everything a backend needs for one frame, besides the passes."""
 
@@ -199,6 +212,7 @@ class FrameScene:
     # Per mesh (indexed like ``meshes``): its triangle clusters (assets/clusters.py),
     # culled per view by the default method; empty: whole meshes only.
     clusters: list = field(default_factory=list)
+    room: RoomShade | None = None  # the level's room box, if it has one (the fill)
 
 
 @dataclass(eq=False)

@@ -36,6 +36,8 @@ from engine.render.frame import (
     KIND_CODES,
     FrameScene,
     LightTable,
+    ObjectTable,
+    RoomShade,
     Update,
     on_budget,
     update_is,
@@ -161,7 +163,7 @@ class RenderSystem(esper.Processor):
     # -- scene tables --------------------------------------------------------
     def build_scene(self) -> FrameScene:
         env = next((e for _, e in esper.get_component(Environment)), Environment())
-        room = next((r for _, r in esper.get_component(RoomBounds)), None)
+        room_entity, room = next(iter(esper.get_component(RoomBounds)), (-1, None))
         objects, meshes, textures, changed = self.objects.objects()
         self._changed_objects = changed
         if self._clusters[0] is not meshes:  # the same list until the tables rebuild
@@ -200,6 +202,7 @@ class RenderSystem(esper.Processor):
             size=self.size,
             objects_changed=bool(changed.any()),
             clusters=self._clusters[1],
+            room=_room_shade(room_entity, room, objects),
             pool_resolution={
                 "dynamic": res["dynamic"],
                 "rec0": res["recursive"],
@@ -339,3 +342,15 @@ class RenderSystem(esper.Processor):
         self.report = FrameReport(passes, captured, [m.names[i] for i in np.flatnonzero(facts.needed)])
         self.frame += 1
         return scene
+
+
+def _room_shade(entity: int, room: RoomBounds | None, objects: ObjectTable) -> RoomShade | None:
+    """The room as its object row draws it, if its walls' colours are known (the
+    level's room box); the fill of depth mirrors shades it (engine/render/frame.py)."""
+    if room is None or room.colors is None:
+        return None
+    row = np.flatnonzero(objects.entity == entity)
+    if not len(row):  # not drawn (no mesh): nothing of it to shade
+        return None
+    color = objects.color[row[0], :3]
+    return RoomShade(room.min, room.max, room.colors * color, objects.material[row[0]], room.ceiling)
