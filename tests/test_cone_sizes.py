@@ -870,6 +870,14 @@ def _box_wall_rects(m: MirrorTable, eye) -> tuple[dict, int]:
         # D: C turned half a turn about the vertical, on the far wall: its crossings of
         # the -x wall's plane run toward -z, the rectangle reaches the wall's near end.
         ([-1.6, 1.9, 3.6], 180.0, [1.0, 0.8], [-0.8, 2.0, 2.9], 10.0),
+        # E: a low mirror 2 m from the +x wall, turned 24 degrees toward it, the eye 1 m
+        # in front and 0.3 m below its centre: its crossings of the +x wall's plane run
+        # forward, up and down, those running down short (their components 0.47 to 0.65:
+        # a crossing is the sum of two edges, each scaled by how steeply the other meets
+        # the plane), so the rectangle reaches the wall's far end on their count too.
+        # F: E upside down (about the box's middle, y = 1.75): the short ones run up.
+        ([2.96, 0.89, -3.35], 24.4, [0.7, 0.59], [3.07, 0.62, -2.39], 10.0),
+        ([2.96, 2.61, -3.35], 24.4, [0.7, 0.59], [3.07, 2.88, -2.39], 10.0),
     ],
 )  # fmt: skip
 def test_a_box_face_the_cone_crosses_gets_the_rectangle_its_rays_leave_by(
