@@ -1567,3 +1567,99 @@ def test_the_texture_budget_counts_every_texture_found_and_a_builtin_at_its_size
         "the textures take 1024 MiB decoded, over the 1024 MiB budget: use smaller images "
         "(each is resampled to 256x256 anyway)",
     )
+
+
+# --- found by mutation testing: the survivors not pinned down before ---------------------
+
+
+def test_a_read_error_says_cannot_read_once(tmp_path: Path) -> None:
+    import errno
+
+    p = only(tmp_path / "nothere.json")
+    assert p.message == f"cannot read: {os.strerror(errno.ENOENT)}"
+
+
+def test_a_byte_not_utf8_on_the_third_line_is_placed_on_that_line(tmp_path: Path) -> None:
+    path = tmp_path / "latin1.json"
+    # line 3 is ` "n": "\xe9"}`: the byte is its 8th
+    path.write_bytes(b'{"format": 1,\n "name": "x",\n "n": "\xe9"}')
+    p = only(path)
+    assert (p.path, p.message) == ("line 3 column 8", "not UTF-8 text (byte 0xe9)")
+
+
+def test_an_unknown_key_gets_a_suggestion_only_from_seven_tenths_alike(tmp_path: Path) -> None:
+    import difflib
+
+    keys = "position, yaw, pitch, eye_height, speed, model, radius"
+    # "spud" and "speed" share "sp" and "d": 2 x 3 / 9 = 0.67, under 0.7; "sped": 8/9
+    assert difflib.SequenceMatcher(None, "spud", "speed").ratio() == pytest.approx(2 / 3)
+    p = only(write(tmp_path, {"format": 1, "player": {"spud": 1}}))
+    assert (p.path, p.message) == ("player.spud", f"unknown key (expected one of: {keys})")
+    p = only(write(tmp_path, {"format": 1, "player": {"sped": 1}}))
+    assert (p.path, p.message) == ("player.sped", "unknown key (did you mean 'speed'?)")
+
+
+def test_a_save_where_folders_cannot_be_synced_still_saves(tmp_path: Path, monkeypatch) -> None:
+    """Syncing the folder (making the rename durable) may fail on some file
+    systems (fsync of a directory: EINVAL): the file is saved all the same."""
+    import errno
+    import stat
+
+    from engine.level.save import save_text
+
+    real = os.fsync
+
+    def fsync(fd: int) -> None:
+        if stat.S_ISDIR(os.fstat(fd).st_mode):
+            raise OSError(errno.EINVAL, os.strerror(errno.EINVAL))
+        real(fd)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    path = tmp_path / "level.json"
+    save_text('{"format": 1}\n', path)
+    save_text('{"format": 2}\n', path)
+    assert path.read_text() == '{"format": 2}\n'
+    assert (tmp_path / "level.json.bak").read_text() == '{"format": 1}\n'
+
+
+def test_splicing_keeps_each_gap_between_mirrors_as_the_file_has_it() -> None:
+    from engine.level.splice import Entry, splice_mirrors
+
+    a, b, c = ({"size": [k, k]} for k in (1, 2, 3))
+    # three mirrors, the last two on one line: the first edited, the gaps kept
+    text = '{"mirrors": [\n  {"size": [1, 1]},\n  {"size": [2, 2]}, {"size": [3, 3]}\n]}'
+    new = [Entry(0, {"size": [5, 5]}), Entry(1, b), Entry(2, c)]
+    assert splice_mirrors(text, [a, b, c], new) == text.replace("[1, 1]", "[5, 5]")
+    # two on one line after a line break: a new one follows after ", " as they do
+    text = '{"mirrors": [\n  {"size": [1, 1]}, {"size": [2, 2]}\n]}'
+    assert splice_mirrors(text, [a, b], [Entry(0, a), Entry(1, b), Entry(None, c)]) == (
+        '{"mirrors": [\n  {"size": [1, 1]}, {"size": [2, 2]}, {\n    "size": [3, 3]\n  }\n]}'
+    )
+
+
+def test_a_changed_or_added_value_is_indented_from_its_own_key() -> None:
+    from engine.level.splice import Entry, splice_mirrors
+
+    bump = {"amplitude": 0.1, "frequency": [2, 2]}
+    one = {"size": [1, 1], "bump": bump}
+    # an edited nested value: its inner lines two spaces in from its key's line
+    text = ('{\n  "mirrors": [\n    {\n      "size": [1, 1],\n'
+            '      "bump": {"amplitude": 0.1, "frequency": [2, 2]}\n    }\n  ]\n}\n')  # fmt: skip
+    bigger = {**one, "bump": {**bump, "amplitude": 0.2}}
+    assert splice_mirrors(text, [one], [Entry(0, bigger)]) == (
+        '{\n  "mirrors": [\n    {\n      "size": [1, 1],\n      "bump": {\n'
+        '        "amplitude": 0.2,\n        "frequency": [2, 2]\n      }\n    }\n  ]\n}\n'
+    )
+    # a file that starts with a blank line: the key's line is the second
+    text = '\n  {"mirrors": [{"size": [1, 1], "bump": {"amplitude": 0.1, "frequency": [2, 2]}}]}'
+    assert splice_mirrors(text, [one], [Entry(0, bigger)]) == (
+        '\n  {"mirrors": [{"size": [1, 1], "bump": {\n    "amplitude": 0.2,\n'
+        '    "frequency": [2, 2]\n  }}]}'
+    )
+    # a key added after the only one, whose value ends on a line indented otherwise
+    text = '{"mirrors": [\n  {\n    "size": [1,\n      1]\n  }\n]}'
+    size = {"size": [1, 1]}
+    assert splice_mirrors(text, [size], [Entry(0, {**size, "bump": bump})]) == (
+        '{"mirrors": [\n  {\n    "size": [1,\n      1],\n    "bump": {\n'
+        '      "amplitude": 0.1,\n      "frequency": [2, 2]\n    }\n  }\n]}'
+    )
