@@ -35,7 +35,7 @@ ROOT = Path(__file__).resolve().parent.parent
 # fork left behind, and the mutant is reported as a timeout.
 TESTS: dict[str, list[str]] = {
     "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py",
-                "test_main_camera.py", "test_frame_scene.py", "test_over_time.py"],
+                "test_main_camera.py", "test_frame_scene.py", "test_over_time.py", "test_room_fill.py"],
     "render": ["test_render_system.py", "test_planar_windows.py", "test_bench.py", "test_budget.py", "test_cones.py",
                "test_graph.py", "test_quality.py", "test_clusters.py", "test_parallax_windows.py",
                "test_depth_march.py", "test_gpu_memory.py", "test_systems.py", "test_null_backend.py",
@@ -43,7 +43,7 @@ TESTS: dict[str, list[str]] = {
                "test_memo.py", "test_over_time.py", "test_tables.py", "test_visibility.py",
                "test_pools.py", "test_cluster_cache.py", "test_cone_sizes.py", "test_planner_passes.py"],
     "level": ["test_level.py", "test_bad_levels.py", "test_editor.py", "test_shipped_levels.py",
-              "test_hotreload.py", "test_budget.py"],
+              "test_hotreload.py", "test_budget.py", "test_room_fill.py"],
     "assets": ["test_assets.py", "test_clusters.py", "test_level.py"],
 }  # fmt: skip
 SKIP_MARKERS = "not gl and not window and not slow"
