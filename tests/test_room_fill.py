@@ -3,13 +3,15 @@ texture axes per face, and the frame's RoomShade from a level. No GL."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import esper
 import numpy as np
 import pytest
 
 from engine.assets import room_box, room_faces
 from engine.bench.room import build_bench_room
-from engine.components import RoomBounds
+from engine.components import Material, RoomBounds
 from engine.render.null_backend import NullBackend
 from engine.resources import Resources
 from engine.systems.render import RenderSystem
@@ -71,6 +73,14 @@ def test_a_levels_room_is_in_the_frame_as_its_object_draws_it(tmp_path):
         np.testing.assert_array_equal(room.material, scene.objects.material[row])
         assert room.material[2] >= 0  # textured: the grid's layer
         assert scene.textures[int(room.material[2])] == "builtin:grid"
+        # The room's own colour tints every wall, as it tints the mesh's vertices
+        # (a new component: the tables are rebuilt when the world's structure changes).
+        material = esper.component_for_entity(entity, Material)
+        esper.add_component(entity, replace(material, color=np.float32([0.5, 1.0, 2.0])))
+        tinted = e.render.build_scene().room
+        assert tinted is not None
+        want = np.array([COLORS[k] for k in room_faces()[0]]) * [0.5, 1.0, 2.0]
+        np.testing.assert_allclose(tinted.colors, want, atol=1e-6)
     finally:
         e.close()
 
