@@ -30,6 +30,8 @@ from engine.render.cones import cone_eligible
 from engine.render.frame import (
     CommitData,
     FrameScene,
+    LightTable,
+    RoomShade,
     ScenePassData,
     Source,
     SwapData,
@@ -323,12 +325,13 @@ class GLBackend:
                 if name in p:  # (as long as the variant uses: it may use fewer lights)
                     u = _uniform(p, name)
                     u.write(padded[: u.array_length].tobytes())
+        self._room_fill = int(scene.room is not None and self.room_fill)  # (the programs' key)
         uniforms = {
             "u_has_sky": scene.sky is not None,
             "u_back_color": BACK_COLOR,
             "u_clear_color": tuple(float(c) for c in scene.clear_color[:3]),
             "u_viewport": (float(scene.size[0]), float(scene.size[1])),
-            **self._fill_uniforms(scene, order),
+            **self._fill_uniforms(scene.room if self._room_fill else None, scene.lights, order),
         }
         if uniforms != self._mirror_uniforms:  # to every mirror program built so far
             self._mirror_uniforms = uniforms
@@ -338,15 +341,14 @@ class GLBackend:
         r, g, b = (float(c) for c in scene.clear_color[:3])
         self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
 
-    def _fill_uniforms(self, scene: FrameScene, order: np.ndarray) -> dict[str, object]:
+    def _fill_uniforms(
+        self, room: RoomShade | None, lt: LightTable, order: np.ndarray
+    ) -> dict[str, object]:
         """What the room fill of depth mirrors reads (shaders/room.glsl): the room
         and the lights (its highlight as faint as the quality draws: none below
-        it); none without a room (``_room_fill`` 0: no program reads them)."""
-        room = scene.room
-        self._room_fill = int(room is not None and self.room_fill)
-        if room is None or not self.room_fill:
+        it); none without a room to shade (no program then reads them)."""
+        if room is None:
             return {}
-        lt = scene.lights
         mat = [float(v) for v in room.material]
         if not self.quality.shines(np.array([mat[0]]))[0]:
             mat[0] = 0.0
