@@ -41,6 +41,10 @@ class Hud:
     _image: np.ndarray | None = None
     _fonts: dict[int, ImageFont.ImageFont | ImageFont.FreeTypeFont] = field(default_factory=dict)
     _ruler: ImageDraw.ImageDraw | None = None  # measures text for fits()
+    # (font size, text) -> the line's coverage mask ("L") and where it sits: most
+    # lines are the same from one image to the next, and FreeType's rendering
+    # was most of an image's cost (~0.5 ms a line at 1280x720).
+    _masks: dict[tuple[int, str], tuple[Image.Image, int, float]] = field(default_factory=dict)
 
     def font(self) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
         px = font_size(self.size[1])
@@ -79,7 +83,7 @@ class Hud:
             draw.line([*pts, pts[0]], fill=OUTLINE, width=width)
             xs, ys = poly[0::2], poly[1::2]
             boxes.append((min(xs) - width, min(ys) - width, max(xs) + width + 1, max(ys) + width + 1))
-        panel = self._text(draw, [(t, TEXT) for t in lines] + [(t, ERROR) for t in errors])
+        panel = self._text(img, draw, [(t, TEXT) for t in lines] + [(t, ERROR) for t in errors])
         if panel is not None:
             boxes.append(panel)
         x0, y0 = (max(0, min(b[k] for b in boxes)) for k in (0, 1))
@@ -98,21 +102,39 @@ class Hud:
         return self._ruler.textlength(text, font=self.font()) <= self.size[0] - 2 * self._pad()
 
     def _text(
-        self, draw: ImageDraw.ImageDraw, rows: list[tuple[str, tuple]]
+        self, image: Image.Image, draw: ImageDraw.ImageDraw, rows: list[tuple[str, tuple]]
     ) -> tuple[int, int, int, int] | None:
         """Draw the rows on their panel; the panel's box (x0, y0, x1, y1), x1 and y1 excluded."""
         if not rows:
             return None
-        font = self.font()
         pad = self._pad()
         step = font_size(self.size[1]) + pad // 2
-        width = max(draw.textlength(t, font=font) for t, _ in rows)
+        width = max(self._mask(t)[2] for t, _ in rows)
         width = min(width, self.size[0] - 2 * pad)
         right, bottom = int(np.ceil(width + 2 * pad)), pad + step * len(rows) + pad // 2
         draw.rectangle((0, 0, right, bottom), fill=PANEL)
         for i, (t, colour) in enumerate(rows):
-            draw.text((pad, pad + i * step), t, font=font, fill=colour)
+            mask, margin, _ = self._mask(t)
+            image.paste(colour, (pad - margin, pad + i * step - margin), mask)
         return 0, 0, right + 1, bottom + 1
+
+    def _mask(self, text: str) -> tuple[Image.Image, int, float]:
+        """``text``'s coverage as an "L" image, drawn ``margin`` px in from its
+        corner (glyphs may reach left of or above their origin), and its advance
+        width. Pasting a colour through the mask blends exactly as drawing the
+        text in that colour does (the same fill through the same mask)."""
+        key = (font_size(self.size[1]), text)
+        got = self._masks.get(key)
+        if got is None:
+            if len(self._masks) > 256:  # (numbers change every refresh)
+                self._masks.clear()
+            font = self.font()
+            margin = self._pad()
+            right, bottom = (int(np.ceil(v)) for v in font.getbbox(text)[2:])
+            mask = Image.new("L", (max(right, 0) + 2 * margin + 1, max(bottom, 0) + 2 * margin + 1))
+            ImageDraw.Draw(mask).text((margin, margin), text, font=font, fill=255)
+            got = self._masks[key] = (mask, margin, font.getlength(text))
+        return got
 
 
 @dataclass
