@@ -242,6 +242,20 @@ def test_screen_coverage_is_the_foreshortened_area_over_the_squared_distance():
                                np.zeros(0, bool), np.zeros((0, 0), bool))) == 0  # fmt: skip
 
 
+def test_a_mirror_seen_only_inside_a_tiny_one_still_gets_its_share():
+    """Coverage spreads to a mirror seen inside another however small that one is
+    on screen (a 1 cm mirror 60 m away: ~1e-8 of the screen), not only down to a
+    tolerance: the budget then still ranks it, and its staleness is reported."""
+    eye = np.zeros(3)
+    m = _mirrors([[0, 0, -60], [5, 5, 5]], [[0.005, 0.005], [1, 1]])
+    proj = np.diag([1.5, 2.0, 1.0, 1.0])
+    direct = np.array([True, False])
+    sees = np.array([[False, True], [False, False]])
+    cov = screen_coverage(m, proj, eye, direct, sees)
+    assert 0 < cov[0] < 1e-7
+    assert cov[1] == pytest.approx(0.25 * cov[0], rel=1e-9)
+
+
 def test_the_camera_samples_the_window_its_reflected_rays_reach_on_each_face():
     from engine.math3d import frustum_planes, look_at, perspective
 

@@ -76,7 +76,7 @@ def screen_coverage(
     for _ in range(len(m)):
         shown = INDIRECT * np.where(sees, cov[:, None], 0.0).max(axis=0)
         grown = np.maximum(cov, shown)
-        if np.allclose(grown, cov):
+        if np.array_equal(grown, cov):  # exactly: a tiny share is still a share
             break
         cov = grown
     return cov
