@@ -30,7 +30,6 @@ from engine.render.cones import cone_eligible
 from engine.render.frame import (
     CommitData,
     FrameScene,
-    LightTable,
     RoomShade,
     ScenePassData,
     Source,
@@ -316,12 +315,14 @@ class GLBackend:
         if self.vertex_lit and _lit_per_vertex(matte_defines):
             lit, lit_one = variants(_vertex_lit(matte_defines))
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
+        light_rows = {}  # GL wants the whole array
+        for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
+            light_rows[name] = np.zeros((MAX_LIGHTS, 4), np.float32)
+            light_rows[name][: len(order)] = rows[order]
         for p in {q for q in (prog, one, matte, matte_one, lit, lit_one) if q is not None}:
             _set(p, "u_ambient", float(lt.ambient))
             _set(p, "u_light_count", len(order))
-            for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
-                padded = np.zeros((MAX_LIGHTS, 4), np.float32)  # GL wants the whole array
-                padded[: len(order)] = rows[order]
+            for name, padded in light_rows.items():
                 if name in p:  # (as long as the variant uses: it may use fewer lights)
                     u = _uniform(p, name)
                     u.write(padded[: u.array_length].tobytes())
@@ -331,7 +332,9 @@ class GLBackend:
             "u_back_color": BACK_COLOR,
             "u_clear_color": tuple(float(c) for c in scene.clear_color[:3]),
             "u_viewport": (float(scene.size[0]), float(scene.size[1])),
-            **self._fill_uniforms(scene.room if self._room_fill else None, scene.lights, order),
+            **self._fill_uniforms(
+                scene.room if self._room_fill else None, lt.ambient, len(order), light_rows
+            ),
         }
         if uniforms != self._mirror_uniforms:  # to every mirror program built so far
             self._mirror_uniforms = uniforms
@@ -342,32 +345,30 @@ class GLBackend:
         self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
 
     def _fill_uniforms(
-        self, room: RoomShade | None, lt: LightTable, order: np.ndarray
+        self,
+        room: RoomShade | None,
+        ambient: float,
+        lights: int,
+        light_rows: dict[str, np.ndarray],
     ) -> dict[str, object]:
         """What the room fill of depth mirrors reads (shaders/room.glsl): the room
-        and the lights (its highlight as faint as the quality draws: none below
-        it); none without a room to shade (no program then reads them)."""
+        and the lights, as the scene programs get them (``light_rows``: padded;
+        the highlight as faint as the quality draws: none below it); none
+        without a room to shade (no program then reads them)."""
         if room is None:
             return {}
         mat = [float(v) for v in room.material]
         if not self.quality.shines(np.array([mat[0]]))[0]:
             mat[0] = 0.0
-
-        def rows(a: np.ndarray, n: int) -> tuple:
-            padded = np.zeros((n, a.shape[1]), np.float32)
-            padded[: len(a)] = a
-            return tuple(tuple(float(v) for v in r) for r in padded)
-
         return {
             "u_room_min": tuple(float(v) for v in room.min),
             "u_room_max": tuple(float(v) for v in room.max),
-            "u_room_color": rows(room.colors, 6),
+            "u_room_color": tuple(map(tuple, room.colors.tolist())),
             "u_room_material": tuple(mat),
             "u_room_ceiling": bool(room.ceiling),
-            "u_ambient": float(lt.ambient),
-            "u_light_count": len(order),
-            "u_light_vec": rows(lt.vectors[order], MAX_LIGHTS),
-            "u_light_col": rows(lt.colors[order], MAX_LIGHTS),
+            "u_ambient": float(ambient),
+            "u_light_count": lights,
+            **{k: tuple(map(tuple, v.tolist())) for k, v in light_rows.items()},
         }
 
     def _scene_variant(

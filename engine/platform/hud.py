@@ -41,7 +41,7 @@ class Hud:
     _image: np.ndarray | None = None
     _fonts: dict[int, ImageFont.ImageFont | ImageFont.FreeTypeFont] = field(default_factory=dict)
     _ruler: ImageDraw.ImageDraw | None = None  # measures text for fits()
-    # (font size, text) -> the line's coverage mask ("L") and where it sits: most
+    # (font size, text) -> the line's coverage mask ("L"), its margin and width: most
     # lines are the same from one image to the next, and FreeType's rendering
     # was most of an image's cost (~0.5 ms a line at 1280x720).
     _masks: dict[tuple[int, str], tuple[Image.Image, int, float]] = field(default_factory=dict)
