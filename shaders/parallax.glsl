@@ -106,14 +106,19 @@ vec3 depth_direction(samplerCubeArray depth, float layer, vec3 p, vec3 d, vec3 c
         float x = float(i) / float(DEPTH_STEPS);
         float t = t_end * x * (1.0 - DEPTH_CURVE + DEPTH_CURVE * x);
         float f = behind_captured(depth, layer, o + d * t);
-        if (f >= 0.0) {
-            b = t;
-            fb = f;
-            found = true;
-            break;
+        // No break at the first step behind: every step is read. A loop of a
+        // constant count with no break is unrolled, and on llvmpipe that is
+        // cheaper than the lanes stopping early (docs/performance.md).
+        if (!found) {
+            if (f >= 0.0) {
+                b = t;
+                fb = f;
+                found = true;
+            } else {
+                a = t;
+                fa = f;
+            }
         }
-        a = t;
-        fa = f;
     }
     vec3 box = o + d * t_box;
     if (!found) return box;
