@@ -14,9 +14,9 @@ void main() {
     vec2 p = vec2(float((gl_VertexID & 1) << 2) - 1.0, float((gl_VertexID & 2) << 1) - 1.0);
     ViewData v = views[gl_InstanceID + u_view_offset];
     gl_Position = vec4(p, 1.0, 1.0);  // depth 1.0, as a clear would write
-    vec4 world = v.inv_view_proj * gl_Position;
     gl_ClipDistance[0] = 1.0;
-    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);
+    vec4 cut = window_distances(gl_Position, v.window);
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = cut[k];
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;
 #endif

@@ -9,3 +9,13 @@
 
 layout(std430, binding = 1) readonly buffer Views { ViewData views[]; };
 layout(std430, binding = 2) readonly buffer Mirrors { MirrorData mirrors[]; };
+
+// Clip distances 1-4 of a view's window (ViewData.window: x0, y0, x1, y1 in
+// NDC) at a clip-space position: the half-spaces of the window's four planes
+// through the eye, written in clip space, where they need four numbers, not
+// sixteen (packing.window_ndc). Every program drawing into a window uses this,
+// so a capture's clear and what is drawn after it cut the same pixels.
+vec4 window_distances(vec4 pos, vec4 window) {
+    return vec4(pos.x - window.x * pos.w, window.z * pos.w - pos.x,
+                pos.y - window.y * pos.w, window.w * pos.w - pos.y);
+}

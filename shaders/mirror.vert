@@ -67,7 +67,8 @@ void main() {
     v_view_y = rot[1];
     gl_Position = v.view_proj * vec4(world, 1.0);
     gl_ClipDistance[0] = dot(world, v.clip.xyz) + v.clip.w;
-    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(vec4(world, 1.0), v.cone[k]);
+    vec4 cut = window_distances(gl_Position, v.window);
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = cut[k];
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;
 #endif

@@ -15,12 +15,11 @@ void main() {
     int view = gl_InstanceID + u_view_offset;
     ViewData v = views[view];
     gl_Position = vec4(p, 1.0, 1.0);
-    // The window planes on homogeneous world points: linear across the triangle,
-    // so the interpolated distances are exact (w > 0 in front of the camera).
     vec4 world = v.inv_view_proj * gl_Position;
     v_dir = world.xyz / world.w - v.eye.xyz;
     gl_ClipDistance[0] = 1.0;  // the sky lies at infinity, never behind a planar mirror
-    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = dot(world, v.cone[k]);
+    vec4 cut = window_distances(gl_Position, v.window);
+    for (int k = 0; k < 4; ++k) gl_ClipDistance[k + 1] = cut[k];
 #ifdef GL_ARB_shader_viewport_layer_array
     gl_Layer = v.info.x;
 #endif

@@ -195,7 +195,7 @@ def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(
         if one:
             prog = gl_backend.scene_program_one
             assert prog is not gl_backend.scene_program and prog is not gl_backend.programs["scene"]
-            assert "in_inst" not in prog and "in_inst" in gl_backend.scene_program
+            assert "in_view_proj0" not in prog and "in_view_proj0" in gl_backend.scene_program
         e.close()
     del gl_backend._draw
     gl_backend.one_view = True

@@ -20,7 +20,9 @@ from engine.gl.packing import (
     mirrors_bytes,
     object_rows,
     offsets,
+    view_rows,
     views_bytes,
+    window_ndc,
 )
 from engine.gl.shaders import load_source
 from engine.paths import shaders_dir
@@ -136,41 +138,52 @@ def an_object_table(n: int = 3) -> ObjectTable:
 def test_the_vertex_shader_reads_each_instance_attribute_where_the_table_put_it(gl_context):
     """A vertex shader declaring the generated attributes, drawn instanced,
     writes what it read into a storage buffer: each instance gets its object's
-    model columns, normal matrix, colour and material, and its own (object
-    row, view); the attributes it does not read are padding in the format."""
-    t = an_object_table()
-    inst = np.int32([[2, 7], [0, 3], [2, 11]])
+    model rows, colour and material and its view's view-projection, window,
+    clip plane, eye and layer; the attributes it does not read are padding in
+    the format."""
+    t, v = an_object_table(), a_views()
+    v.rect = np.float32([[0.0, 0.25, 0.5, 1.0], [0.1, 0.0, 1.0, 0.9]])
+    inst = np.int32([[2, 1], [0, 0], [2, 0]])
     vs = ("#version 450\n" + instance_glsl()
           + "layout(std430, binding = 0) writeonly buffer Out { float o[]; };\n"
-          + "void main() { int b = gl_InstanceID * 19;\n"
-          + "  for (int k = 0; k < 3; ++k) { o[b + k] = in_model0[k]; o[b + 3 + k] = in_model3[k];\n"
-          + "    o[b + 6 + k] = in_nmat1[k]; }\n"
-          + "  for (int k = 0; k < 4; ++k) { o[b + 9 + k] = in_obj_color[k];\n"
-          + "    o[b + 13 + k] = in_obj_material[k]; }\n"
-          + "  o[b + 17] = float(in_inst.x); o[b + 18] = float(in_inst.y);\n"
+          + "void main() { int b = gl_InstanceID * 32;\n"
+          + "  for (int k = 0; k < 4; ++k) { o[b + k] = in_model0[k]; o[b + 4 + k] = in_model2[k];\n"
+          + "    o[b + 8 + k] = in_obj_color[k]; o[b + 12 + k] = in_obj_material[k];\n"
+          + "    o[b + 16 + k] = in_view_proj1[k]; o[b + 20 + k] = in_window[k];\n"
+          + "    o[b + 24 + k] = in_clip[k]; o[b + 28 + k] = in_eye[k]; }\n"
           + "  gl_Position = vec4(2.0, 2.0, 2.0, 1.0); }\n")  # fmt: skip
     prog = gl_context.program(
         vertex_shader=vs, fragment_shader="#version 450\nout vec4 f;\nvoid main() { f = vec4(1.0); }"
     )
     fmt, names = instance_format(lambda name: name in prog)
-    assert len(names) == 6 < len(INSTANCE_ATTRIBUTES)  # the rest: padding
-    buf = gl_context.buffer(instance_bytes(object_rows(t), inst))
+    assert len(names) == 8 < len(INSTANCE_ATTRIBUTES)  # the rest: padding
+    buf = gl_context.buffer(instance_bytes(object_rows(t), view_rows(v), inst))
     vao = gl_context.vertex_array(prog, [(buf, fmt, *names)])
-    out = gl_context.buffer(reserve=len(inst) * 19 * 4)
+    out = gl_context.buffer(reserve=len(inst) * 32 * 4)
     out.bind_to_storage_buffer(0)
     fbo = gl_context.simple_framebuffer((1, 1))  # (no draw happens without a complete one)
     fbo.use()
     vao.render(moderngl.POINTS, vertices=1, instances=len(inst))
-    got = np.frombuffer(out.read(), np.float32).reshape(len(inst), 19)
-    rows = inst[:, 0]
-    np.testing.assert_array_equal(got[:, 0:3], t.model[rows, :3, 0])
-    np.testing.assert_array_equal(got[:, 3:6], t.model[rows, :3, 3])
-    np.testing.assert_array_equal(got[:, 6:9], t.normal[rows, :, 1])
-    np.testing.assert_array_equal(got[:, 9:13], t.color[rows])
-    np.testing.assert_array_equal(got[:, 13:17], t.material[rows])
-    np.testing.assert_array_equal(got[:, 17:19], inst)
+    got = np.frombuffer(out.read(), np.float32).reshape(len(inst), 32)
+    rows, views = inst[:, 0], inst[:, 1]
+    np.testing.assert_array_equal(got[:, 0:4], t.model[rows, 0])
+    np.testing.assert_array_equal(got[:, 4:8], t.model[rows, 2])
+    np.testing.assert_array_equal(got[:, 8:12], t.color[rows])
+    np.testing.assert_array_equal(got[:, 12:16], t.material[rows])
+    np.testing.assert_array_equal(got[:, 16:20], v.view_proj[views][:, :, 1])  # a column
+    np.testing.assert_array_equal(got[:, 20:24], window_ndc(v.rect)[views])
+    np.testing.assert_array_equal(got[:, 24:28], v.clip[views])
+    np.testing.assert_array_equal(got[:, 28:31], v.eye[views])
+    np.testing.assert_array_equal(got[:, 31], v.layer[views])
     assert gl_context.error == "GL_NO_ERROR"
     gl_context.detect_framebuffer(0).use()  # never leave a released framebuffer bound
     for b in (vao, buf, out, prog, fbo):
         b.release()
     assert gl_context.error == "GL_NO_ERROR"
+
+
+def test_a_window_in_ndc_is_its_rectangle_with_the_targets_edges_left_to_the_frustum():
+    rect = np.float32([[0.25, 0.0, 0.75, 1.0], [0.0, 0.0, 1.0, 1.0]])
+    np.testing.assert_array_equal(
+        window_ndc(rect), np.float32([[-0.5, -2.0, 0.5, 2.0], [-2.0, -2.0, 2.0, 2.0]])
+    )

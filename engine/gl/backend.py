@@ -19,6 +19,7 @@ from engine.gl.packing import (
     instance_format,
     mirrors_bytes,
     object_rows,
+    view_rows,
     views_bytes,
 )
 from engine.gl.programs import ProgramSet, mirror_program
@@ -101,7 +102,7 @@ class GLBackend:
         # itself (eq=False: hashed by identity, and held here, so no other object
         # can take its place): a pass the planner reused (nothing moved; recursive
         # pools alternate) is not packed again. Several kept, aged out (not a Memo).
-        self._packed: dict[Views, tuple[bytes, int]] = {}
+        self._packed: dict[Views, tuple[bytes, np.ndarray, int]] = {}
         self._frame_no = 0
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
         self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
@@ -271,7 +272,7 @@ class GLBackend:
         self._collect_queries()
         self.stats = FrameStats()
         self._frame_no += 1
-        old = [k for k, (_, used) in self._packed.items() if used < self._frame_no - 2]
+        old = [k for k, (_, _, used) in self._packed.items() if used < self._frame_no - 2]
         for k in old:
             del self._packed[k]
         self.meshes.ensure(scene.meshes, resources)
@@ -481,11 +482,13 @@ class GLBackend:
             pool.build_mips()  # on the GPU: glGenerateMipmap after the capture
         self._frame_target().fbo.use()  # hand the binding back to moderngl (we bound ours raw)
 
-    def _views_bytes(self, views: Views) -> bytes:
+    def _views_packed(self, views: Views) -> tuple[bytes, np.ndarray]:
+        """The views' storage buffer and their parts of the instance rows, packed
+        once per Views (a plan kept across frames keeps its Views)."""
         hit = self._packed.get(views)
-        packed = hit[0] if hit is not None else views_bytes(views)
-        self._packed[views] = packed, self._frame_no
-        return packed
+        packed, rows = (hit[0], hit[1]) if hit is not None else (views_bytes(views), view_rows(views))
+        self._packed[views] = packed, rows, self._frame_no
+        return packed, rows
 
     def _clear_windows(self, lo: int, hi: int) -> None:
         """Clear just the window of each face of views ``lo..hi``: the rest of
@@ -522,9 +525,10 @@ class GLBackend:
         lo, hi = (0, len(data.views)) if span is None else span
         if (lo, hi) != (0, len(data.views)):
             inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
+        packed, rows = self._views_packed(data.views)
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
-            self.ssbo["views"].write(self._views_bytes(data.views))
-        self.instances.write(instance_bytes(self._object_rows, np.asarray(inst, np.int32)))
+            self.ssbo["views"].write(packed)
+        self.instances.write(instance_bytes(self._object_rows, rows, np.asarray(inst, np.int64)))
         # Grouped by program: what they sample, whether bumped, and parallax (0 none,
         # 1 box, 2 depth: only where they sample a live cube, which has depths).
         # And whether captured in windows (their cubes' mips are not whole: level 0 only).

@@ -26,7 +26,7 @@ LAYOUTS: dict[str, tuple[tuple[str, str, str], ...]] = {
         ("mat4", "view", ""),
         ("vec4", "eye", "xyz"),
         ("vec4", "clip", "plane; dot(p, xyz) + w < 0 is clipped (planar reflections)"),
-        ("vec4[4]", "cone", "planes: the window of a cube face a layered capture renders"),
+        ("vec4", "window", "x0, y0, x1, y1 in NDC: the part of the target drawn (window_ndc)"),
         ("ivec4", "info", "layer, excluded mirror, -, -"),
     ),
     "MirrorData": (
@@ -70,24 +70,33 @@ def glsl_structs() -> str:
 VIEW, MIR = offsets("ViewData"), offsets("MirrorData")
 
 # The scene program's per-instance vertex attributes, one row per drawn (object,
-# view) pair (divisor 1), in buffer order: (GLSL type, name, what it holds).
-# They were a storage buffer the vertex shader read per vertex, indexed by the
-# instance: llvmpipe gathers such a read lane by lane (as slowly with an index
-# the compiler can prove uniform), but fetches an instanced attribute once per
-# instance (docs/performance.md).
-INSTANCE_ATTRIBUTES: tuple[tuple[str, str, str], ...] = (
-    ("vec3", "in_model0", "the model matrix's columns (its last row is 0 0 0 1)"),
-    ("vec3", "in_model1", ""),
-    ("vec3", "in_model2", ""),
-    ("vec3", "in_model3", ""),
-    ("vec3", "in_nmat0", "inverse-transpose of the model's 3x3, by column"),
-    ("vec3", "in_nmat1", ""),
-    ("vec3", "in_nmat2", ""),
+# view) pair (divisor 1), in buffer order: (GLSL type, name, what it holds); the
+# object's part, then its view's. They were storage buffers the vertex shader
+# read per vertex, indexed by the instance: llvmpipe gathers such a read lane by
+# lane (as slowly with an index the compiler can prove uniform), but fetches an
+# instanced attribute once per instance (docs/performance.md). Together with the
+# mesh's four they fill the 16 attributes GL guarantees (and llvmpipe has), so
+# the model matrix comes as three rows and its normal matrix is derived in the
+# shader (scene.vert).
+OBJECT_ATTRIBUTES: tuple[tuple[str, str, str], ...] = (
+    ("vec4", "in_model0", "the model matrix's rows (its last row is 0 0 0 1)"),
+    ("vec4", "in_model1", ""),
+    ("vec4", "in_model2", ""),
     ("vec4", "in_obj_color", "rgb, 1"),
     ("vec4", "in_obj_material", "specular, shininess, texture layer (-1: none), uv scale"),
-    ("ivec2", "in_inst", "(object row, view index)"),
 )
+VIEW_ATTRIBUTES: tuple[tuple[str, str, str], ...] = (
+    ("vec4", "in_view_proj0", "the view's view_proj, by column"),
+    ("vec4", "in_view_proj1", ""),
+    ("vec4", "in_view_proj2", ""),
+    ("vec4", "in_view_proj3", ""),
+    ("vec4", "in_window", "ViewData.window"),
+    ("vec4", "in_clip", "ViewData.clip"),
+    ("vec4", "in_eye", "xyz, the target's layer (a float: exact to 2^24)"),
+)
+INSTANCE_ATTRIBUTES = OBJECT_ATTRIBUTES + VIEW_ATTRIBUTES
 _ATTR_WORDS = {"vec3": 3, "vec4": 4, "ivec2": 2}  # (moderngl's format: so many f, or i for ivecN)
+OBJECT_WORDS = sum(_ATTR_WORDS[t] for t, _, _ in OBJECT_ATTRIBUTES)
 INSTANCE_WORDS = sum(_ATTR_WORDS[t] for t, _, _ in INSTANCE_ATTRIBUTES)
 INSTANCE_AT = dict(  # each attribute's offset in 4-byte words
     zip([n for _, n, _ in INSTANCE_ATTRIBUTES],
@@ -118,26 +127,49 @@ def instance_format(present: Callable[[str], bool]) -> tuple[str, list[str]]:
 
 
 def object_rows(t: ObjectTable) -> np.ndarray:
-    """(N, INSTANCE_WORDS) float32: each object's instance row, its ``in_inst``
-    words left zero (:func:`instance_bytes` fills them per instance)."""
+    """(N, OBJECT_WORDS) float32: each object's part of an instance row."""
     n = len(t)
-    out = np.zeros((n, INSTANCE_WORDS), np.float32)
+    out = np.zeros((n, OBJECT_WORDS), np.float32)
     if n:
         at = INSTANCE_AT
-        model, nmat = at["in_model0"], at["in_nmat0"]
-        out[:, model : model + 12] = t.model[:, :3, :4].transpose(0, 2, 1).reshape(n, 12)
-        out[:, nmat : nmat + 9] = np.asarray(t.normal, np.float32).transpose(0, 2, 1).reshape(n, 9)
+        model = at["in_model0"]
+        out[:, model : model + 12] = t.model[:, :3, :4].reshape(n, 12)
         out[:, at["in_obj_color"] : at["in_obj_color"] + 4] = t.color
         out[:, at["in_obj_material"] : at["in_obj_material"] + 4] = t.material
     return out
 
 
-def instance_bytes(rows: np.ndarray, inst: np.ndarray) -> bytes:
+def window_ndc(rect: np.ndarray) -> np.ndarray:
+    """(V,4) ``Views.rect`` (x0, y0, x1, y1 in 0..1) in NDC, for clip distances
+    ``x - x0 w``, ``x1 w - x``, ... (``window_distances`` in common.glsl): the
+    same half-spaces as ``Views.cone``'s planes, four numbers instead of
+    sixteen. A side at the target's edge moves out to 2, where the frustum
+    already clips, so nothing is clipped twice there."""
+    ndc = 2.0 * np.asarray(rect, np.float32) - 1.0
+    ndc[rect <= 0.0] = -2.0
+    ndc[rect >= 1.0] = 2.0
+    return ndc
+
+
+def view_rows(v: Views) -> np.ndarray:
+    """(V, INSTANCE_WORDS - OBJECT_WORDS) float32: each view's part of an instance row."""
+    n, at = len(v), {k: w - OBJECT_WORDS for k, w in INSTANCE_AT.items()}
+    out = np.zeros((n, INSTANCE_WORDS - OBJECT_WORDS), np.float32)
+    vp = at["in_view_proj0"]
+    out[:, vp : vp + 16] = _columns(v.view_proj.astype(np.float32))
+    out[:, at["in_window"] : at["in_window"] + 4] = window_ndc(v.rect)
+    out[:, at["in_clip"] : at["in_clip"] + 4] = v.clip
+    out[:, at["in_eye"] : at["in_eye"] + 3] = v.eye
+    out[:, at["in_eye"] + 3] = v.layer
+    return out
+
+
+def instance_bytes(objects: np.ndarray, views: np.ndarray, inst: np.ndarray) -> bytes:
     """The instance buffer of draw instances ``inst`` (K,2: object row, view):
-    each object's row (:func:`object_rows`) with its instance's two ints."""
-    out = rows[inst[:, 0]] if len(inst) else np.zeros((0, INSTANCE_WORDS), np.float32)
-    at = INSTANCE_AT["in_inst"]
-    out.view(np.int32)[:, at : at + 2] = inst
+    each object's part (:func:`object_rows`) and its view's (:func:`view_rows`)."""
+    out = np.empty((len(inst), INSTANCE_WORDS), np.float32)
+    out[:, :OBJECT_WORDS] = objects[inst[:, 0]]
+    out[:, OBJECT_WORDS:] = views[inst[:, 1]]
     return out.tobytes()
 
 
@@ -157,7 +189,7 @@ def views_bytes(v: Views) -> bytes:
     out[:, o["view"] : o["view"] + 16] = _columns(v.view)
     out[:, o["eye"] : o["eye"] + 3] = v.eye
     out[:, o["clip"] : o["clip"] + 4] = v.clip
-    out[:, o["cone"] : o["cone"] + 16] = v.cone.reshape(n, 16)
+    out[:, o["window"] : o["window"] + 4] = window_ndc(v.rect)
     info = out[:, o["info"] : o["info"] + 4].view(np.int32)
     info[:, 0] = v.layer
     info[:, 1] = v.exclude_mirror

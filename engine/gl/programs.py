@@ -40,7 +40,7 @@ PROGRAMS: dict[str, tuple[str, str, dict[str, int]]] = {
 # that compiles but drops one (or leaves it unused, so the compiler drops it)
 # would fail when the arrays are made, mid-frame; it is a broken edit instead
 BOUND_INPUTS: dict[str, tuple[str, ...]] = {
-    "scene.vert": ("in_pos", "in_inst"),
+    "scene.vert": ("in_pos", "in_model0", "in_view_proj0"),
     "mirror.vert": ("in_corner", "in_inst"),
 }
 CURVED_INPUTS = ("in_pos", "in_normal", "in_inst")  # mirror.vert with MIRROR_CURVED
@@ -63,8 +63,8 @@ def build(
     bound = BOUND_INPUTS.get(vert, ())
     if (defines or {}).get("MIRROR_CURVED"):  # a curved mirror's mesh, not the quad
         bound = CURVED_INPUTS
-    if (defines or {}).get("ONE_VIEW"):  # one view: the instance's view index goes unread
-        bound = tuple(name for name in bound if name != "in_inst")
+    if (defines or {}).get("ONE_VIEW"):  # one view: the view's attributes go unread
+        bound = tuple(name for name in bound if not name.startswith("in_view"))
     missing = [name for name in bound if name not in prog]
     if missing:
         prog.release()
