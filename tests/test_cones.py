@@ -6,7 +6,8 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr
+from engine.gl.packing import window_ndc
+from engine.math3d import cube_face_views_batch, frustum_planes, look_at, perspective, rotation_ypr
 from engine.render.cones import (
     EMPTY,
     FACE_AXES,
@@ -16,8 +17,10 @@ from engine.render.cones import (
     clipped_cone,
     merge_windows,
     pair_face_rects,
+    window_planes,
+    window_rects,
 )
-from engine.render.frame import KIND_CODES, MirrorTable
+from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR, KIND_CODES, MirrorTable
 
 
 def one_mirror(center, yaw, pitch, half) -> MirrorTable:
@@ -217,3 +220,35 @@ def test_a_mirror_poking_through_its_parallax_box_keeps_whole_faces():
     assert not inside_box(turned)[0] and not cone_eligible(turned)[0]
     turned.box_enabled[:] = False  # without a box its rays need none
     assert cone_eligible(turned)[0]
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    u=st.lists(st.floats(-1, 1), min_size=2, max_size=2),
+    v=st.lists(st.floats(-1, 1), min_size=2, max_size=2),
+    face=st.integers(0, 5), seed=st.integers(0, 2**16),
+)  # fmt: skip
+def test_a_windows_ndc_numbers_cut_the_points_its_planes_cut(u, v, face, seed):
+    """The GPU clips a capture's geometry by its window as four numbers in NDC
+    (packing.window_ndc, common.glsl window_distances); the CPU culls by the
+    window's planes through the capture point (Views.cone). The two keep the
+    same points of the face's view."""
+    center = np.float32([[0.5, 1.5, -2.0]])
+    win = np.float32([[min(u), max(u), min(v), max(v)]])
+    f = np.array([face])
+    view_proj = (perspective(90.0, 1.0, CAPTURE_NEAR, CAPTURE_FAR)
+                 @ cube_face_views_batch(center)[0, face])  # fmt: skip
+    planes = window_planes(center, f, win)[0]
+    ndc = window_ndc(window_rects(view_proj[None], center, f, win))[0]
+    rng = np.random.default_rng(seed)
+    p = np.hstack([center + rng.normal(size=(400, 3)) * 3.0, np.ones((400, 1))])
+    clip = p @ view_proj.T.astype(np.float64)
+    front = clip[:, 3] > CAPTURE_NEAR
+    by_planes = (p @ planes.T.astype(np.float64) >= 0).all(axis=1)
+    x, y, w = clip[:, 0], clip[:, 1], clip[:, 3]
+    by_ndc = (x - ndc[0] * w >= 0) & (ndc[2] * w - x >= 0) & (y - ndc[1] * w >= 0) & (ndc[3] * w - y >= 0)
+    on_screen = (np.abs(x) <= w) & (np.abs(y) <= w)  # what the frustum keeps anyway
+    margin = np.minimum.reduce([x - ndc[0] * w, ndc[2] * w - x, y - ndc[1] * w, ndc[3] * w - y])
+    clear = np.abs(margin) > 1e-4 * w  # not on a window's edge, where rounding decides
+    keep = front & on_screen & clear
+    np.testing.assert_array_equal(by_ndc[keep], by_planes[keep])

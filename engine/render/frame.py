@@ -228,10 +228,12 @@ class Views:
     clip: np.ndarray  # (V,4) plane; points with dot(p, xyz) + w < 0 are clipped
     # (V,4,4) four planes through the eye bounding what the view may draw (the
     # part of a cube face someone samples, cones.py), for culling on the CPU;
-    # (0, 0, 0, 1) planes cut nothing.
+    # (0, 0, 0, 1) planes cut nothing. The GPU cuts by ``rect``, the same
+    # window: give both, or neither.
     cone: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4), np.float32))
     # (V,4) x0, y0, x1, y1 in 0..1 of the target: the rectangle the view renders
-    # (a scissor on the GPU); the rest of its layer keeps what it held.
+    # (a scissor, or in a layered pass clip distances, on the GPU: the window
+    # of ``cone`` in the view's clip space); the rest of its layer keeps what it held.
     rect: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
 
     def __post_init__(self) -> None:
