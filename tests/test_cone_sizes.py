@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr
@@ -635,7 +635,10 @@ def _boxed(rows, box_center, box_half) -> MirrorTable:
     return m
 
 
-@settings(max_examples=40, deadline=None)
+# Most draws put a ray past the far wall's edge and are thrown away (the
+# assumes below); Hypothesis's health check then fails the test on some seeds
+# (it did in CI on 2026-12-25), though the draws kept are as good as any.
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.filter_too_much])
 @given(
     yaw=st.floats(-12, 12), pitch=st.floats(-8, 8), dist=st.floats(3.0, 8.0),
     side=st.floats(-1.0, 1.0), lift=st.floats(-0.4, 0.4), res=st.sampled_from([32, 256]),
