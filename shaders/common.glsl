@@ -1,7 +1,8 @@
 // Shared declarations: per-view and per-mirror data live in shader storage
 // buffers so one instanced draw covers every object in every view of a pass
-// (instance = (row, view)); what scene.vert needs per object comes as
-// instanced vertex attributes (#include <instance>, engine/gl/packing.py).
+// (instance = (row, view)); what scene.vert needs per object and per view
+// comes as instanced vertex attributes instead (#include <instance>,
+// engine/gl/packing.py), which llvmpipe fetches once per instance.
 
 // ViewData, MirrorData: generated from the one table the Python packing uses
 // too (engine/gl/packing.py LAYOUTS), so the two cannot drift.
