@@ -528,7 +528,7 @@ class GLBackend:
         packed, rows = self._views_packed(data.views)
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(packed)
-        self.instances.write(instance_bytes(self._object_rows, rows, np.asarray(inst, np.int64)))
+        self.instances.write(instance_bytes(self._object_rows, rows, np.asarray(inst)))
         # Grouped by program: what they sample, whether bumped, and parallax (0 none,
         # 1 box, 2 depth: only where they sample a live cube, which has depths).
         # And whether captured in windows (their cubes' mips are not whole: level 0 only).

@@ -145,9 +145,10 @@ def window_ndc(rect: np.ndarray) -> np.ndarray:
     same half-spaces as ``Views.cone``'s planes, four numbers instead of
     sixteen. A side at the target's edge moves out to 2, where the frustum
     already clips, so nothing is clipped twice there."""
-    ndc = 2.0 * np.asarray(rect, np.float32) - 1.0
-    ndc[rect <= 0.0] = -2.0
-    ndc[rect >= 1.0] = 2.0
+    r = np.asarray(rect, np.float32)
+    ndc = 2.0 * r - 1.0
+    ndc[r <= 0.0] = -2.0
+    ndc[r >= 1.0] = 2.0
     return ndc
 
 
