@@ -461,3 +461,97 @@ def test_a_planar_pass_draws_only_the_mirrors_seen_through_its_mirror(make):
     drawn = set(p.data.draws.mirrors[:, 0].tolist())
     assert len([i for i in outside if in_frustum[i]]) >= 3
     assert drawn and not drawn & set(outside)
+
+
+def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(make):
+    # The budget's faces are taken from a capture plan of every face, kept while
+    # the camera turns and a box spins; each frame it must draw what a fresh
+    # plan of just those faces draws: the same views, instances and mirrors.
+    from dataclasses import replace
+
+    from engine.render.planner import Planner
+
+    boxes = [{"name": f"box{i}", "mesh": "builtin:box", "position": [x, 0.5, z],
+              **({"spin": {"axis": [0, 1, 0], "speed": 90}} if i == 0 else {})}
+             for i, (x, z) in enumerate([(-3, -2), (3, -2), (0, -4), (-2, 1)])]  # fmt: skip
+    e, backend = make([{**WEST, "update": "budget"}, {**EAST, "update": "budget"},
+                       mirror("north", [0, 1.6, -5.9], 0, "dynamic", update="budget")],
+                      capture_budget_ms=3.0, entities=boxes)  # fmt: skip
+    e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 3 ms buys two
+    calls = []
+    plan = e.render.planner.plan
+
+    def recording(*args, **kw):
+        calls.append((args, kw))
+        return plan(*args, **kw)
+
+    e.render.planner.plan = recording
+    compared = 0
+    for f in range(12):
+        yaw = np.radians(50) * np.sin(f * 0.7)
+        eye = np.float32([0.5 * np.sin(f), 1.6, 2.0])
+        e.set_view(eye, eye + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)]))
+        backend.passes.clear()
+        e.step()
+        (scene, camera, capture, facts), kw = calls[-1][0][:4], calls[-1][1]
+        mask = kw.get("face_mask", calls[-1][0][5] if len(calls[-1][0]) > 5 else None)
+        assert mask is not None
+        faces = facts.faces & mask
+        alone = replace(facts, faces=faces)
+        fresh = Planner("default").plan(scene, camera, capture & faces.any(axis=1), alone,
+                                        kw.get("front", calls[-1][0][4]))  # fmt: skip
+        want = {p.name: p for p in fresh.compile() if p.name.startswith("capture:")}
+        got = {p.name: p for p in backend.passes if p.name.startswith("capture:")}
+        assert got.keys() == want.keys()
+        for name, p in got.items():
+            q = want[name]
+            assert (p.reads, p.writes) == (q.reads, q.writes)
+            for field in ("layer", "exclude_mirror", "view", "cone", "rect"):
+                assert np.array_equal(getattr(p.data.views, field), getattr(q.data.views, field))
+            assert _drawn(p.data.draws) == _drawn(q.data.draws)
+            a, b = p.data.draws.mirrors, q.data.draws.mirrors
+            assert sorted(map(tuple, a.tolist())) == sorted(map(tuple, b.tolist()))
+            compared += 1
+    assert compared >= 12  # every frame captured something
+
+
+def _drawn(draws) -> dict:
+    """{(object, view): index ranges drawn, merged}: what a draw list rasterises,
+    however its commands split a mesh's clusters into runs."""
+    out: dict = {}
+    start = 0
+    for _mesh, count, first, n in draws.commands.tolist():
+        for obj, view in draws.instances[start : start + count].tolist():
+            out.setdefault((obj, view), []).append((first, first + n) if n >= 0 else (0, -1))
+        start += count
+    for key, ranges in out.items():
+        merged: list = []
+        for lo, hi in sorted(ranges):
+            if merged and lo <= merged[-1][1]:
+                merged[-1] = (merged[-1][0], max(merged[-1][1], hi))
+            else:
+                merged.append((lo, hi))
+        out[key] = merged
+    return out
+
+
+def test_a_box_spinning_in_place_keeps_the_draw_lists_and_one_moved_away_leaves_them(make):
+    import esper
+
+    from engine.components import Transform
+
+    spinning = {"name": "crate", "mesh": "builtin:box", "position": [0, 0.5, -1],
+                "spin": {"axis": [0, 1, 0], "speed": 90}}  # fmt: skip
+    e, backend = make([], entities=[spinning])
+    e.step()
+    first = by_name(backend)["main"].data
+    crate = e.spawned.entities[0]
+    rows = e.render.build_scene().objects.entity.tolist()
+    assert rows.index(crate) in first.draws.instances[:, 0]
+    e.step()  # turned a little: its sphere is where it was
+    assert by_name(backend)["main"].data is first
+    e.world.activate()
+    esper.component_for_entity(crate, Transform).position = np.float32([0, 0.5, 5.5])
+    e.step()  # behind the camera now
+    moved = by_name(backend)["main"].data
+    assert moved is not first and rows.index(crate) not in moved.draws.instances[:, 0]

@@ -40,6 +40,7 @@ from engine.render.frame import (
 from engine.render.graph import RenderPass
 from engine.render.quality import Quality
 from engine.render.quality import choose as choose_quality
+from engine.render.visibility import draws_of_views
 from engine.resources import Resources
 
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
@@ -523,8 +524,11 @@ class GLBackend:
         draws = data.draws
         inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
         lo, hi = (0, len(data.views)) if span is None else span
-        if (lo, hi) != (0, len(data.views)):
-            inst, cmds, mirrors = _filter_views(inst, cmds, mirrors, lo, hi)
+        if (lo, hi) != (0, len(data.views)):  # one face's views of the pass's (all bound)
+            span_mask = np.zeros(len(data.views), bool)
+            span_mask[lo:hi] = True
+            part = draws_of_views(draws, span_mask, renumber=False)
+            inst, cmds, mirrors = part.instances, part.commands, part.mirrors
         packed, rows = self._views_packed(data.views)
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(packed)
@@ -909,18 +913,3 @@ def _set(prog: moderngl.Program, name: str, value) -> None:
         if u.array_length > 1 and isinstance(value, tuple):
             value = value[: u.array_length]
         u.value = value
-
-
-def _filter_views(inst, cmds, mirrors, lo: int, hi: int):
-    """The instances, per-mesh commands (in the same order) and mirror instances
-    of views ``lo..hi``."""
-    v = inst[:, 1]
-    keep = (v >= lo) & (v < hi)
-    sub_cmds = np.zeros((0, 4), np.int32)
-    if len(cmds):
-        starts = np.concatenate([[0], np.cumsum(cmds[:, 1])[:-1]])
-        counts = np.add.reduceat(keep.astype(np.int32), starts)
-        sub_cmds = np.column_stack([cmds[:, 0], counts, cmds[:, 2:]]).astype(np.int32)
-        sub_cmds = sub_cmds[counts > 0]
-    mv = mirrors[:, 1]
-    return inst[keep], sub_cmds, mirrors[(mv >= lo) & (mv < hi)]

@@ -17,7 +17,7 @@ pass ever samples the texture it renders into.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -50,7 +50,7 @@ from engine.render.frame import (
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.memo import Memo
 from engine.render.planar_windows import planar_windows
-from engine.render.visibility import MirrorFacts, draw_list
+from engine.render.visibility import MirrorFacts, culling_key, draw_list, draws_of_views
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
@@ -113,6 +113,7 @@ class Planner:
         self._objects_epoch = 0  # bumps whenever the object table changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         self._objects_seen: object = None
+        self._objects_culled = b""
         # The views' culled clusters, kept while they hold; None: culled afresh (to compare)
         self.cluster_cache: ClusterCache | None = ClusterCache()
 
@@ -146,6 +147,10 @@ class Planner:
         )
         visible = facts.needed
         faces = facts.faces if len(m) and not naive else np.ones((len(m), 6), bool)
+        # The budget's choice changes every frame: the capture passes are planned
+        # for every face the mirrors may need (kept while nothing they depend on
+        # changes) and this frame's faces taken from them (_add_captures).
+        every = (capture, faces)
         if face_mask is not None:
             faces = faces & face_mask
             capture = capture & faces.any(axis=1)
@@ -170,12 +175,17 @@ class Planner:
         visible = visible & ((kind != PLANAR) | facts.in_view)
         mirror_key = _mirror_key(m)
         cones = None
-        if self.clip_cones and not naive and capture.any():
-            cones = self._cones(scene, camera, capture, planar_rows, mirror_key, facts)
-        if scene.objects_changed or scene.objects is not self._objects_seen:
+        if self.clip_cones and not naive and every[0].any():  # (budget mirrors are never clipped)
+            cones = self._cones(scene, camera, every[0], planar_rows, mirror_key, facts)
+        # The draw lists depend on what culling reads of the objects, not on
+        # every move: a box spinning in place keeps last frame's lists.
+        culled = culling_key(scene.objects, scene.clusters)
+        if scene.objects is not self._objects_seen or culled != self._objects_culled:
             self._objects_epoch += 1
-            self._objects_seen = scene.objects
-        self._add_captures(graph, scene, capture, faces, front, mirror_key, cones, facts.reach)
+            self._objects_seen, self._objects_culled = scene.objects, culled
+        chosen = faces & capture[:, None] if face_mask is not None and not naive else None
+        planned = every if chosen is not None else (capture, faces)  # (naive: per face anyway)
+        self._add_captures(graph, scene, *planned, front, mirror_key, cones, facts.reach, chosen)
         if len(planar_rows):
             self._add_planar(graph, scene, camera, planar_rows, final, front, commits)
         self._add_main(graph, scene, camera, visible, final, front, commits, mirror_key)
@@ -185,8 +195,10 @@ class Planner:
     def _add_captures(
         self, graph: RenderGraph, scene: FrameScene, capture: np.ndarray, faces: np.ndarray,
         front: str, mirror_key: bytes, cones: tuple | None, reach: np.ndarray,
+        chosen: np.ndarray | None = None,
     ) -> None:  # fmt: skip
-        """The capture passes: the dynamic pool's, then the recursive back buffer's."""
+        """The capture passes: the dynamic pool's, then the recursive back buffer's.
+        ``chosen`` (M,6): of those passes, only these faces (the capture budget's)."""
         naive = self.method == "naive"
         kind = scene.mirrors.kind
         back = "rec1" if front == "rec0" else "rec0"
@@ -204,8 +216,11 @@ class Planner:
             # last frame's passes are drawn again (not planned again). Their views
             # (the cube-face cameras and windows) do not depend on the objects:
             # kept while only objects move (spinning boxes), the same in either
-            # recursive buffer.
-            windows_key = self._windows.key if cones is not None else b""
+            # recursive buffer. The windows count only where one of the pool's
+            # mirrors is clipped to them: a pool of budget mirrors (never
+            # clipped) keeps its passes while the camera turns.
+            pool_cones = cones if cones is not None and cones[0][rows].any() else None
+            windows_key = self._windows.key if pool_cones is not None else b""
             views_key = (naive, rows.tobytes(), faces[rows].tobytes(), mirror_key, windows_key)
             key = (
                 *views_key, pool, front, src.tobytes(), self._objects_epoch,
@@ -213,11 +228,15 @@ class Planner:
             )  # fmt: skip
             memo = self._capture_passes_of.setdefault(pool, Memo())
             passes = memo.get(
-                key, self._capture_passes, scene, pool, k, rows, faces, src, cones, front, reach,
-                views_key,
+                key, self._capture_passes, scene, pool, k, rows, faces, src, pool_cones, front,
+                reach, views_key,
             )  # fmt: skip
-            for render_pass in passes:
-                graph.add(render_pass)
+            for planned in passes:
+                part = planned if chosen is None else self._of_faces(
+                    planned, scene, chosen, k, src, front
+                )
+                if part is not None:
+                    graph.add(part)
 
     def _add_planar(
         self, graph: RenderGraph, scene: FrameScene, camera: ViewCamera, planar_rows: np.ndarray,
@@ -322,6 +341,7 @@ class Planner:
         passes = []
         for chunk in chunks:
             sub = subset(views, chunk)
+            writes, reads = self._capture_io(scene, [] if naive else rows, sub, src, front, naive)
             if naive:
                 owner = int(sub.exclude_mirror[0])
                 face = int(sub.layer[0]) % 6
@@ -330,7 +350,6 @@ class Planner:
                 behind = None
             else:
                 name = f"capture:{'dynamic' if k == DYN else 'recursive'}"
-                writes = [w for i in rows for w in self._res(m, i, "back", False)]
                 behind = self._behind_planes(m, sub.exclude_mirror)
             sub_keep = None if keep is None else keep[chunk]
             data = ScenePassData(
@@ -350,11 +369,36 @@ class Planner:
                 draw_sky=scene.sky is not None,
                 per_object_draws=naive,
             )
-            owners = set(sub.exclude_mirror.tolist())
-            seen = [i for i in range(len(m)) if owners - {i}]  # a mirror never sees itself
-            reads = self._reads(scene, seen, src, front, naive)
             passes.append(RenderPass(name, "scene", tuple(reads), tuple(writes), data))
         return passes
+
+    def _capture_io(self, scene, rows, views: Views, src, front: str, naive: bool = False):
+        """A capture pass's writes (the back buffers of mirrors ``rows``) and reads
+        (what the mirrors its views see sample)."""
+        m = scene.mirrors
+        writes = [w for i in rows for w in self._res(m, i, "back", naive)]
+        owners = set(views.exclude_mirror.tolist())
+        seen = [i for i in range(len(m)) if owners - {i}]  # a mirror never sees itself
+        return writes, self._reads(scene, seen, src, front, naive)
+
+    def _of_faces(
+        self, render_pass: RenderPass, scene: FrameScene, chosen: np.ndarray, k, src, front: str
+    ) -> RenderPass | None:
+        """The part of a capture pass planned for every face that draws the faces
+        ``chosen`` (M,6); None when it draws none of them."""
+        data = render_pass.data
+        assert isinstance(data, ScenePassData)
+        views = data.views
+        keep = chosen[views.exclude_mirror, views.layer % 6]
+        if keep.all():
+            return render_pass
+        if not keep.any():
+            return None
+        sub = subset(views, np.flatnonzero(keep))
+        rows = np.flatnonzero(chosen.any(axis=1) & (scene.mirrors.kind == k))
+        writes, reads = self._capture_io(scene, rows, sub, src, front)
+        part = replace(data, views=sub, draws=draws_of_views(data.draws, keep))
+        return RenderPass(render_pass.name, render_pass.kind, tuple(reads), tuple(writes), part)
 
     def _reads(self, scene: FrameScene, rows, source, front: str, naive: bool) -> list[str]:
         """Graph resources a pass reads: the sky, and what mirrors ``rows`` sample."""

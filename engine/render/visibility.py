@@ -268,3 +268,44 @@ def _front_to_back(objects: ObjectTable, views: Views, n_idx: np.ndarray, v_idx:
     starts = np.flatnonzero(np.r_[True, mesh[1:] != mesh[:-1]])
     counts = np.diff(np.r_[starts, len(mesh)])
     return n_idx, v_idx, mesh, mesh[starts], counts
+
+
+def draws_of_views(draws: DrawList, keep: np.ndarray, renumber: bool = True) -> DrawList:
+    """The part of ``draws`` that the views ``keep`` (V,) bool draw, in the same
+    order (so the same picture, view by view, as ``draws`` gave them).
+
+    Culling is per (object, view), so this is what :func:`draw_list` gives for
+    those views alone, with the commands' runs as they were (a run may end up
+    shorter, never wrong). ``renumber``: the views numbered again 0.. as
+    ``np.flatnonzero(keep)`` lists them (a pass of those views alone); without,
+    they keep their numbers (a part of a pass whose views are all bound)."""
+    keep = np.asarray(keep, bool)
+    inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
+    take = keep[inst[:, 1]]
+    sub_cmds = np.zeros((0, 4), np.int32)
+    if len(cmds):  # (every command has instances, so its first one is a start)
+        starts = np.r_[0, np.cumsum(cmds[:-1, 1])]
+        counts = np.add.reduceat(take.astype(np.int32), starts)
+        sub_cmds = np.column_stack([cmds[:, 0], counts, cmds[:, 2:]]).astype(np.int32)
+        sub_cmds = sub_cmds[counts > 0]
+    sub_inst, sub_mirrors = inst[take], mirrors[keep[mirrors[:, 1]]]
+    if renumber:
+        number = (np.cumsum(keep) - 1).astype(np.int32)
+        sub_inst = np.column_stack([sub_inst[:, 0], number[sub_inst[:, 1]]]).astype(np.int32)
+        sub_mirrors = sub_mirrors.copy()
+        sub_mirrors[:, 1] = number[sub_mirrors[:, 1]]
+    return DrawList(sub_inst.reshape(-1, 2), sub_cmds, sub_mirrors.reshape(-1, 3))
+
+
+def culling_key(objects: ObjectTable, clusters: list | None) -> bytes:
+    """What :func:`draw_list` reads of the objects, as bytes: their bounding
+    spheres, meshes and who they are hidden for, and the transforms of those
+    whose mesh is culled by clusters. A draw list made with the same key holds
+    (an object spinning in place about its centre changes none of it)."""
+    clustered = np.array([c is not None and len(c) >= 2 for c in clusters or []], bool)
+    rows = np.zeros(len(objects), bool)
+    if len(clustered) and len(objects):
+        mesh = objects.mesh
+        rows = clustered[np.minimum(mesh, len(clustered) - 1)] & (mesh < len(clustered))
+    parts = (objects.sphere, objects.mesh, objects.hidden_for, objects.model[rows])
+    return b"".join(np.ascontiguousarray(a).tobytes() for a in parts)
