@@ -465,9 +465,14 @@ def test_a_planar_pass_draws_only_the_mirrors_seen_through_its_mirror(make):
 
 def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(make):
     # The budget's faces are taken from a capture plan of every face, kept while
-    # the camera turns and a box spins; each frame it must draw what a fresh
-    # plan of just those faces draws: the same views, instances and mirrors.
+    # the camera turns and a box spins, or planned alone while a box walks
+    # about; either way each frame must draw what a fresh plan of just those
+    # faces draws: the same views, instances and mirrors.
     from dataclasses import replace
+
+    import esper
+
+    from engine.components import Transform
 
     from engine.render.planner import Planner
 
@@ -491,6 +496,10 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
         yaw = np.radians(50) * np.sin(f * 0.7)
         eye = np.float32([0.5 * np.sin(f), 1.6, 2.0])
         e.set_view(eye, eye + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)]))
+        if 4 <= f < 8:  # the spinning box walks about too
+            e.world.activate()
+            box = esper.component_for_entity(e.spawned.entities[0], Transform)
+            box.position = np.float32([-3 + 0.7 * f, 0.5, -2])
         backend.passes.clear()
         e.step()
         (scene, camera, capture, facts), kw = calls[-1][0][:4], calls[-1][1]

@@ -109,6 +109,7 @@ class Planner:
         # each pool's capture passes and, per front buffer, the main pass's data.
         self._windows: Memo[tuple] = Memo()
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
+        self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
         self._objects_epoch = 0  # bumps whenever the object table changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
@@ -227,6 +228,22 @@ class Planner:
                 scene.sky is not None, scene.pool_resolution.get(pool),
             )  # fmt: skip
             memo = self._capture_passes_of.setdefault(pool, Memo())
+            # The budget's faces come from a plan of every face once its inputs
+            # have held for a frame (then kept for as long as they hold); while
+            # they change every frame (a player walking in front of the
+            # mirrors), only this frame's faces are planned, as planning all
+            # of them again every frame would cost more than it saves.
+            steady = memo.key == key or self._planned_key.get(pool) == key
+            self._planned_key[pool] = key
+            if chosen is not None and not steady:
+                rows = np.flatnonzero(chosen.any(axis=1) & (kind == k))
+                views_key = (naive, rows.tobytes(), chosen[rows].tobytes(), *views_key[3:])
+                passes = self._capture_passes(
+                    scene, pool, k, rows, chosen, src, pool_cones, front, reach, views_key
+                ) if len(rows) else []  # fmt: skip
+                for planned in passes:
+                    graph.add(planned)
+                continue
             passes = memo.get(
                 key, self._capture_passes, scene, pool, k, rows, faces, src, pool_cones, front,
                 reach, views_key,
