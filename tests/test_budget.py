@@ -13,6 +13,7 @@ import pytest
 from engine.app import Engine
 from engine.errors import LevelError
 from engine.level.loader import load_level
+from engine.math3d import frustum_planes
 from engine.paths import levels_dir
 from engine.render.budget import (
     NEVER,
@@ -355,3 +356,39 @@ def test_an_unsampled_face_overtakes_the_cameras_once_it_is_old_enough(age, face
     chosen = budget.choose(m, frame, np.ones(1, bool), faces, np.zeros(1, bool), np.ones(1),
                            share, 0.1)  # fmt: skip
     assert np.flatnonzero(chosen[0]).tolist() == [face]
+
+
+def test_the_cameras_shares_are_computed_again_once_it_moves_or_turns_past_the_tolerance():
+    from engine.math3d import look_at, perspective
+    from engine.render.budget import SHARE_MOVE_M, SHARE_TURN_DEG, CameraShare
+
+    m = _mirrors([[1, 2, 3]], [[1, 1]])
+    one = np.array([0])
+    proj = perspective(60.0, 16 / 9, 0.1, 100.0)
+    shares = CameraShare()
+
+    def at(eye, yaw_deg):
+        eye = np.array(eye, np.float64)
+        yaw = np.radians(yaw_deg)
+        view = look_at(eye, eye + [np.sin(yaw), 0.0, -np.cos(yaw)])
+        return shares.get(m, one, eye, view, proj, b"mirrors"), view
+
+    first, _ = at([1.0, 2.0, 5.0], 20.0)
+    # within the tolerance: the first camera's shares, near what this one's are
+    for eye, yaw in (([1.0, 2.0, 5.0], 20.0 + 0.9 * SHARE_TURN_DEG),
+                     ([1.0 + 0.9 * SHARE_MOVE_M, 2.0, 5.0], 20.0)):  # fmt: skip
+        kept, view = at(eye, yaw)
+        assert kept is first and shares.computed == 1
+        exact = camera_face_share(m, one, np.array(eye), frustum_planes(proj @ view)[0])
+        assert np.abs(kept - exact).max() < 0.1
+    # past it, turned or moved, or other mirrors: computed for where the camera is
+    for eye, yaw, key in (([1.0, 2.0, 5.0], 20.0 + 1.1 * SHARE_TURN_DEG, b"mirrors"),
+                          ([1.0 + 1.1 * SHARE_MOVE_M, 2.0, 5.0], 20.0, b"mirrors"),
+                          ([1.0 + 1.1 * SHARE_MOVE_M, 2.0, 5.0], 20.0, b"moved")):  # fmt: skip
+        before = shares.computed
+        eye = np.array(eye, np.float64)
+        yaw = np.radians(yaw)
+        view = look_at(eye, eye + [np.sin(yaw), 0.0, -np.cos(yaw)])
+        got = shares.get(m, one, eye, view, proj, key)
+        assert shares.computed == before + 1
+        assert np.array_equal(got, camera_face_share(m, one, eye, frustum_planes(proj @ view)[0]))

@@ -473,7 +473,6 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
     import esper
 
     from engine.components import Transform
-
     from engine.render.planner import Planner
 
     boxes = [{"name": f"box{i}", "mesh": "builtin:box", "position": [x, 0.5, z],

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from engine.math3d import frustum_planes
 from engine.render.cones import NO_PLANES, viewer_face_rects
 from engine.render.frame import MirrorTable
 
@@ -103,6 +104,48 @@ def camera_face_share(
     h = np.maximum(rects[..., 3] - rects[..., 2], 0.0)
     np.add.at(share, owners, w * h / 4.0)
     return np.minimum(share, 1.0)
+
+
+# The camera's face shares are computed again once the camera has moved this far
+# (metres) or turned this far (degrees) since they were: a face's worth weighs
+# its share, and shares a few degrees old rank the faces as the exact ones would
+# to within a few per cent of a face (while a player walks and turns, the
+# windows cost about as much Python as the rest of the frame's plan).
+SHARE_MOVE_M = 0.25
+SHARE_TURN_DEG = 5.0
+
+
+class CameraShare:
+    """:func:`camera_face_share`, kept while the mirrors, the rows and the
+    projection stay the same and the camera stays within SHARE_MOVE_M and
+    SHARE_TURN_DEG of where it was computed for."""
+
+    def __init__(self) -> None:
+        self._key: bytes | None = None
+        self._eye = np.zeros(3)
+        self._rotation = np.eye(3)
+        self._share = np.zeros((0, 6))
+        self.computed = 0  # how many times it was computed (tests, profiles)
+
+    def get(
+        self, m: MirrorTable, rows: np.ndarray, eye: np.ndarray, view: np.ndarray,
+        proj: np.ndarray, key: bytes,
+    ) -> np.ndarray:  # fmt: skip
+        """(M,6) the shares for the camera at ``eye`` with ``view`` and ``proj``;
+        ``key``: what else they depend on (the mirrors' cone inputs), as bytes."""
+        rot = np.asarray(view, np.float64)[:3, :3]
+        key = key + np.ascontiguousarray(rows).tobytes() + np.ascontiguousarray(proj).tobytes()
+        turned = np.einsum("ij,ij->i", rot, self._rotation).min()  # cos of each axis' turn
+        if (
+            key != self._key
+            or np.linalg.norm(np.asarray(eye, np.float64) - self._eye) > SHARE_MOVE_M
+            or turned < np.cos(np.radians(SHARE_TURN_DEG))
+        ):
+            planes = frustum_planes(np.asarray(proj) @ np.asarray(view))[0]
+            self._share = camera_face_share(m, rows, eye, planes)
+            self._key, self._eye, self._rotation = key, np.asarray(eye, np.float64), rot
+            self.computed += 1
+        return self._share
 
 
 @dataclass

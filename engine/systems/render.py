@@ -21,13 +21,13 @@ from engine.components import (
     Transform,
 )
 from engine.gpu_memory import pool_resolution
-from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr, view_from_rotation
+from engine.math3d import look_at, perspective, rotation_ypr, view_from_rotation
 from engine.render.backend import Backend
 from engine.render.budget import (
     MS_PER_MPIXEL,
+    CameraShare,
     CaptureBudget,
     bounces_to_settle,
-    camera_face_share,
     screen_coverage,
 )
 from engine.render.cones import cone_inputs
@@ -43,7 +43,6 @@ from engine.render.frame import (
     update_is,
 )
 from engine.render.graph import RenderPass
-from engine.render.memo import Memo
 from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
@@ -112,7 +111,7 @@ class RenderSystem(esper.Processor):
         kind = "software" if is_software(backend.quality.renderer) else "gpu"
         self.budget = CaptureBudget(MS_PER_MPIXEL[kind])
         self.budget_report: BudgetReport | None = None  # the last frame's, with budget mirrors
-        self._share: Memo[np.ndarray] = Memo()  # the camera's share of each face (_budget_faces)
+        self._share = CameraShare()  # the camera's share of each face (_budget_faces)
 
     # -- camera -----------------------------------------------------------
     def main_camera(self) -> ViewCamera:
@@ -286,13 +285,11 @@ class RenderSystem(esper.Processor):
             return None
         env = next((e for _, e in esper.get_component(Environment)), Environment())
         sees, direct = facts.sees, facts.in_view
-        view_proj = camera.proj @ camera.view
         coverage = screen_coverage(m, camera.proj, camera.eye, direct, sees)
         # The camera's windows change only when it or the mirrors move: reused
-        # while neither does (a player standing still, a fixed camera).
-        rows, planes = np.flatnonzero(direct & budgeted), frustum_planes(view_proj)[0]
-        key = (camera.eye.tobytes(), planes.tobytes(), rows.tobytes(), cone_inputs(m))
-        share = self._share.get(key, camera_face_share, m, rows, camera.eye, planes)
+        # while the mirrors stay and the camera stays near (budget.CameraShare).
+        rows = np.flatnonzero(direct & budgeted)
+        share = self._share.get(m, rows, camera.eye, camera.view, camera.proj, cone_inputs(m))
         until = np.array([self._dirty_until.get(int(e), -1) for e in m.entity], np.int64)
         faces = facts.faces
         is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])
