@@ -236,12 +236,9 @@ class Planner:
             steady = memo.key == key or self._planned_key.get(pool) == key
             self._planned_key[pool] = key
             if chosen is not None and not steady:
-                rows = np.flatnonzero(chosen.any(axis=1) & (kind == k))
-                views_key = (naive, rows.tobytes(), chosen[rows].tobytes(), *views_key[3:])
-                passes = self._capture_passes(
-                    scene, pool, k, rows, chosen, src, pool_cones, front, reach, views_key
-                ) if len(rows) else []  # fmt: skip
-                for planned in passes:
+                for planned in self._capture_passes(
+                    scene, pool, k, rows, faces, src, pool_cones, front, reach, views_key, chosen
+                ):  # fmt: skip
                     graph.add(planned)
                 continue
             passes = memo.get(
@@ -343,14 +340,20 @@ class Planner:
             )
 
     def _capture_passes(
-        self, scene, pool, k, rows, faces, src, cones, front, reach, views_key
+        self, scene, pool, k, rows, faces, src, cones, front, reach, views_key, only=None
     ) -> list[RenderPass]:
-        """The capture pass of one cube pool (or, naive, one pass per face)."""
+        """The capture pass of one cube pool (or, naive, one pass per face);
+        ``only`` (M,6): of the views of ``faces``, just these faces'."""
         m = scene.mirrors
         naive = self.method == "naive"
         views = self._capture_views_of.setdefault(int(k), Memo()).get(
             views_key, self._capture_views, m, rows, faces, not naive, reach, cones
         )
+        if only is not None:  # (the views do not depend on the objects: kept, then cut)
+            views = subset(views, np.flatnonzero(only[views.exclude_mirror, views.layer % 6]))
+            rows = rows[only[rows].any(axis=1)]
+            if not len(views):
+                return []
         # which objects each view may draw: those in its window (None: no limit)
         keep = None if naive else spheres_in_cones(views.cone, scene.objects.sphere)
         res = int(scene.pool_resolution.get(pool, 256))
