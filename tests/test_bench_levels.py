@@ -62,6 +62,41 @@ def test_the_levels_camera_can_be_placed(gl_available, capsys):
     assert len(_lines(capsys)) == 1
 
 
+def test_a_walking_player_is_seen_from_their_eyes_round_a_circle(gl_available, capsys):
+    import esper
+
+    from engine.bench.runner import (
+        WALK_FRAMES,
+        WALK_RADIUS,
+        BenchOptions,
+        _new_level_run,
+        walk_player,
+    )
+    from engine.components import Player, Transform
+    from engine.render.null_backend import NullBackend
+
+    assert main(["bench", "--level", str(ONE_MIRROR), "--walk", *TINY]) == 0
+    (line,) = _lines(capsys)
+    assert line["walk"] is True
+    opts = BenchOptions(levels=(str(ONE_MIRROR),), walk=True, size=(64, 36))
+    run = _new_level_run(str(ONE_MIRROR), "default", opts, NullBackend((64, 36)))
+    try:
+        start = run.walk[0].copy()
+        eyes = []
+        for _ in range(WALK_FRAMES // 4):
+            walk_player(run)
+            run.engine.step()
+            eyes.append(run.engine.render.main_camera().eye.copy())
+        run.engine.world.activate()
+        _, (_, body) = next(iter(esper.get_components(Player, Transform)))
+        # a quarter lap: WALK_RADIUS to the side and as far back, the eyes with them
+        assert np.allclose(body.position - start, [WALK_RADIUS, 0, WALK_RADIUS], atol=1e-4)
+        assert np.allclose(eyes[-1][[0, 2]], body.position[[0, 2]], atol=0.05)
+        assert len({tuple(np.round(e, 4)) for e in eyes}) == len(eyes)  # a new view every frame
+    finally:
+        run.engine.close()
+
+
 @pytest.mark.parametrize(
     "args, message",
     [
@@ -69,6 +104,9 @@ def test_the_levels_camera_can_be_placed(gl_available, capsys):
         (["--level", str(ONE_MIRROR), "--eye", "0,1,0"], "--eye and --target go together"),
         (["--level", str(ONE_MIRROR), "--quality", "ultra"], "unknown --quality 'ultra'"),
         (["--level", str(ONE_MIRROR), "--cpu"], "--cpu times the bench room only"),
+        (["--level", str(ONE_MIRROR), "--walk", "--eye", "0,1,0", "--target", "0,1,-1"],
+         "--walk moves the player"),
+        (["--mirrors", "0", "--walk"], "--walk moves the player"),
     ],
 )
 def test_bad_bench_input_is_one_line(args, message, capsys):

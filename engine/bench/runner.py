@@ -71,6 +71,7 @@ class BenchOptions:
     update: UpdateMode = "always"  # checked against UPDATES below
     moving: bool = False
     sway: bool = False  # the camera turns every frame (see sway_camera)
+    walk: bool = False  # the levels' player walks and turns, seen from their eyes (walk_player)
     passes: bool = False
     pass_frames: int = 10
     finish: bool = False
@@ -89,6 +90,9 @@ class BenchOptions:
             raise FunhouseError("--mirrors needs at least one count")
         if (self.eye is None) != (self.target is None):
             raise FunhouseError("--eye and --target go together")
+        if self.walk and (self.eye is not None or not self.levels):
+            raise FunhouseError("--walk moves the player of each --level, seen from their eyes "
+                                "(not with --eye)")  # fmt: skip
         if self.levels and self.cpu:
             raise FunhouseError("--cpu times the bench room only, not --level")
         bad_q = [q for q in self.quality if q not in QUALITY_CHOICES]
@@ -188,6 +192,7 @@ class _Run:
     room: BenchRoom | None = None  # its camera entity; None for a level
     ident: dict = field(default_factory=dict)  # what names this run in its JSON line
     sway: bool = False
+    walk: tuple[np.ndarray, float] | None = None  # the player's start (position, yaw), walking
     frame: int = 0
 
     def add(self, **values: float) -> None:
@@ -264,8 +269,39 @@ def _new_level_run(path: str, method: str, opts: BenchOptions, backend: Backend)
     if opts.eye is not None:
         engine.set_view(opts.eye, opts.target)
     mirrors = len(engine.level.level.mirrors) if engine.level is not None else 0
-    ident = {"level": str(path), "method": method, "mirrors": mirrors}
-    return _Run(method, engine, probe, backend, ident=ident)
+    ident = {"level": str(path), "method": method, "mirrors": mirrors, "walk": opts.walk}
+    walk = None
+    if opts.walk:
+        import esper
+
+        from engine.components import Player, Transform
+
+        engine.world.activate()
+        _, (player, body) = next(iter(esper.get_components(Player, Transform)))
+        walk = (np.array(body.position, np.float32), float(player.yaw))
+    return _Run(method, engine, probe, backend, ident=ident, walk=walk)
+
+
+WALK_RADIUS, WALK_FRAMES, WALK_TURN = 1.0, 240, 30.0  # --walk: metres, frames a lap, degrees
+
+
+def walk_player(run: _Run) -> None:
+    """Walk a level's player round a circle of WALK_RADIUS from their start
+    (one lap in WALK_FRAMES, about 1.6 m/s at 60 frames a second) while they
+    look WALK_TURN degrees either way: what a player runs, their own body seen
+    in the mirrors, and the camera at their eyes (nothing of its view reused)."""
+    import esper
+
+    from engine.components import Player, Transform
+
+    assert run.walk is not None
+    start, yaw = run.walk
+    run.engine.world.activate()
+    run.frame += 1
+    a = 2.0 * np.pi * run.frame / WALK_FRAMES
+    for _, (player, body) in esper.get_components(Player, Transform):
+        body.position = start + WALK_RADIUS * np.float32([np.sin(a), 0.0, 1.0 - np.cos(a)])
+        player.yaw = yaw + WALK_TURN * float(np.sin(2.0 * a))
 
 
 SWAY_DEGREES = 3.0  # --sway: the camera's yaw swings this far either side of -Z
@@ -300,6 +336,8 @@ def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) ->
     """One frame, timed; ``sync`` (the read-back or a finish) ends it on the GPU."""
     if run.sway:
         sway_camera(run)
+    if run.walk is not None:
+        walk_player(run)
     if run.profiler is not None and record:
         run.profiler.enable()
     c0, p0 = time.thread_time(), time.process_time()

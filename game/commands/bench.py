@@ -62,6 +62,9 @@ def register(subs) -> None:
     p.add_argument("--level", action="append", default=[], metavar="LEVEL",
                    help="time a level file (repeatable), interleaved with the others; "
                    "with --mirrors the bench room runs in the same frames")  # fmt: skip
+    p.add_argument("--walk", action="store_true",
+                   help="the levels' player walks a 1 m circle about their start, looking "
+                   "about, seen from their eyes (what a player runs)")  # fmt: skip
     p.add_argument("--eye", type=vec3, help="the levels' camera X,Y,Z (default: the player's eyes)")
     p.add_argument("--target", type=vec3, help="the point the levels' camera looks at X,Y,Z")
     p.add_argument("--quality", type=_name_list, default=("auto",),
@@ -100,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
         update=args.update,
         moving=args.moving,
         sway=args.sway,
+        walk=args.walk,
         passes=args.passes,
         finish=args.finish,
         cpu=args.cpu,
