@@ -300,7 +300,7 @@ def walk_player(run: _Run) -> None:
     run.frame += 1
     a = 2.0 * np.pi * run.frame / WALK_FRAMES
     for _, (player, body) in esper.get_components(Player, Transform):
-        body.position = start + WALK_RADIUS * np.float32([np.sin(a), 0.0, 1.0 - np.cos(a)])
+        body.position = start + WALK_RADIUS * np.array([np.sin(a), 0.0, 1.0 - np.cos(a)], np.float32)
         player.yaw = yaw + WALK_TURN * float(np.sin(2.0 * a))
 
 
