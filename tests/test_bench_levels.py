@@ -128,6 +128,32 @@ def test_the_level_table_compares_each_level_with_the_bench_room_of_its_quality(
     assert "| b.json | 5 | low | 30.0 | 28.0 | 33.0 | 1.50 | no |" in text
 
 
+def test_the_level_plot_draws_each_runs_ratios_beside_the_line_at_one(tmp_path, capsys):
+    from PIL import Image
+
+    from bench.level_table import main as level_main
+    from bench.level_table import ratios
+
+    room = {"method": "default", "mirrors": 8, "quality": "auto: medium (llvmpipe)",
+            "ms_median": 20.0}  # fmt: skip
+    files = []
+    for name, ms, walk in (("still", 10.0, False), ("walking", 30.0, True)):
+        level = {"level": "levels/a.json", "mirrors": 1, "quality": room["quality"],
+                 "method": "default", "ms_median": ms, "ms_p10": ms, "ms_p90": ms, "walk": walk}
+        path = tmp_path / f"{name}.jsonl"
+        path.write_text(json.dumps(room) + "\n" + json.dumps(level) + "\n")
+        files.append(str(path))
+        assert ratios([room, level]) == {"a (auto: medium)": ms / 20.0}
+    out = tmp_path / "levels.png"
+    assert level_main([*files, "--plot", str(out)]) == 0
+    assert "0.50 | yes" in capsys.readouterr().out
+    img = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    # matplotlib's first two colours: a bar of each run
+    for colour in ((31, 119, 180), (255, 127, 14)):
+        assert (np.abs(img - colour).sum(axis=-1) < 30).sum() > 500
+    assert level_main([files[0], "--plot", "levels.svg"]) == 2
+
+
 def test_progress_is_drawn_on_a_terminal_and_silent_otherwise():
     import io
 
