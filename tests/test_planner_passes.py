@@ -563,3 +563,42 @@ def test_a_box_spinning_in_place_keeps_the_draw_lists_and_one_moved_away_leaves_
     e.step()  # behind the camera now
     moved = by_name(backend)["main"].data
     assert moved is not first and rows.index(crate) not in moved.draws.instances[:, 0]
+
+
+def test_windows_kept_from_frame_to_frame_are_what_a_fresh_plan_gives_while_the_camera_turns(make):
+    # What mirrors sample of one another is kept while only the camera moves;
+    # each frame's windows must still be those a planner with nothing kept
+    # makes, also once a mirror has moved.
+    import esper
+
+    from engine.components import Transform
+    from engine.render.planner import Planner
+
+    e, backend = make([WEST, EAST, mirror("north", [0, 1.6, -5.9], 0, "recursive")])
+    calls = []
+    plan = e.render.planner.plan
+
+    def recording(*args, **kw):
+        calls.append((args, kw))
+        return plan(*args, **kw)
+
+    e.render.planner.plan = recording
+    for f in range(10):
+        yaw = np.radians(40) * np.sin(f * 0.9)
+        eye = np.float32([0.6 * np.sin(f), 1.6, 2.5 - 0.2 * f])
+        e.set_view(eye, eye + np.float32([np.sin(yaw), 0.0, -np.cos(yaw)]))
+        if f == 5:
+            e.world.activate()
+            north = esper.component_for_entity(e.spawned.mirrors[2], Transform)
+            north.position = np.float32([2.5, 1.6, -5.9])
+        backend.passes.clear()
+        e.step()
+        args, kw = calls[-1]
+        fresh = Planner("default").plan(*args, **kw)
+        want = {p.name: p for p in fresh.compile() if p.name.startswith("capture:")}
+        got = {p.name: p for p in backend.passes if p.name.startswith("capture:")}
+        assert got.keys() == want.keys() and got
+        for name, p in got.items():
+            for field in ("layer", "exclude_mirror", "cone", "rect"):
+                assert np.array_equal(getattr(p.data.views, field), getattr(want[name].data.views, field))
+    assert e.render.planner._mirror_viewers.key is not None

@@ -42,6 +42,7 @@ front hemisphere's faces (within a bump's bend) or whole ones.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import NamedTuple
 
 import numpy as np
@@ -98,6 +99,41 @@ def cone_inputs(m: MirrorTable) -> bytes:
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
 
 
+class MirrorViewers(NamedTuple):
+    """What cube mirrors that can see clipped mirrors sample of them: their
+    windows, independent of the camera (:func:`mirror_viewer_rects`)."""
+
+    owners: np.ndarray  # (Q,) the mirror each window row is of (viewers in front of it)
+    rects: np.ndarray  # (Q,6,4) as viewer_face_rects gives them, in its order
+    too_close: np.ndarray  # (M,) bool: a viewer on that mirror's plane (no useful cone)
+
+
+def mirror_viewer_rects(
+    m: MirrorTable, ok: np.ndarray, sees: np.ndarray, reach: np.ndarray
+) -> MirrorViewers:
+    """The windows every cube mirror that can see a mirror of ``ok`` (M,) samples
+    of it, through the part of it in front of that mirror (``reach`` (M,): how far
+    behind its plane each samples; ``sees[j, i]``: i can appear in j). They
+    depend only on the mirrors: a caller may keep them while the camera moves."""
+    cube = np.isin(m.kind, CUBE_KINDS)
+    j_idx, i_idx = np.nonzero(sees & cube[:, None] & ok[None, :])
+    front = np.tile(NO_PLANES, (len(j_idx), 1, 1))
+    if len(j_idx):  # what a capture at C_j can reach: its front, within its reach
+        far = np.linalg.norm(m.center[i_idx] - m.center[j_idx], axis=1) + m.sphere_radius[i_idx]
+        nj = m.normal[j_idx]
+        front[:, 0, :3] = nj
+        front[:, 0, 3] = reach[j_idx] * far - np.einsum("pj,pj->p", nj, m.center[j_idx])
+    eyes = m.center[j_idx].astype(np.float32).reshape(-1, 3)
+    dist = np.einsum("pj,pj->p", eyes - m.center[i_idx], m.normal[i_idx])
+    too_close = np.zeros(len(m), bool)
+    too_close[i_idx[(dist > 0) & (dist < MIN_DISTANCE)]] = True
+    ahead = dist > 0
+    owners, rects = viewer_face_rects(
+        m, i_idx[ahead].astype(np.int64), eyes[ahead], front[ahead].astype(np.float32)
+    )
+    return MirrorViewers(owners, rects, too_close)
+
+
 def sampled_windows(
     m: MirrorTable,
     rows: np.ndarray,
@@ -108,6 +144,7 @@ def sampled_windows(
     camera_planes: np.ndarray | None = None,
     reach: np.ndarray | None = None,
     per_window: float = WINDOW_COST,
+    mirror_viewers: Callable[[np.ndarray], MirrorViewers] | None = None,
 ) -> tuple[np.ndarray, FaceWindows]:
     """Which captured mirrors are clipped, and the windows of their faces.
 
@@ -124,15 +161,17 @@ def sampled_windows(
     the frame before (recursive mirrors) or may start to this frame: its cone
     is taken whole, independent of the camera, so the cube it reads always
     holds what it needs, however fast the camera moves. ``sees[j, i]``: i can
-    appear in j.
+    appear in j. ``mirror_viewers``: those other mirrors' windows for the
+    mirrors eligible (:func:`mirror_viewer_rects` of them, which a caller may
+    keep while the mirrors stay put); computed here when not given.
     """
     n = len(m)
     ok = np.zeros(n, bool)
     ok[rows] = cone_eligible(m)[rows]
     if not ok.any():  # nothing to clip (budget, bumped, depth mirrors): no windows
         return ok, merge_windows(np.zeros(0, np.int64), np.zeros((0, 6, 4), np.float32), per_window)
-    cube = np.isin(m.kind, CUBE_KINDS)
     reach = np.zeros(n, np.float32) if reach is None else reach
+    pairs = (mirror_viewers or (lambda ok: mirror_viewer_rects(m, ok, sees, reach)))(ok.copy())
     cam = np.flatnonzero(ok & in_view)
     pm = [cam]
     pe = [np.broadcast_to(eye, (len(cam), 3))]
@@ -143,16 +182,6 @@ def sampled_windows(
         pm.append(seen)
         pe.append(np.broadcast_to(p_eye, (len(seen), 3)))
         pp.append(np.broadcast_to(NO_PLANES, (len(seen), 4, 4)))
-    j_idx, i_idx = np.nonzero(sees & cube[:, None] & ok[None, :])
-    front = np.tile(NO_PLANES, (len(j_idx), 1, 1))
-    if len(j_idx):  # what a capture at C_j can reach: its front, within its reach
-        far = np.linalg.norm(m.center[i_idx] - m.center[j_idx], axis=1) + m.sphere_radius[i_idx]
-        nj = m.normal[j_idx]
-        front[:, 0, :3] = nj
-        front[:, 0, 3] = reach[j_idx] * far - np.einsum("pj,pj->p", nj, m.center[j_idx])
-    pm.append(i_idx)
-    pe.append(m.center[j_idx])
-    pp.append(front)
     new_m = np.concatenate(pm).astype(np.int64)
     new_e = np.concatenate(pe).astype(np.float32).reshape(-1, 3)
     new_p = np.concatenate(pp).astype(np.float32).reshape(-1, 4, 4)
@@ -160,8 +189,17 @@ def sampled_windows(
     # useful cone: that mirror keeps whole faces.
     dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
     ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
+    ok &= ~pairs.too_close
     ahead = (dist > 0) & ok[new_m]
     owners, rects = viewer_face_rects(m, new_m[ahead], new_e[ahead], new_p[ahead])
+    # The rows in viewer_face_rects' order for all viewers at once (the cameras'
+    # then the mirrors', those without a box first): merge_windows breaks ties
+    # by it.
+    keep = ok[pairs.owners]
+    p_own, p_rects = pairs.owners[keep], pairs.rects[keep]
+    a_box, b_box = m.box_enabled[owners], m.box_enabled[p_own]
+    owners = np.concatenate([owners[~a_box], p_own[~b_box], owners[a_box], p_own[b_box]])
+    rects = np.concatenate([rects[~a_box], p_rects[~b_box], rects[a_box], p_rects[b_box]])
     return ok, merge_windows(owners, rects, per_window)
 
 

@@ -25,7 +25,9 @@ from engine.math3d import cube_face_views_batch, frustum_planes, perspective, re
 from engine.render.cluster_culling import ClusterCache
 from engine.render.cones import (
     WINDOW_COST,
+    MirrorViewers,
     hemisphere_windows,
+    mirror_viewer_rects,
     sampled_windows,
     spheres_in_cones,
     window_planes,
@@ -108,6 +110,7 @@ class Planner:
         # the cones' windows (until the camera or the mirrors change, see _cones),
         # each pool's capture passes and, per front buffer, the main pass's data.
         self._windows: Memo[tuple] = Memo()
+        self._mirror_viewers: Memo[MirrorViewers] = Memo()  # their part of the windows
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
@@ -475,8 +478,14 @@ class Planner:
                 planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
             return sampled_windows(
                 m, rows, facts.in_view, camera.eye, facts.sees, planar_eyes,
-                frustum_planes(view_proj)[0], facts.reach, self.window_cost,
+                frustum_planes(view_proj)[0], facts.reach, self.window_cost, mirror_viewers,
             )  # fmt: skip
+
+        def mirror_viewers(ok: np.ndarray) -> MirrorViewers:
+            # What the mirrors sample of one another does not move with the camera.
+            reach = facts.reach
+            key = (mirror_key, ok.tobytes(), facts.sees.tobytes(), np.asarray(reach).tobytes())
+            return self._mirror_viewers.get(key, mirror_viewer_rects, m, ok, facts.sees, reach)
 
         return self._windows.get(key, windows)
 
