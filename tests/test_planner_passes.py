@@ -482,14 +482,7 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
                        mirror("north", [0, 1.6, -5.9], 0, "dynamic", update="budget")],
                       capture_budget_ms=3.0, entities=boxes)  # fmt: skip
     e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 3 ms buys two
-    calls = []
-    plan = e.render.planner.plan
-
-    def recording(*args, **kw):
-        calls.append((args, kw))
-        return plan(*args, **kw)
-
-    e.render.planner.plan = recording
+    calls = _record_plans(e)
     compared = 0
     for f in range(12):
         yaw = np.radians(50) * np.sin(f * 0.7)
@@ -501,13 +494,11 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
             box.position = np.float32([-3 + 0.7 * f, 0.5, -2])
         backend.passes.clear()
         e.step()
-        (scene, camera, capture, facts), kw = calls[-1][0][:4], calls[-1][1]
-        mask = kw.get("face_mask", calls[-1][0][5] if len(calls[-1][0]) > 5 else None)
+        scene, camera, capture, facts, front, mask = calls[-1][0]  # (RenderSystem's call)
         assert mask is not None
         faces = facts.faces & mask
         alone = replace(facts, faces=faces)
-        fresh = Planner("default").plan(scene, camera, capture & faces.any(axis=1), alone,
-                                        kw.get("front", calls[-1][0][4]))  # fmt: skip
+        fresh = Planner("default").plan(scene, camera, capture & faces.any(axis=1), alone, front)
         want = {p.name: p for p in fresh.compile() if p.name.startswith("capture:")}
         got = {p.name: p for p in backend.passes if p.name.startswith("capture:")}
         assert got.keys() == want.keys()
@@ -575,14 +566,7 @@ def test_windows_kept_from_frame_to_frame_are_what_a_fresh_plan_gives_while_the_
     from engine.render.planner import Planner
 
     e, backend = make([WEST, EAST, mirror("north", [0, 1.6, -5.9], 0, "recursive")])
-    calls = []
-    plan = e.render.planner.plan
-
-    def recording(*args, **kw):
-        calls.append((args, kw))
-        return plan(*args, **kw)
-
-    e.render.planner.plan = recording
+    calls = _record_plans(e)
     for f in range(10):
         yaw = np.radians(40) * np.sin(f * 0.9)
         eye = np.float32([0.6 * np.sin(f), 1.6, 2.5 - 0.2 * f])
@@ -602,3 +586,17 @@ def test_windows_kept_from_frame_to_frame_are_what_a_fresh_plan_gives_while_the_
             for field in ("layer", "exclude_mirror", "cone", "rect"):
                 assert np.array_equal(getattr(p.data.views, field), getattr(want[name].data.views, field))
     assert e.render.planner._mirror_viewers.key is not None
+
+
+def _record_plans(engine) -> list:
+    """The (args, kwargs) of every ``Planner.plan`` call the engine makes from now
+    on, to plan the same frame again with a fresh planner."""
+    calls: list = []
+    plan = engine.render.planner.plan
+
+    def recording(*args, **kw):
+        calls.append((args, kw))
+        return plan(*args, **kw)
+
+    engine.render.planner.plan = recording
+    return calls
