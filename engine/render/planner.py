@@ -154,7 +154,7 @@ class Planner:
         # The budget's choice changes every frame: the capture passes are planned
         # for every face the mirrors may need (kept while nothing they depend on
         # changes) and this frame's faces taken from them (_add_captures).
-        every = (capture, faces)
+        all_capture, all_faces = capture, faces
         if face_mask is not None:
             faces = faces & face_mask
             capture = capture & faces.any(axis=1)
@@ -179,17 +179,21 @@ class Planner:
         visible = visible & ((kind != PLANAR) | facts.in_view)
         mirror_key = _mirror_key(m)
         cones = None
-        if self.clip_cones and not naive and every[0].any():  # (budget mirrors are never clipped)
-            cones = self._cones(scene, camera, every[0], planar_rows, mirror_key, facts)
+        if self.clip_cones and not naive and all_capture.any():  # (budget mirrors: never clipped)
+            cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts)
         # The draw lists depend on what culling reads of the objects, not on
         # every move: a box spinning in place keeps last frame's lists.
         culled = culling_key(scene.objects, scene.clusters)
         if scene.objects is not self._objects_seen or culled != self._objects_culled:
             self._objects_epoch += 1
             self._objects_seen, self._objects_culled = scene.objects, culled
-        chosen = faces & capture[:, None] if face_mask is not None and not naive else None
-        planned = every if chosen is not None else (capture, faces)  # (naive: per face anyway)
-        self._add_captures(graph, scene, *planned, front, mirror_key, cones, facts.reach, chosen)
+        if naive:  # (a pass per face anyway: just the chosen ones)
+            self._add_captures(graph, scene, capture, faces, front, mirror_key, None, facts.reach)
+        else:
+            chosen = faces & capture[:, None] if face_mask is not None else None
+            self._add_captures(
+                graph, scene, all_capture, all_faces, front, mirror_key, cones, facts.reach, chosen
+            )
         if len(planar_rows):
             self._add_planar(graph, scene, camera, planar_rows, final, front, commits)
         self._add_main(graph, scene, camera, visible, final, front, commits, mirror_key)
@@ -353,7 +357,7 @@ class Planner:
             views_key, self._capture_views, m, rows, faces, not naive, reach, cones
         )
         if only is not None:  # (the views do not depend on the objects: kept, then cut)
-            views = subset(views, np.flatnonzero(only[views.exclude_mirror, views.layer % 6]))
+            views = subset(views, np.flatnonzero(_of_chosen(views, only)))
             rows = rows[only[rows].any(axis=1)]
             if not len(views):
                 return []
@@ -412,7 +416,7 @@ class Planner:
         data = render_pass.data
         assert isinstance(data, ScenePassData)
         views = data.views
-        keep = chosen[views.exclude_mirror, views.layer % 6]
+        keep = _of_chosen(views, chosen)
         if keep.all():
             return render_pass
         if not keep.any():
@@ -562,6 +566,11 @@ class Planner:
             m.bump[rows, 0] > 0,
         )  # fmt: skip
         return make_views(view, camera.proj, eye, m.slot[rows], rows, -1, clip, cone, rect)
+
+
+def _of_chosen(views: Views, chosen: np.ndarray) -> np.ndarray:
+    """(V,) which cube-face views draw a face of ``chosen`` (M,6)."""
+    return chosen[views.exclude_mirror, views.layer % 6]
 
 
 def _mirror_key(m) -> bytes:
