@@ -600,3 +600,50 @@ def _record_plans(engine) -> list:
 
     engine.render.planner.plan = recording
     return calls
+
+
+def test_a_still_frame_runs_last_frames_passes_and_any_change_plans_afresh(make):
+    # Nothing moving: the frame two back (the same front buffer) handed the same
+    # pass objects again; a moved box, a moved mirror or a turned camera plan a
+    # frame as a planner with nothing kept would.
+    import esper
+
+    from engine.components import Moving, Transform
+    from engine.render.planner import Planner
+
+    crate = {"name": "crate", "mesh": "builtin:box", "position": [0.5, 0.5, -1]}
+    e, backend = make([WEST, EAST], entities=[crate])
+    e.world.activate()
+    esper.add_component(e.spawned.entities[0], Moving())  # its transform is read every frame
+    calls = _record_plans(e)
+    frames = []
+    for _ in range(4):
+        backend.passes.clear()
+        e.step()
+        frames.append(list(backend.passes))
+    assert [p.name for p in frames[2]] == [p.name for p in frames[0]]
+    assert all(a is b for a, b in zip(frames[2], frames[0], strict=True))
+    assert all(a is b for a, b in zip(frames[3], frames[1], strict=True))
+    assert not any(a is b for a, b in zip(frames[1], frames[0]) if a.kind == "scene")
+
+    def moved(change):
+        e.world.activate()
+        change()
+        for _ in range(2):  # each front buffer's kept plan must notice
+            backend.passes.clear()
+            e.step()
+            args, kw = calls[-1]
+            fresh = {p.name: p for p in Planner("default").plan(*args, **kw).compile()}
+            got = {p.name: p for p in backend.passes}
+            assert got.keys() == fresh.keys()
+            for name, p in got.items():
+                if p.kind == "scene":
+                    assert _drawn(p.data.draws) == _drawn(fresh[name].data.draws), name
+                    assert np.allclose(p.data.views.view_proj, fresh[name].data.views.view_proj)
+
+    box = esper.component_for_entity(e.spawned.entities[0], Transform)
+    moved(lambda: setattr(box, "position", np.float32([0.0, -50.0, 0.0])))  # out of every view
+    west = esper.component_for_entity(e.spawned.mirrors[0], Transform)
+    moved(lambda: setattr(west, "position", west.position + np.float32([0.0, 0.0, 1.0])))
+    for x in (0.0, 0.1):  # a camera of its own, then a step aside
+        moved(lambda x=x: e.set_view(np.float32([x, 1.6, 2.0]), np.float32([x, 1.6, -5.0])))

@@ -7,6 +7,7 @@ import numpy as np
 from PIL import Image
 
 from engine.gl import rawgl as gl
+from engine.gl.batches import CURVED, BatchCache, PackInputs, group_parts, mirror_codes, pack_pass
 from engine.gl.context import has_layer_export, headless_context
 from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
@@ -14,8 +15,6 @@ from engine.gl.lights import KEEP as KEEP_BAKED
 from engine.gl.lights import LightBaker
 from engine.gl.packing import (
     INSTANCE_AT,
-    indirect_commands,
-    instance_bytes,
     instance_format,
     mirrors_bytes,
     object_rows,
@@ -27,28 +26,23 @@ from engine.gl.targets import FrameTarget, LayeredPool
 from engine.level.schema import MAX_LIGHTS
 from engine.parallax import DEPTH_SHADER_DEFINES
 from engine.render.backend import FrameStats
-from engine.render.cones import cone_eligible
 from engine.render.frame import (
     CommitData,
     FrameScene,
     RoomShade,
     ScenePassData,
-    Source,
     SwapData,
     Views,
 )
 from engine.render.graph import RenderPass
 from engine.render.quality import Quality
 from engine.render.quality import choose as choose_quality
-from engine.render.visibility import draws_of_views
 from engine.resources import Resources
 
 TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
 UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7,
          "dynamic_depth": 8, "rec0_depth": 9, "rec1_depth": 10}  # fmt: skip
-LIVE_SOURCES = (Source.DYNAMIC, Source.REC0, Source.REC1)  # cubes that have depths to march
 BACK_COLOR = (0.25, 0.25, 0.25)
-CURVED = 60  # added to a mirror's program group (source * 12 + ...) when it is a mesh
 
 
 class GLBackend:
@@ -87,6 +81,7 @@ class GLBackend:
         self.light_baker = LightBaker()  # the lights as constants while they hold still
         self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
         self._mirror_uniforms: dict[str, object] = {}
+        self._light_key: tuple = ()  # the lights last set on the scene programs, and those programs
         self._room_fill = 0  # 1: depth mirrors shade the level's room where unseen (room.glsl)
         self.room_fill = True  # False: they guess from the capture there, as without a room
         self.meshes = MeshBuffers(self.ctx)
@@ -105,6 +100,11 @@ class GLBackend:
         # pools alternate) is not packed again. Several kept, aged out (not a Memo).
         self._packed: dict[Views, tuple[bytes, np.ndarray, int]] = {}
         self._frame_no = 0
+        # Each pass's batches (engine/gl/batches.py), kept with the pass data
+        # like the packed views; PackInputs: what they are packed from this frame.
+        self._batches = BatchCache()
+        self._pack_inputs: PackInputs | None = None
+        self._rows_version = 0  # bumps whenever the object rows are packed again
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
         self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
         corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], np.float32)
@@ -276,6 +276,7 @@ class GLBackend:
         old = [k for k, (_, _, used) in self._packed.items() if used < self._frame_no - 2]
         for k in old:
             del self._packed[k]
+        self._batches.age(self._frame_no)
         self.meshes.ensure(scene.meshes, resources)
         self._ensure_sky(scene, resources)
         self._ensure_textures(scene, resources)
@@ -295,6 +296,7 @@ class GLBackend:
             spec = INSTANCE_AT["in_obj_material"]  # a highlight too faint is none
             self._object_rows[~self._shiny, spec] = 0.0
             self._rows_key = rows_key
+            self._rows_version += 1
         self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
         self.curved.ensure(scene.mirrors.geometry, resources)
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
@@ -317,17 +319,35 @@ class GLBackend:
         if self.vertex_lit and _lit_per_vertex(matte_defines):
             lit, lit_one = variants(_vertex_lit(matte_defines))
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
+        mirrors = scene.mirrors.plan_key()  # (what mirror_codes reads, and more)
+        pack_key = (self._rows_version, self.meshes.version, lit is not None, mirrors,
+                    self._curved_ids.tobytes(), tuple(self.curved.keys),
+                    self.quality.capture_march)  # fmt: skip
+        if self._pack_inputs is None or self._pack_inputs.key != pack_key:
+            code, depth = mirror_codes(scene.mirrors)
+            self._pack_inputs = PackInputs(
+                object_rows=self._object_rows, shiny=self._shiny, mesh_ranges=self.meshes.ranges,
+                mesh_flat=self.meshes.flat, lit=lit is not None, mirror_code=code,
+                mirror_depth=depth, curved_ids=self._curved_ids,
+                curved_records=self.curved.records, capture_march=self.quality.capture_march,
+                key=pack_key,
+            )  # fmt: skip
         light_rows = {}  # GL wants the whole array
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
             light_rows[name] = np.zeros((MAX_LIGHTS, 4), np.float32)
             light_rows[name][: len(order)] = rows[order]
-        for p in {q for q in (prog, one, matte, matte_one, lit, lit_one) if q is not None}:
-            _set(p, "u_ambient", float(lt.ambient))
-            _set(p, "u_light_count", len(order))
-            for name, padded in light_rows.items():
-                if name in p:  # (as long as the variant uses: it may use fewer lights)
-                    u = _uniform(p, name)
-                    u.write(padded[: u.array_length].tobytes())
+        progs = (prog, one, matte, matte_one, lit, lit_one)
+        lit_programs = tuple(q for q in progs if q is not None)
+        light_key = (float(lt.ambient), lt.vectors.tobytes(), lt.colors.tobytes(), lit_programs)
+        if light_key != self._light_key:  # (the programs held by the key: compared by identity)
+            self._light_key = light_key
+            for p in set(lit_programs):
+                _set(p, "u_ambient", float(lt.ambient))
+                _set(p, "u_light_count", len(order))
+                for name, padded in light_rows.items():
+                    if name in p:  # (as long as the variant uses: it may use fewer lights)
+                        u = _uniform(p, name)
+                        u.write(padded[: u.array_length].tobytes())
         self._room_fill = int(scene.room is not None and self.room_fill)  # (the programs' key)
         uniforms = {
             "u_has_sky": scene.sky is not None,
@@ -521,37 +541,18 @@ class GLBackend:
         distances 1-4, cleared first: a layered capture); ``scissor``: the size
         of a one-face target, drawn inside the view's ``Views.rect``."""
         ctx = self.ctx
-        draws = data.draws
-        inst, cmds, mirrors = draws.instances, draws.commands, draws.mirrors
         lo, hi = (0, len(data.views)) if span is None else span
-        if (lo, hi) != (0, len(data.views)):  # one face's views of the pass's (all bound)
-            span_mask = np.zeros(len(data.views), bool)
-            span_mask[lo:hi] = True
-            part = draws_of_views(draws, span_mask, renumber=False)
-            inst, cmds, mirrors = part.instances, part.commands, part.mirrors
         packed, rows = self._views_packed(data.views)
+        inputs = self._pack_inputs
+        assert inputs is not None  # (begin_frame made them)
+        b = self._batches.get(
+            (data, lo, hi, windows), inputs.key, self._frame_no,
+            lambda: pack_pass(data, scene.mirrors, inputs, rows, (lo, hi), windows),
+        )  # fmt: skip
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(packed)
-        self.instances.write(instance_bytes(self._object_rows, rows, np.asarray(inst)))
-        # Grouped by program: what they sample, whether bumped, and parallax (0 none,
-        # 1 box, 2 depth: only where they sample a live cube, which has depths).
-        # And whether captured in windows (their cubes' mips are not whole: level 0 only).
-        # Curved mirrors (a mesh each, CURVED + the group) after the flat quads,
-        # each group's instances in runs of one mesh.
-        group = mirrors[:, 2] * 12
-        geo = np.full(len(mirrors), -1, np.int64)
-        if len(mirrors):
-            m, rows = scene.mirrors, mirrors[:, 0]
-            live = np.isin(mirrors[:, 2], LIVE_SOURCES)
-            if data.target.kind == "cubes" and not self.quality.capture_march:
-                live = np.zeros_like(live)  # depth mirrors inside a capture: the box only
-            parallax = m.box_enabled[rows] * (1 + (m.depth[rows] & live))
-            group = group + 6 * cone_eligible(m)[rows] + 3 * (m.bump[rows, 0] > 0) + parallax
-            geo = self._curved_ids[rows]
-            group = group + CURVED * (geo >= 0)
-        order = np.lexsort((geo, group))
-        mirrors, group, geo = mirrors[order], group[order], geo[order]
-        self.mirror_instances.write(np.ascontiguousarray(mirrors, np.int32).tobytes())
+        self.instances.write(b.instances)
+        self.mirror_instances.write(b.mirror_instances)
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
         for i, key in enumerate(("views", "mirrors"), start=1):  # (common.glsl's bindings)
@@ -563,84 +564,41 @@ class GLBackend:
         ctx.enable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
         ctx.depth_func = "<"
         ctx.front_face = "cw" if data.mirrored else "ccw"
-        # Clip distances only where they cut something. 0: a planar mirror's
-        # camera (behind its plane); 1-4: the windows of a layered capture.
-        clips = [0] if (data.views.clip[:, :3] != 0).any() else []
-        if windows and (data.views.cone[:, :, :3] != 0).any():
-            clips += [1, 2, 3, 4]
-        for k in clips:
+        for k in b.clips:
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
-        if len(mirrors):  # first: the walls they hide are then not shaded (early z)
+        if b.mirror_groups or b.curved_groups:  # first: the walls they hide are then not shaded
             ctx.disable(moderngl.CULL_FACE)  # two-sided: the back is drawn grey
-            n_flat = int((group < CURVED).sum())
-            groups, starts, counts = np.unique(
-                group[:n_flat], return_index=True, return_counts=True
-            )
-            # glDrawArraysIndirect records (6 corners, instances, first vertex, base
-            # instance), padded to the 20-byte stride moderngl's render_indirect uses
-            # for every vertex array, indexed or not.
-            records = np.zeros((len(groups), 5), np.uint32)
-            records[:, 0], records[:, 1], records[:, 3] = 6, counts, starts
-            if len(groups):
-                self.mirror_indirect.write(records.tobytes())
-            for k, g in enumerate(groups.tolist()):  # one program per group
-                self._mirror_vao(g // 12, (g // 3) % 2, g % 3, (g // 6) % 2).render_indirect(
+            if b.mirror_groups:
+                self.mirror_indirect.write(b.mirror_records)
+            for k, g in enumerate(b.mirror_groups):  # one program per group
+                self._mirror_vao(*group_parts(g)).render_indirect(
                     self.mirror_indirect.buffer, moderngl.TRIANGLES, 1, k
                 )
-            self.stats.draw_calls += len(groups)
-            if n_flat < len(group):
-                self._draw_curved(group, geo, n_flat)
-
+            if b.curved_groups:  # a glDrawElementsIndirect record per run of one mesh
+                self.curved_indirect.write(b.curved_records)
+            for code, k, n in b.curved_groups:  # one multi-draw per program
+                vao = self._mirror_vao(*group_parts(code - CURVED), curved=1)
+                vao.render_indirect(self.curved_indirect.buffer, moderngl.TRIANGLES, n, k)
+            self.stats.draw_calls += len(b.mirror_groups) + len(b.curved_groups)
             ctx.enable(moderngl.CULL_FACE)
-        if len(cmds):
-            commands = indirect_commands(self.meshes.ranges, cmds, data.per_object_draws)
-            self.indirect.write(commands.tobytes())
+        if b.runs:
+            self.indirect.write(b.commands)
             one = "_one" if len(data.views) == 1 else ""
-            mesh = cmds[:, 0] if not data.per_object_draws else np.repeat(cmds[:, 0], cmds[:, 1])
-            # Each record's program: lit per vertex (a flat mesh, nothing in it
-            # shines, directional lights only), matte (nothing in it shines) or
-            # the scene's. In the records' order (runs of one program), so the
-            # picture is the same as one multi-draw's; per record for the naive method.
-            shiny = self._shiny[inst[:, 0]]
-            if not data.per_object_draws:  # any of a record's instances
-                first, n_inst = commands[:, 4].astype(np.int64), commands[:, 1].astype(np.int64)
-                seen = np.r_[0, np.cumsum(shiny)]
-                shiny = seen[first + n_inst] > seen[first]
-            kind = np.where(shiny, 0, 1)
-            if self.scene_program_lit is not None:
-                kind = np.where(self.meshes.flat[mesh] & ~shiny, 2, kind)
-            starts = (np.arange(len(commands)) if data.per_object_draws
-                      else np.flatnonzero(np.r_[True, kind[1:] != kind[:-1]]))  # fmt: skip
-            counts = np.diff(np.r_[starts, len(commands)])
-            for k, n in zip(starts.tolist(), counts.tolist()):
-                vao = self._vaos[("scene", "scene_matte", "scene_lit")[kind[k]] + one]
+            for kind, k, n in b.runs:
+                vao = self._vaos[("scene", "scene_matte", "scene_lit")[kind] + one]
                 vao.render_indirect(self.indirect.buffer, moderngl.TRIANGLES, n, k)
-            self.stats.draw_calls += len(starts)
-            self.stats.instances += len(inst)
+            self.stats.draw_calls += len(b.runs)
+            self.stats.instances += b.instance_count
         if data.draw_sky:
             ctx.depth_func = "<="
             _uniform(self.programs["sky"], "u_view_offset").value = lo
             self._vaos["sky"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
             self.stats.draw_calls += 1
-        for k in clips:
+        for k in b.clips:
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
         if scissor is not None:
             gl.disable(gl.GL_SCISSOR_TEST)
         ctx.front_face = "ccw"
-
-    def _draw_curved(self, group: np.ndarray, geo: np.ndarray, n_flat: int) -> None:
-        """The curved mirror instances ``n_flat..``: a glDrawElementsIndirect
-        record per run of one mesh, one multi-draw per program."""
-        g, m = group[n_flat:], geo[n_flat:]
-        starts = np.flatnonzero(np.r_[True, (g[1:] != g[:-1]) | (m[1:] != m[:-1])])
-        counts = np.diff(np.r_[starts, len(g)])
-        self.curved_indirect.write(self.curved.records(m[starts], counts, starts + n_flat).tobytes())
-        groups, first, runs = np.unique(g[starts], return_index=True, return_counts=True)
-        for code, k, n in zip(groups.tolist(), first.tolist(), runs.tolist()):
-            c = code - CURVED
-            vao = self._mirror_vao(c // 12, (c // 3) % 2, c % 3, (c // 6) % 2, curved=1)
-            vao.render_indirect(self.curved_indirect.buffer, moderngl.TRIANGLES, n, k)
-        self.stats.draw_calls += len(groups)
 
     def _scissor(self, rect: np.ndarray, size: tuple[int, int], clear: bool = False) -> None:
         """Limit drawing to ``rect`` (0..1 of the target); ``clear``: clear just that."""

@@ -155,6 +155,20 @@ class MirrorTable:
     def row(self, entity: int) -> int:
         return int(np.flatnonzero(self.entity == entity)[0])
 
+    def plan_key(self) -> bytes:
+        """Everything about the mirrors a frame's plan depends on, as bytes: the
+        planner's, the mirror facts' and the backend's programs' key.
+
+        Not a bump's phase (``bump[:, 3]``, animated every frame) nor the tint:
+        the mirror shader reads them from the table, which is packed afresh each
+        frame, and no pass's views or draws depend on them."""
+        arrays = (self.center, self.normal, self.right, self.up, self.half_size, self.kind,
+                  self.slot, self.resolution, self.bump[:, :3], self.box_enabled,
+                  self.box_center, self.box_half, self.box_rotation, self.entity, self.depth,
+                  self.shape, self.spread, self.bound)  # fmt: skip
+        text = "|".join(self.update) + "|" + "|".join(self.names) + "|" + "|".join(self.geometry)
+        return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()
+
     @property
     def sphere_radius(self) -> np.ndarray:
         """(M,) a bounding radius about the centre (the rectangle's, or the curved

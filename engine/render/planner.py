@@ -116,6 +116,11 @@ class Planner:
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
         self._objects_epoch = 0  # bumps whenever the object table changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
+        # The whole plan, per front buffer, while every input above is the same
+        # (a still scene: the same graph, its passes and their data, again).
+        self._plan_of: dict[str, Memo[RenderGraph]] = {}
+        self._scene_epoch = 0  # bumps when the object table or the meshes' clusters change
+        self._scene_seen: tuple[object, object] = (None, None)
         self._objects_seen: object = None
         self._objects_culled = b""
         # The views' culled clusters, kept while they hold; None: culled afresh (to compare)
@@ -137,7 +142,34 @@ class Planner:
         only faces of the captured mirrors to render (the capture budget's
         choice; the others keep their last image). What every pass shares is
         decided here; the builders below add the captures, the planar pass,
-        the main pass, then the commit and the swap, in that order."""
+        the main pass, then the commit and the swap, in that order. With every
+        input as on the last frame with this front buffer, that frame's graph."""
+        seen = (scene.objects, scene.clusters)
+        if scene.objects_changed or any(a is not b for a, b in zip(seen, self._scene_seen)):
+            self._scene_epoch += 1
+            self._scene_seen = seen
+        m = scene.mirrors
+        key = (
+            self._scene_epoch, m.plan_key(),
+            *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
+            camera.hide_for, capture.tobytes(), None if face_mask is None else face_mask.tobytes(),
+            *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
+                                    facts.reach)),
+            scene.sky is not None, scene.size, tuple(sorted(scene.pool_resolution.items())),
+            self.method, self.clip_cones, self.window_cost, self.cluster_cache is None,
+        )  # fmt: skip
+        memo = self._plan_of.setdefault(front, Memo())
+        return memo.get(key, self._plan, scene, camera, capture, facts, front, face_mask)
+
+    def _plan(
+        self,
+        scene: FrameScene,
+        camera: ViewCamera,
+        capture: np.ndarray,
+        facts: MirrorFacts,
+        front: str,
+        face_mask: np.ndarray | None,
+    ) -> RenderGraph:
         naive = self.method == "naive"
         if self.cluster_cache is not None:
             self.cluster_cache.next_frame()
@@ -177,7 +209,7 @@ class Planner:
         # while it is in view, not while it is seen only through another mirror.
         planar_rows = np.flatnonzero(facts.in_view & (kind == PLANAR) & (m.slot >= 0))
         visible = visible & ((kind != PLANAR) | facts.in_view)
-        mirror_key = _mirror_key(m)
+        mirror_key = m.plan_key()
         cones = None
         if self.clip_cones and not naive and all_capture.any():  # (budget mirrors: never clipped)
             cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts)
@@ -571,16 +603,3 @@ class Planner:
 def _of_chosen(views: Views, chosen: np.ndarray) -> np.ndarray:
     """(V,) which cube-face views draw a face of ``chosen`` (M,6)."""
     return chosen[views.exclude_mirror, views.layer % 6]
-
-
-def _mirror_key(m) -> bytes:
-    """Everything about the mirrors a capture's plan depends on, as bytes.
-
-    Not a bump's phase (``bump[:, 3]``, animated every frame): the mirror shader
-    reads it from the mirror table, which is packed afresh each frame, and no
-    pass's views or draws depend on it."""
-    arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.kind, m.slot, m.resolution,
-              m.bump[:, :3], m.box_enabled, m.box_center, m.box_half, m.box_rotation, m.entity,
-              m.depth, m.shape, m.spread)  # fmt: skip
-    text = "|".join(m.update) + "|" + "|".join(m.names) + "|" + "|".join(m.geometry)
-    return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays) + text.encode()

@@ -43,6 +43,7 @@ from engine.render.frame import (
     update_is,
 )
 from engine.render.graph import RenderPass
+from engine.render.memo import Memo
 from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
@@ -93,6 +94,7 @@ class RenderSystem(esper.Processor):
         self.resources = resources
         self.size = size
         self.planner = Planner(method)
+        self._facts: Memo[MirrorFacts] = Memo()  # kept while the mirrors and the camera hold
         self.objects = ObjectTables(resources)
         self.pools = SlotPools()
         self.front = "rec0"
@@ -323,7 +325,9 @@ class RenderSystem(esper.Processor):
         scene = self.build_scene()
         camera = self.main_camera()
         m = scene.mirrors
-        facts = MirrorFacts.of(m, camera.proj @ camera.view, camera.eye)  # once a frame
+        view_proj = camera.proj @ camera.view  # the facts once a frame, kept while they hold
+        key = (m.plan_key(), view_proj.tobytes(), np.asarray(camera.eye).tobytes())
+        facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye)
         capture = self.capture_mask(scene, facts)
         face_mask = self._budget_faces(scene, camera, capture, facts)
         graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
