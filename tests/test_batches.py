@@ -75,7 +75,7 @@ def test_a_box_spinning_in_place_is_drawn_as_a_fresh_packing_draws_it(tmp_path, 
         e = engine_for(tmp_path / name, level, gl_backends())
         if afresh:
             cache = e.backend._batches
-            cache.get = lambda key, inputs_key, frame, pack: pack()  # nothing kept
+            cache.get = lambda key, inputs, frame, pack: pack()  # nothing kept
         e.step()
         main = e.render.report.passes[-1].data
         for _ in range(3):  # 6 degrees

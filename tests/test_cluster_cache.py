@@ -58,7 +58,9 @@ def _frames(cached: bool, frames: int = 26) -> tuple[list, int]:
 def test_cached_cluster_culling_draws_what_culling_afresh_draws():
     fresh, _ = _frames(cached=False)
     cached, hits = _frames(cached=True)
-    assert hits > 20  # static meshes and faces the budget draws again were reused
+    # static meshes and faces the budget draws again were reused (where the planner
+    # planned at all: it keeps whole passes while nothing culling reads moves)
+    assert hits >= 5
     for f, (a, b) in enumerate(zip(fresh, cached)):
         assert a == b, f"frame {f}: the draws differ"
     assert any(d[3] >= 0 for frame in fresh for _, draws in frame for d in draws)  # clusters drawn

@@ -20,8 +20,9 @@ from engine.components import (
 )
 from engine.math3d import normal_matrices, rotation_ypr
 from engine.render.frame import FULL_RECT, NO_PLANE, MirrorTable, ObjectTable, Views
-from engine.render.tables import ObjectTables, mirror_table
+from engine.render.tables import STRETCH_STEP, ObjectTables, mirror_table
 from engine.resources import Resources
+from engine.systems.animation import AnimationSystem
 
 BOX_RADIUS = np.sqrt(3) / 2  # builtin:box is the unit cube about its origin
 SPHERE_RADIUS = 0.5
@@ -51,9 +52,13 @@ def test_each_object_is_a_row_grouped_by_mesh_with_its_material_and_texture_laye
     assert np.allclose(table.model[:, :3, 3], [[1, 2, 3], [0, 0, -4], [0, 1, 0], [5, 0, 0]])
     assert np.allclose(table.model[0, :3, :3], np.diag([2, 1, 1]))
     assert np.allclose(table.normal, normal_matrices(table.model))
-    # world spheres: the largest stretch scales the radius
-    assert np.allclose(table.sphere, [[1, 2, 3, 2 * BOX_RADIUS], [0, 0, -4, BOX_RADIUS],
-                                      [0, 1, 0, SPHERE_RADIUS], [5, 0, 0, SPHERE_RADIUS]])  # fmt: skip
+    # world spheres: the largest stretch scales the radius (rounded up, by a step of
+    # 2^-16 of it, so that rounding in a spinning rotation leaves it be)
+    want = np.array([[1, 2, 3, 2 * BOX_RADIUS], [0, 0, -4, BOX_RADIUS],
+                     [0, 1, 0, SPHERE_RADIUS], [5, 0, 0, SPHERE_RADIUS]], np.float32)  # fmt: skip
+    assert np.array_equal(table.sphere[:, :3], want[:, :3])
+    assert np.all(table.sphere[:, 3] >= want[:, 3])
+    assert np.all(table.sphere[:, 3] <= want[:, 3] * (1 + 2 * STRETCH_STEP))
     assert changed.all()  # a new table: every row is new
 
 
@@ -103,7 +108,7 @@ def test_a_turned_stretched_objects_sphere_grows_by_its_largest_scale(world):
     esper.create_entity(t, Mesh("builtin:box"), Material())
     _object("builtin:box", [4, 0, 0])
     sphere = ObjectTables(Resources()).objects()[0].sphere
-    assert np.allclose(sphere[:, 3], [3 * BOX_RADIUS, BOX_RADIUS])
+    assert np.allclose(sphere[:, 3], [3 * BOX_RADIUS, BOX_RADIUS], rtol=2 * STRETCH_STEP)
 
 
 def _mirror(name: str | None, at=(0, 0, 0), scale=(1, 1, 1), rotation=None, **kw) -> int:
@@ -212,3 +217,17 @@ def test_a_mirror_table_without_the_surface_columns_is_flat_and_views_clip_nothi
               np.full(3, -1), np.zeros((3, 4)))  # fmt: skip
     assert np.array_equal(v.cone, np.tile(NO_PLANE, (3, 4, 1)))  # four planes that cut nothing
     assert np.array_equal(v.rect, np.tile(FULL_RECT, (3, 1)))  # the whole target
+
+
+def test_a_box_turning_keeps_its_sphere_bit_for_bit(world):
+    # the rounding of a turning rotation must not move the sphere: every plan that
+    # culls by spheres would be made again for it, frame after frame
+    tables = ObjectTables(Resources())
+    _object("builtin:box", [1, 0, 0], None, Spin(axis=np.float32([0.3, 1, 0.2]), speed=45.0))
+    first = tables.objects()[0].sphere.copy()
+    spin = AnimationSystem()
+    radii = set()
+    for _ in range(120):  # two seconds, turned a step at a time (rounding piles up)
+        spin.process(1 / 60)
+        radii.add(float(tables.objects()[0].sphere[0, 3]))
+    assert radii == {float(first[0, 3])}

@@ -105,6 +105,7 @@ class GLBackend:
         self._batches = BatchCache()
         self._pack_inputs: PackInputs | None = None
         self._rows_version = 0  # bumps whenever the object rows are packed again
+        self._shiny_version = 0  # bumps when which objects shine may change (a new table)
         self._unfinished: set[str] = set()  # written by a layered capture not waited for
         self._stale_mips: set[str] = set()  # cube pools written face by face, mips not rebuilt
         corners = np.array([-1, -1, 1, -1, 1, 1, -1, -1, 1, 1, -1, 1], np.float32)
@@ -292,7 +293,9 @@ class GLBackend:
         rows_key = (scene.objects, self.quality.min_specular)
         if scene.objects_changed or rows_key != self._rows_key:
             self._object_rows = object_rows(scene.objects)  # else: as they were
-            self._shiny = self.quality.shines(scene.objects.material[:, 0])
+            if rows_key != self._rows_key:  # (moved rows keep their materials)
+                self._shiny = self.quality.shines(scene.objects.material[:, 0])
+                self._shiny_version += 1
             spec = INSTANCE_AT["in_obj_material"]  # a highlight too faint is none
             self._object_rows[~self._shiny, spec] = 0.0
             self._rows_key = rows_key
@@ -320,18 +323,21 @@ class GLBackend:
             lit, lit_one = variants(_vertex_lit(matte_defines))
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
         mirrors = scene.mirrors.plan_key()  # (what mirror_codes reads, and more)
-        pack_key = (self._rows_version, self.meshes.version, lit is not None, mirrors,
+        pack_key = (self._shiny_version, self.meshes.version, lit is not None, mirrors,
                     self._curved_ids.tobytes(), tuple(self.curved.keys),
                     self.quality.capture_march)  # fmt: skip
-        if self._pack_inputs is None or self._pack_inputs.key != pack_key:
+        inputs = self._pack_inputs
+        if inputs is None or inputs.key != pack_key:
             code, depth = mirror_codes(scene.mirrors)
             self._pack_inputs = PackInputs(
-                object_rows=self._object_rows, shiny=self._shiny, mesh_ranges=self.meshes.ranges,
-                mesh_flat=self.meshes.flat, lit=lit is not None, mirror_code=code,
-                mirror_depth=depth, curved_ids=self._curved_ids,
-                curved_records=self.curved.records, capture_march=self.quality.capture_march,
-                key=pack_key,
+                object_rows=self._object_rows, rows_version=self._rows_version,
+                shiny=self._shiny, mesh_ranges=self.meshes.ranges, mesh_flat=self.meshes.flat,
+                lit=lit is not None, mirror_code=code, mirror_depth=depth,
+                curved_ids=self._curved_ids, curved_records=self.curved.records,
+                capture_march=self.quality.capture_march, key=pack_key,
             )  # fmt: skip
+        elif inputs.rows_version != self._rows_version:  # moved objects: their rows only
+            inputs.object_rows, inputs.rows_version = self._object_rows, self._rows_version
         light_rows = {}  # GL wants the whole array
         for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
             light_rows[name] = np.zeros((MAX_LIGHTS, 4), np.float32)
@@ -546,7 +552,7 @@ class GLBackend:
         inputs = self._pack_inputs
         assert inputs is not None  # (begin_frame made them)
         b = self._batches.get(
-            (data, lo, hi, windows), inputs.key, self._frame_no,
+            (data, lo, hi, windows), inputs, self._frame_no,
             lambda: pack_pass(data, scene.mirrors, inputs, rows, (lo, hi), windows),
         )  # fmt: skip
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)

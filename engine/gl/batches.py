@@ -10,7 +10,7 @@ rasteriser this Python is time the rasteriser threads wait for.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -31,9 +31,12 @@ def group_parts(group: int) -> tuple[int, int, int, int]:
 @dataclass(eq=False)
 class PackInputs:
     """What every pass of a frame is packed from besides itself; ``key`` is
-    equal from frame to frame while all of it is."""
+    equal from frame to frame while all of it is but the object rows, which
+    moving objects change every frame (their instance rows alone are packed
+    again: ``rows_version``)."""
 
     object_rows: np.ndarray  # (N,W) float32: each object's part of an instance row
+    rows_version: int  # which object rows those are (objects move without a new key)
     shiny: np.ndarray  # (N,) bool: the object shines (at this quality)
     mesh_ranges: np.ndarray  # (K,3): first index, index count, base vertex
     mesh_flat: np.ndarray  # (K,) bool: flat-shaded (may be lit per vertex)
@@ -58,6 +61,9 @@ class PassBatches:
 
     instances: bytes  # instance rows (object part + view part) in draw order
     instance_count: int
+    drawn: np.ndarray  # (K,2) the (object row, view) instances, to pack their rows again
+    view_rows: np.ndarray  # the views' part of the instance rows
+    rows_version: int  # the object rows ``instances`` were packed from
     mirror_instances: bytes  # (mirror row, view, source) int32 rows, in program order
     mirror_records: bytes  # glDrawArraysIndirect records, one per flat group
     mirror_groups: list[int]  # each flat record's group (group_parts)
@@ -150,6 +156,9 @@ def pack_pass(
     return PassBatches(
         instances=instance_bytes(inputs.object_rows, view_rows, inst),
         instance_count=len(inst),
+        drawn=inst,
+        view_rows=view_rows,
+        rows_version=inputs.rows_version,
         mirror_instances=np.ascontiguousarray(mirrors, np.int32).tobytes(),
         mirror_records=records.tobytes(),
         mirror_groups=groups.tolist(),
@@ -163,18 +172,26 @@ def pack_pass(
 
 class BatchCache:
     """The batches of the passes of the last frames, kept per (pass data, span,
-    windows) while the frame's PackInputs key holds; aged out when unused."""
+    windows) while the frame's PackInputs key holds (with the instance rows
+    packed again where objects moved); aged out when unused."""
 
     def __init__(self, keep_frames: int = 2) -> None:
         self.keep_frames = keep_frames
         self._kept: dict[tuple, tuple[tuple, PassBatches, int]] = {}
 
     def get(
-        self, key: tuple, inputs_key: tuple, frame: int, pack: Callable[[], PassBatches]
+        self, key: tuple, inputs: PackInputs, frame: int, pack: Callable[[], PassBatches]
     ) -> PassBatches:
         hit = self._kept.get(key)
-        batches = hit[1] if hit is not None and hit[0] == inputs_key else pack()
-        self._kept[key] = inputs_key, batches, frame
+        if hit is None or hit[0] != inputs.key:
+            batches = pack()
+        elif hit[1].rows_version != inputs.rows_version:
+            b = hit[1]
+            batches = replace(b, instances=instance_bytes(inputs.object_rows, b.view_rows, b.drawn),
+                              rows_version=inputs.rows_version)  # fmt: skip
+        else:
+            batches = hit[1]
+        self._kept[key] = inputs.key, batches, frame
         return batches
 
     def age(self, frame: int) -> None:

@@ -114,14 +114,12 @@ class Planner:
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
-        self._objects_epoch = 0  # bumps whenever the object table changes
+        self._objects_epoch = 0  # bumps whenever what culling reads of the objects changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         # The whole plan, per front buffer, while every input above is the same
         # (a still scene: the same graph, its passes and their data, again).
         self._plan_of: dict[str, Memo[RenderGraph]] = {}
-        self._scene_epoch = 0  # bumps when the object table or the meshes' clusters change
-        self._scene_seen: tuple[object, object] = (None, None)
-        self._objects_seen: object = None
+        self._seen: tuple[object, object] = (None, None)  # the object table and clusters
         self._objects_culled = b""
         # The views' culled clusters, kept while they hold; None: culled afresh (to compare)
         self.cluster_cache: ClusterCache | None = ClusterCache()
@@ -144,13 +142,16 @@ class Planner:
         decided here; the builders below add the captures, the planar pass,
         the main pass, then the commit and the swap, in that order. With every
         input as on the last frame with this front buffer, that frame's graph."""
+        # The draw lists depend on what culling reads of the objects, not on
+        # every move: a box spinning in place keeps last frame's lists, and plan.
+        culled = culling_key(scene.objects, scene.clusters)
         seen = (scene.objects, scene.clusters)
-        if scene.objects_changed or any(a is not b for a, b in zip(seen, self._scene_seen)):
-            self._scene_epoch += 1
-            self._scene_seen = seen
+        if culled != self._objects_culled or any(a is not b for a, b in zip(seen, self._seen)):
+            self._objects_epoch += 1
+            self._seen, self._objects_culled = seen, culled
         m = scene.mirrors
         key = (
-            self._scene_epoch, m.plan_key(),
+            self._objects_epoch, m.plan_key(),
             *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
             camera.hide_for, capture.tobytes(), None if face_mask is None else face_mask.tobytes(),
             *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
@@ -213,12 +214,6 @@ class Planner:
         cones = None
         if self.clip_cones and not naive and all_capture.any():  # (budget mirrors: never clipped)
             cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts)
-        # The draw lists depend on what culling reads of the objects, not on
-        # every move: a box spinning in place keeps last frame's lists.
-        culled = culling_key(scene.objects, scene.clusters)
-        if scene.objects is not self._objects_seen or culled != self._objects_culled:
-            self._objects_epoch += 1
-            self._objects_seen, self._objects_culled = scene.objects, culled
         if naive:  # (a pass per face anyway: just the chosen ones)
             self._add_captures(graph, scene, capture, faces, front, mirror_key, None, facts.reach)
         else:

@@ -138,9 +138,17 @@ def _take(seq: list[_T], order: np.ndarray) -> list[_T]:
     return [seq[i] for i in order]
 
 
+# A bounding sphere's stretch (its largest axis scale) is rounded up to a multiple of this,
+# past a margin: a spinning object keeps its radius bit for bit, where the rounding of its
+# rotation matrix moved it in the last bits from frame to frame, and every plan that culls
+# by spheres (visibility.culling_key) was made again for it. Up: the sphere still holds it.
+STRETCH_STEP = 2.0**-16
+
+
 def _world_spheres(model: np.ndarray, local: np.ndarray) -> np.ndarray:
     centre = np.einsum("nij,nj->ni", model[:, :3, :3], local[:, :3]) + model[:, :3, 3]
     stretch = np.linalg.norm(model[:, :3, :3], axis=1).max(axis=1)  # largest axis scale
+    stretch = np.ceil(stretch / STRETCH_STEP + 1 / 16) * STRETCH_STEP
     return np.hstack([centre, (local[:, 3] * stretch)[:, None]]).astype(np.float32)
 
 
