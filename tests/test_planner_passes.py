@@ -647,3 +647,29 @@ def test_a_still_frame_runs_last_frames_passes_and_any_change_plans_afresh(make)
     moved(lambda: setattr(west, "position", west.position + np.float32([0.0, 0.0, 1.0])))
     for x in (0.0, 0.1):  # a camera of its own, then a step aside
         moved(lambda x=x: e.set_view(np.float32([x, 1.6, 2.0]), np.float32([x, 1.6, -5.0])))
+
+
+def test_kept_mirror_facts_are_fresh_ones_while_the_camera_walks_and_a_mirror_turns(make):
+    # What the mirrors decide alone (who sees whom, which faces, how far behind)
+    # is kept while they hold still; every frame's facts must still be fresh ones.
+    import esper
+
+    from engine.components import Transform
+    from engine.math3d import rotation_ypr
+    from engine.render.visibility import MirrorFacts
+
+    e, backend = make([WEST, EAST, mirror("north", [0, 1.6, -5.9], 0, "recursive")])
+    calls = _record_plans(e)
+    for f in range(8):
+        eye = np.float32([0.4 * np.sin(f), 1.6, 2.5 - 0.2 * f])
+        e.set_view(eye, eye + np.float32([0.3 * np.cos(f), 0.0, -1.0]))
+        if f == 4:
+            e.world.activate()
+            north = esper.component_for_entity(e.spawned.mirrors[2], Transform)
+            north.rotation = rotation_ypr([180.0, 0.0, 0.0]).astype(np.float32)  # turned away
+        e.step()
+        scene, camera, _capture, facts = calls[-1][0][:4]
+        fresh = MirrorFacts.of(scene.mirrors, camera.proj @ camera.view, camera.eye)
+        for name in ("in_view", "needed", "sees", "faces", "reach"):
+            assert np.array_equal(getattr(facts, name), getattr(fresh, name)), (f, name)
+    assert e.render._layout.key is not None

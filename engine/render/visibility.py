@@ -129,18 +129,36 @@ class MirrorFacts:
     reach: np.ndarray
 
     @staticmethod
-    def of(mirrors: MirrorTable, view_proj: np.ndarray, eye: np.ndarray) -> MirrorFacts:
-        """The facts of ``mirrors`` seen by a camera (``view_proj``, ``eye``)."""
+    def of(
+        mirrors: MirrorTable,
+        view_proj: np.ndarray,
+        eye: np.ndarray,
+        layout: MirrorLayout | None = None,
+    ) -> MirrorFacts:
+        """The facts of ``mirrors`` seen by a camera (``view_proj``, ``eye``);
+        ``layout``: the mirrors' own part, when kept (else computed here)."""
+        layout = layout or MirrorLayout.of(mirrors)
         in_view = mirrors_in_view(mirrors, view_proj, eye)
-        sees = mirror_sees(mirrors)
-        empty = len(mirrors) == 0
-        return MirrorFacts(
-            in_view=in_view,
-            needed=mirrors_needed(mirrors, in_view, sees),
-            sees=sees,
-            faces=np.ones((0, 6), bool) if empty else needed_faces(mirrors),
-            reach=np.zeros(0, np.float32) if empty else sample_reach(mirrors),
-        )
+        needed = mirrors_needed(mirrors, in_view, layout.sees)
+        return MirrorFacts(in_view, needed, layout.sees, layout.faces, layout.reach)
+
+
+@dataclass(frozen=True)
+class MirrorLayout:
+    """The part of :class:`MirrorFacts` the mirrors decide alone, whatever the
+    camera (kept while they hold still: ``RenderSystem`` keeps it for a walking
+    camera)."""
+
+    sees: np.ndarray
+    faces: np.ndarray
+    reach: np.ndarray
+
+    @staticmethod
+    def of(mirrors: MirrorTable) -> MirrorLayout:
+        if len(mirrors) == 0:
+            none = np.zeros((0, 0), bool)
+            return MirrorLayout(none, np.ones((0, 6), bool), np.zeros(0, np.float32))
+        return MirrorLayout(mirror_sees(mirrors), needed_faces(mirrors), sample_reach(mirrors))
 
 
 def cube_faces_visible(

@@ -48,7 +48,7 @@ from engine.render.planner import Planner, ViewCamera
 from engine.render.pools import SlotPools
 from engine.render.quality import is_software
 from engine.render.tables import ObjectTables, mirror_table
-from engine.render.visibility import MirrorFacts
+from engine.render.visibility import MirrorFacts, MirrorLayout
 from engine.resources import Resources
 
 
@@ -95,6 +95,7 @@ class RenderSystem(esper.Processor):
         self.size = size
         self.planner = Planner(method)
         self._facts: Memo[MirrorFacts] = Memo()  # kept while the mirrors and the camera hold
+        self._layout: Memo[MirrorLayout] = Memo()  # kept while the mirrors hold
         self.objects = ObjectTables(resources)
         self.pools = SlotPools()
         self.front = "rec0"
@@ -325,9 +326,12 @@ class RenderSystem(esper.Processor):
         scene = self.build_scene()
         camera = self.main_camera()
         m = scene.mirrors
-        view_proj = camera.proj @ camera.view  # the facts once a frame, kept while they hold
-        key = (m.plan_key(), view_proj.tobytes(), np.asarray(camera.eye).tobytes())
-        facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye)
+        # The facts once a frame, kept while the mirrors and the camera hold (and
+        # what the mirrors decide alone, while they do: for a walking camera).
+        view_proj, mirrors = camera.proj @ camera.view, m.plan_key()
+        layout = self._layout.get(mirrors, MirrorLayout.of, m)
+        key = (mirrors, view_proj.tobytes(), np.asarray(camera.eye).tobytes())
+        facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye, layout)
         capture = self.capture_mask(scene, facts)
         face_mask = self._budget_faces(scene, camera, capture, facts)
         graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
