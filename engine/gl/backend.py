@@ -483,19 +483,19 @@ class GLBackend:
             fbo.use()
             self.ctx.viewport = (0, 0, *t.size)
             fbo.clear(*self._scene_clear, depth=1.0)
-            self._draw(data, scene)
+            self._draw(data)
             return
         pool = self.pools[t.pool]
         if t.face >= 0:  # one face (naive method)
             gl.bind_framebuffer(pool.layer_fbo(t.face), *pool.size)
             gl.clear(*self._scene_clear)
-            self._draw(data, scene)
+            self._draw(data)
             self._stale_mips.add(t.pool)  # its mips: once all its faces are drawn
         elif self.layered:  # every face of every mirror in one layered framebuffer
             gl.bind_framebuffer(pool.fbo, *pool.size)
             # (Submitting it in flushed parts, so llvmpipe rasterises one while
             # this thread bins the next, measured no faster on two cores.)
-            self._draw(data, scene, windows=True)
+            self._draw(data, windows=True)
             self._unfinished.update(render_pass.writes)
         else:  # no gl_Layer in vertex shaders: one face at a time, same draw lists
             layers = data.views.layer
@@ -504,7 +504,7 @@ class GLBackend:
                 if v == 0 or layers[v] != layers[v - 1]:  # a face's windows may overlap:
                     for u in np.flatnonzero(layers == layers[v]):  # all cleared first
                         self._scissor(data.views.rect[u], pool.size, clear=True)
-                self._draw(data, scene, (v, v + 1), scissor=pool.size)
+                self._draw(data, (v, v + 1), scissor=pool.size)
         if t.face < 0:
             pool.build_mips()  # on the GPU: glGenerateMipmap after the capture
         self._frame_target().fbo.use()  # hand the binding back to moderngl (we bound ours raw)
@@ -537,7 +537,6 @@ class GLBackend:
     def _draw(
         self,
         data: ScenePassData,
-        scene: FrameScene,
         span: tuple[int, int] | None = None,
         windows: bool = False,
         scissor: tuple[int, int] | None = None,
@@ -553,7 +552,7 @@ class GLBackend:
         assert inputs is not None  # (begin_frame made them)
         b = self._batches.get(
             (data, lo, hi, windows), inputs, self._frame_no,
-            lambda: pack_pass(data, scene.mirrors, inputs, rows, (lo, hi), windows),
+            lambda: pack_pass(data, inputs, rows, (lo, hi), windows),
         )  # fmt: skip
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
             self.ssbo["views"].write(packed)

@@ -76,7 +76,6 @@ class PassBatches:
 
 def pack_pass(
     data: ScenePassData,
-    m: MirrorTable,
     inputs: PackInputs,
     view_rows: np.ndarray,
     span: tuple[int, int] | None,
