@@ -182,9 +182,9 @@ def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(
     shots, used = {}, {}
     draw = gl_backend._draw
 
-    def recording(data, scene, *args, **kw):
+    def recording(data, *args, **kw):
         used.setdefault(len(data.views) == 1, set()).add(gl_backend.one_view)
-        return draw(data, scene, *args, **kw)
+        return draw(data, *args, **kw)
 
     gl_backend._draw = recording
     for one in (True, False):
