@@ -322,7 +322,7 @@ class GLBackend:
         if self.vertex_lit and _lit_per_vertex(matte_defines):
             lit, lit_one = variants(_vertex_lit(matte_defines))
         self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
-        mirrors = scene.mirrors.plan_key()  # (what mirror_codes reads, and more)
+        mirrors = scene.mirrors_key  # (what mirror_codes reads, and more)
         pack_key = (self._shiny_version, self.meshes.version, lit is not None, mirrors,
                     self._curved_ids.tobytes(), tuple(self.curved.keys),
                     self.quality.capture_march)  # fmt: skip

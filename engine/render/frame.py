@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from enum import Enum, IntEnum
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -227,6 +228,12 @@ class FrameScene:
     # culled per view by the default method; empty: whole meshes only.
     clusters: list = field(default_factory=list)
     room: RoomShade | None = None  # the level's room box, if it has one (the fill)
+
+    @cached_property
+    def mirrors_key(self) -> bytes:
+        """``mirrors.plan_key()``, once a frame: the planner, the mirror facts
+        and the backend's programs each key on it."""
+        return self.mirrors.plan_key()
 
 
 @dataclass(eq=False)

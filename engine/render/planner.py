@@ -149,9 +149,8 @@ class Planner:
         if culled != self._objects_culled or any(a is not b for a, b in zip(seen, self._seen)):
             self._objects_epoch += 1
             self._seen, self._objects_culled = seen, culled
-        m = scene.mirrors
         key = (
-            self._objects_epoch, m.plan_key(),
+            self._objects_epoch, scene.mirrors_key,
             *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
             camera.hide_for, capture.tobytes(), None if face_mask is None else face_mask.tobytes(),
             *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
@@ -210,7 +209,7 @@ class Planner:
         # while it is in view, not while it is seen only through another mirror.
         planar_rows = np.flatnonzero(facts.in_view & (kind == PLANAR) & (m.slot >= 0))
         visible = visible & ((kind != PLANAR) | facts.in_view)
-        mirror_key = m.plan_key()
+        mirror_key = scene.mirrors_key
         cones = None
         if self.clip_cones and not naive and all_capture.any():  # (budget mirrors: never clipped)
             cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts)

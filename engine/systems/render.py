@@ -328,7 +328,7 @@ class RenderSystem(esper.Processor):
         m = scene.mirrors
         # The facts once a frame, kept while the mirrors and the camera hold (and
         # what the mirrors decide alone, while they do: for a walking camera).
-        view_proj, mirrors = camera.proj @ camera.view, m.plan_key()
+        view_proj, mirrors = camera.proj @ camera.view, scene.mirrors_key
         layout = self._layout.get(mirrors, MirrorLayout.of, m)
         key = (mirrors, view_proj.tobytes(), np.asarray(camera.eye).tobytes())
         facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye, layout)
