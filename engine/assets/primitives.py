@@ -173,9 +173,11 @@ def cylinder(radius: float = 0.5, height: float = 1.0, segments: int = SEGMENTS)
     return _mesh("cylinder", [_lathe(r, y, nr, ny, segments)])
 
 
-def capsule(radius: float = 0.25, height: float = 1.0, segments: int = SEGMENTS) -> MeshData:
+def capsule(
+    radius: float = 0.25, height: float = 1.0, segments: int = SEGMENTS, rings: int = RINGS
+) -> MeshData:
     """Cylinder with hemispherical ends about Y; ``height`` is the total height."""
-    half = RINGS // 2
+    half = rings // 2
     theta = np.linspace(0.0, np.pi / 2, half + 1)
     s, c = np.sin(theta), np.cos(theta)
     s[0] = 0.0
@@ -197,9 +199,20 @@ HAIR = (0.25, 0.15, 0.08)
 VISOR = (0.05, 0.05, 0.05)
 
 
+# The player's parts, tessellated for their size. The figure is only ever seen
+# in mirrors, mostly in 256 px cube faces where it stands 60-120 px tall, and a
+# CPU rasteriser runs the vertex work of every capture face that sees it on the
+# thread that runs the game: the primitives' full 32 x 16 made it 10,096
+# triangles (a hand, 20 px in a close planar mirror, had 960 of them), now 2,184
+# (docs/performance.md).
+LIMB = (16, 8)  # segments, rings: legs, torso, arms, head
+SMALL = (12, 6)  # hands, nose, neck
+
+
 def player() -> MeshData:
     """A 1.8 m figure standing on y = 0 and facing -Z (nose and visor at -Z)."""
-    sph, cap, bx, cyl = (_part(f()) for f in (sphere, capsule, box, cylinder))
+    sph, cap, bx = _part(sphere(0.5, *LIMB)), _part(capsule(0.25, 1.0, *LIMB)), _part(box())
+    small_sph, small_cyl = _part(sphere(0.5, *SMALL)), _part(cylinder(0.5, 1.0, SMALL[0]))
     t = _transform
     parts = [
         t(bx, (0.12, 0.08, 0.27), (-0.10, 0.04, -0.04), color=SHOES),
@@ -210,15 +223,16 @@ def player() -> MeshData:
         t(cap, (0.84, 0.66, 0.50), (0.0, 1.20, 0.0), color=SHIRT),
         t(cap, (0.24, 0.62, 0.24), (-0.27, 1.16, 0.0), rotate_z=-6, color=SHIRT),
         t(cap, (0.24, 0.62, 0.24), (0.27, 1.16, 0.0), rotate_z=6, color=SHIRT),
-        t(sph, (0.11, 0.11, 0.11), (-0.30, 0.84, 0.0), color=SKIN),
-        t(sph, (0.11, 0.11, 0.11), (0.30, 0.84, 0.0), color=SKIN),
-        t(cyl, (0.10, 0.10, 0.10), (0.0, 1.55, 0.0), color=SKIN),
+        t(small_sph, (0.11, 0.11, 0.11), (-0.30, 0.84, 0.0), color=SKIN),
+        t(small_sph, (0.11, 0.11, 0.11), (0.30, 0.84, 0.0), color=SKIN),
+        t(small_cyl, (0.10, 0.10, 0.10), (0.0, 1.55, 0.0), color=SKIN),
         t(sph, (0.22, 0.25, 0.24), (0.0, 1.675, 0.0), color=SKIN),
         t(sph, (0.23, 0.12, 0.24), (0.0, 1.75, 0.012), color=HAIR),
         t(bx, (0.16, 0.04, 0.03), (0.0, 1.70, -0.108), color=VISOR),
-        t(sph, (0.04, 0.05, 0.06), (0.0, 1.655, -0.118), color=SKIN),
+        t(small_sph, (0.04, 0.05, 0.06), (0.0, 1.655, -0.118), color=SKIN),
     ]
     return _mesh("player", parts)
+
 
 
 _ROOM_FACES = {
