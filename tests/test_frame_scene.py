@@ -361,6 +361,18 @@ def test_an_auto_mirrors_animated_bump_is_not_a_change(make):
     assert [bool(c) for c in seen] == [True] * 13 + [False] * 3
 
 
+@pytest.mark.parametrize("speed", [2.0, 0.0])
+def test_a_mirror_showing_a_rippling_one_keeps_capturing_a_still_bump_settles(make, speed):
+    """What a mirror shows of another depends on that one's ripples: "a" sees
+    "b", whose bump moves every frame, so "a" (and "b", which shows "a") never
+    settle; with the bump still both do, as flat mirrors would."""
+    level = _spread_level()
+    level["mirrors"][1]["bump"] = {"amplitude": 0.05, "frequency": [4, 4], "speed": speed}
+    e, _ = make(level)
+    seen = captures(e, 30)
+    assert seen[20:] == ([["a", "b"]] * 10 if speed else [[]] * 10)
+
+
 def test_the_budget_report_is_none_without_budget_mirrors_and_empty_before_a_frame(make):
     e, _ = make({"mirrors": [mirror("a", [0, 1.6, -3.9], 0, "dynamic")]})
     assert e.render.budget_report is None and e.render.report.pass_names == []

@@ -165,3 +165,37 @@ def test_a_recursive_pair_swaps_every_frame_so_each_frame_adds_a_bounce(tmp_path
             assert all(a != b for a, b in zip(written, written[1:])), (update, written)
         finally:
             engine.close()
+
+
+def _rippling(tmp_path: Path, backend, update: str, frames: int) -> list[np.ndarray]:
+    """levels/examples/funhouse_bump.json on ``update``, seen from where two
+    of its mirrors show the others' moving ripples."""
+    import json
+
+    from engine.paths import levels_dir
+
+    data = json.loads((levels_dir() / "examples" / "funhouse_bump.json").read_text())
+    for m in data["mirrors"]:
+        m["update"] = update
+    data.pop("$schema", None)
+    engine = Engine(backend, size=SIZE)
+    try:
+        engine.load(load_level(write_level(tmp_path, data, f"bump-{update}.json")))
+        engine.set_view((3.5, 1.6, 1.5), (-4.9, 1.5, -0.5), 60.0)
+        shots = []
+        for _ in range(frames):
+            engine.world.activate()
+            engine.step()
+            shots.append(backend.read_frame()[..., :3].astype(np.int16))
+        return shots
+    finally:
+        engine.close()
+
+
+def test_auto_mirrors_showing_moving_ripples_match_always(tmp_path, gl_backends):
+    """Nothing moves in funhouse_bump but two mirrors' ripples, which the
+    other mirrors show: ``auto`` must keep capturing them as ``always`` does."""
+    always = _rippling(tmp_path, gl_backends(), "always", 24)
+    auto = _rippling(tmp_path, gl_backends(), "auto", 24)
+    assert np.abs(always[-1] - always[8]).max() > 20  # the ripples move
+    assert_same_from("auto-ripples", auto, always, 16)

@@ -105,6 +105,7 @@ class RenderSystem(esper.Processor):
         self._captured_once: set[int] = set()
         self._pool_shape: dict[str, tuple[int, int]] = {}
         self._last_mirror_state: dict[int, bytes] = {}
+        self._last_phase: dict[int, float] = {}  # each bumped mirror's ripple phase
         self.report = FrameReport()
         self.camera_override: ViewCamera | None = None
         self._look_at: tuple[bytes, np.ndarray | None] = (b"", None)  # see main_camera
@@ -240,7 +241,7 @@ class RenderSystem(esper.Processor):
         if not len(m):
             return cap
         changed_spheres = scene.objects.sphere[self._changed_objects]
-        state = np.hstack(  # not the bump's phase (animated): it changes no capture
+        state = np.hstack(  # not the bump's phase: it changes no capture of its own
             [m.center, m.normal, m.half_size, m.bump[:, :3], m.tint, m.box_center, m.box_half,
              m.spread[:, None], m.bound[:, None]]  # fmt: skip
         )
@@ -248,13 +249,19 @@ class RenderSystem(esper.Processor):
         f = self.frame
         ents = m.entity.tolist()
         moved = np.zeros(len(m), bool)
+        rippled = np.zeros(len(m), bool)
         for i, e in enumerate(ents):  # (few mirrors: one bytes compare each)
             key = state[i].tobytes() + m.kind[i].tobytes() + m.geometry[i].encode()
             moved[i] = self._last_mirror_state.get(e) != key or e in self.pools.fresh
             self._last_mirror_state[e] = key
+            phase = float(m.bump[i, 3]) if m.bump[i, 0] > 0 else 0.0
+            rippled[i] = self._last_phase.get(e, phase) != phase
+            self._last_phase[e] = phase
         until = np.array([self._dirty_until.get(e, -1) for e in ents], np.int64)
-        # A moved mirror, and the mirrors showing it, must settle again.
-        touched = moved | (sees[:, moved].any(axis=1) if moved.any() else False)
+        # A moved mirror, and the mirrors showing it, must settle again; so must
+        # the mirrors showing a bumped one whose ripples move (its own cube holds).
+        shown = moved | rippled
+        touched = moved | (sees[:, shown].any(axis=1) if shown.any() else False)
         if len(changed_spheres):  # something moved in front of a mirror
             off = changed_spheres[None, :, :3] - m.center[:, None, :]
             d = (off @ m.normal[:, :, None])[..., 0]
@@ -311,7 +318,7 @@ class RenderSystem(esper.Processor):
         return mask
 
     def _forget_dead(self, alive: set[int]) -> None:
-        for d in (self._dirty_until, self._last_mirror_state):
+        for d in (self._dirty_until, self._last_mirror_state, self._last_phase):
             for e in [e for e in d if e not in alive]:
                 del d[e]
         self._captured_once &= alive
