@@ -234,7 +234,6 @@ def player() -> MeshData:
     return _mesh("player", parts)
 
 
-
 _ROOM_FACES = {
     # key: (corner, edge_u, edge_v) as fractions of the box; u x v points inward
     "floor": ((0, 0, 1), (1, 0, 0), (0, 0, -1)),
