@@ -11,6 +11,7 @@ match the all-``always`` run of the same frame, with no odd/even flicker.
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import esper
@@ -21,6 +22,7 @@ from engine.app import Engine
 from engine.components import Name, Transform
 from engine.level.loader import load_level
 from engine.math3d import rotation_ypr
+from engine.paths import levels_dir
 from tests.conftest import save_failure
 from tests.helpers import write_level
 
@@ -170,10 +172,6 @@ def test_a_recursive_pair_swaps_every_frame_so_each_frame_adds_a_bounce(tmp_path
 def _rippling(tmp_path: Path, backend, update: str, frames: int) -> list[np.ndarray]:
     """levels/examples/funhouse_bump.json on ``update``, seen from where two
     of its mirrors show the others' moving ripples."""
-    import json
-
-    from engine.paths import levels_dir
-
     data = json.loads((levels_dir() / "examples" / "funhouse_bump.json").read_text())
     for m in data["mirrors"]:
         m["update"] = update
