@@ -55,15 +55,17 @@ def test_a_capture_has_no_clip_plane(make, method):
 
 
 @pytest.mark.parametrize("method", ["default", "naive"])
-def test_only_a_level_with_a_sky_draws_it(make, method):
+def test_the_sky_is_drawn_by_the_passes_that_may_see_it(make, method):
     glass = mirror("glass", [0, 1.6, -5.9], 0, "planar")
-    for sky in (False, True):
-        e, backend = make([{**WEST, "reflection": "dynamic"}, glass], method, sky=sky)
+    for sky, ceiling in ((False, False), (True, False), (True, True)):
+        room = {**ROOM, "ceiling": ceiling}
+        e, backend = make([{**WEST, "reflection": "dynamic"}, glass], method, sky=sky, room=room)
         e.step()
-        passes = [p for p in backend.passes if p.kind == "scene"]
-        assert {p.name for p in passes} >= {"main", "planar"}
-        assert any(p.name.startswith("capture:") for p in passes)
-        assert all(p.data.draw_sky == sky for p in passes)
+        drawn = {p.name: p.data.draw_sky for p in backend.passes if p.kind == "scene"}
+        assert {"main", "planar"} <= set(drawn) and any(n.startswith("capture:") for n in drawn)
+        # Under a ceiling every view from inside the room meets a wall first
+        # (engine/render/sky.py); the planar mirror's camera stands outside it.
+        assert drawn == {n: sky and (not ceiling or n == "planar") for n in drawn}
 
 
 def test_a_budget_mirror_in_slot_0_is_carried_whole_over_the_swap(make):

@@ -419,7 +419,8 @@ def test_capture_views_are_square_90_degree_cube_faces_from_the_mirror_and_main_
             "dynamic",
             (256, 256),
         )
-        assert cap.draw_sky and 1 not in faces  # the face behind the west wall's mirror (-X)
+        assert 1 not in faces  # the face behind the west wall's mirror (-X)
+        assert not cap.draw_sky  # (a closed room hides it: engine/render/sky.py)
         main = by["main"]
         mv, cam = main.data.views, e.render.main_camera()
         assert np.allclose(mv.view, cam.view[None]) and np.allclose(mv.proj, cam.proj[None])
@@ -431,7 +432,7 @@ def test_capture_views_are_square_90_degree_cube_faces_from_the_mirror_and_main_
         assert (main.data.target.kind, main.data.target.size) == (
             "frame",
             (160, 90),
-        ) and main.data.draw_sky
+        ) and not main.data.draw_sky
         assert main.reads[0] == "sky" and "cube:west" in main.reads and main.writes == ("frame",)
     finally:
         e.close()

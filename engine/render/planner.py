@@ -52,6 +52,7 @@ from engine.render.frame import (
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.memo import Memo
 from engine.render.planar_windows import planar_windows
+from engine.render.sky import draws_sky
 from engine.render.visibility import MirrorFacts, culling_key, draw_list, draws_of_views
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
@@ -301,7 +302,7 @@ class Planner:
             views=pv,
             draws=draw_list(scene.objects, m, pv, src, keep=keep, clusters=clusters,
                             cluster_cache=self.cluster_cache),  # fmt: skip
-            draw_sky=scene.sky is not None,
+            draw_sky=draws_sky(scene, pv),
             per_object_draws=naive,
             mirrored=True,
         )
@@ -331,7 +332,7 @@ class Planner:
                 target=Target("frame", size=scene.size),
                 views=main,
                 draws=draw_list(scene.objects, m, main, final),
-                draw_sky=scene.sky is not None,
+                draw_sky=draws_sky(scene, main),
                 per_object_draws=naive,
             )
 
@@ -419,7 +420,7 @@ class Planner:
                     None if naive else scene.clusters,
                     self.cluster_cache,
                 ),  # fmt: skip
-                draw_sky=scene.sky is not None,
+                draw_sky=draws_sky(scene, sub),
                 per_object_draws=naive,
             )
             passes.append(RenderPass(name, "scene", tuple(reads), tuple(writes), data))
