@@ -68,6 +68,23 @@ def test_the_sky_is_drawn_by_the_passes_that_may_see_it(make, method):
         assert drawn == {n: sky and (not ceiling or n == "planar") for n in drawn}
 
 
+def test_a_room_opened_to_the_sky_is_drawn_with_it_at_once(make):
+    # nothing else changes: the kept plans must not keep a sky the room hid
+    import esper
+
+    from engine.components import RoomBounds
+
+    e, backend = make([{**WEST, "reflection": "dynamic"}], sky=True)
+    drawn = []
+    for ceiling in (True, False, True):
+        e.world.activate()
+        for _, room in esper.get_component(RoomBounds):
+            room.ceiling = ceiling
+        e.step()
+        drawn.append({p.name: p.data.draw_sky for p in backend.passes if p.kind == "scene"})
+    assert [set(d.values()) for d in drawn] == [{False}, {True}, {False}]
+
+
 def test_a_budget_mirror_in_slot_0_is_carried_whole_over_the_swap(make):
     # east first: slot 0 of the recursive pool; west flips, east's 6 layers carried
     e, backend = make([{**EAST, "update": "budget"}, WEST], capture_budget_ms=2.0)

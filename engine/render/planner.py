@@ -52,7 +52,7 @@ from engine.render.frame import (
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.memo import Memo
 from engine.render.planar_windows import planar_windows
-from engine.render.sky import draws_sky
+from engine.render.sky import draws_sky, sky_key
 from engine.render.visibility import MirrorFacts, culling_key, draw_list, draws_of_views
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
@@ -156,7 +156,7 @@ class Planner:
             camera.hide_for, capture.tobytes(), None if face_mask is None else face_mask.tobytes(),
             *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
                                     facts.reach)),
-            scene.sky is not None, scene.size, tuple(sorted(scene.pool_resolution.items())),
+            sky_key(scene), scene.size, tuple(sorted(scene.pool_resolution.items())),
             self.method, self.clip_cones, self.window_cost, self.cluster_cache is None,
         )  # fmt: skip
         memo = self._plan_of.setdefault(front, Memo())
@@ -259,7 +259,7 @@ class Planner:
             views_key = (naive, rows.tobytes(), faces[rows].tobytes(), mirror_key, windows_key)
             key = (
                 *views_key, pool, front, src.tobytes(), self._objects_epoch,
-                scene.sky is not None, scene.pool_resolution.get(pool),
+                sky_key(scene), scene.pool_resolution.get(pool),
             )  # fmt: skip
             memo = self._capture_passes_of.setdefault(pool, Memo())
             # The budget's faces come from a plan of every face once its inputs
@@ -322,7 +322,7 @@ class Planner:
         key = (
             *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
             camera.hide_for, final.tobytes(), mirror_key, self._objects_epoch,
-            scene.sky is not None, scene.size, naive,
+            sky_key(scene), scene.size, naive,
         )  # fmt: skip
         def main_pass() -> ScenePassData:
             main = make_views(

@@ -45,3 +45,12 @@ def draws_sky(scene: FrameScene, views: Views) -> bool:
     """Whether a pass of ``views`` draws the sky: the scene has one and some
     view may see it."""
     return scene.sky is not None and not sky_hidden(scene.room, views.view_proj).all()
+
+
+def sky_key(scene: FrameScene) -> tuple:
+    """What :func:`draws_sky` reads of the scene besides the views: a part of
+    every plan key whose passes say whether they draw the sky."""
+    room = scene.room
+    if scene.sky is None or room is None:
+        return (scene.sky is not None,)
+    return True, np.asarray(room.min).tobytes(), np.asarray(room.max).tobytes(), room.ceiling
