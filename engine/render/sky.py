@@ -17,34 +17,42 @@ import numpy as np
 from engine.render.frame import FrameScene, RoomShade, Views
 
 MARGIN = 1e-3  # m: the near rectangle this far inside the walls, the box this far before far
+_SIGNS = np.array([[-1.0, -1.0], [-1.0, 1.0], [1.0, -1.0], [1.0, 1.0]])  # the corners in NDC
 
-_NEAR = np.array([[x, y, -1.0, 1.0] for x in (-1, 1) for y in (-1, 1)])  # NDC corners
 
-
-def sky_hidden(room: RoomShade | None, view_proj: np.ndarray) -> np.ndarray:
-    """(V,) bool for views ``view_proj`` (V,4,4): True where a closed room hides
-    the sky from the whole view (see the module's docstring)."""
-    vp = np.asarray(view_proj, np.float64).reshape(-1, 4, 4)
-    if room is None or not room.ceiling or not len(vp):
-        return np.zeros(len(vp), bool)
-    lo, hi = np.asarray(room.min, np.float64), np.asarray(room.max, np.float64)
-    near = np.linalg.inv(vp) @ _NEAR.T  # (V,4,4): the near corners in the columns
-    near = near[:, :3] / near[:, 3:]
-    inside = ((near > lo[:, None] + MARGIN) & (near < hi[:, None] - MARGIN)).all(axis=(1, 2))
+def sky_hidden(room: RoomShade | None, views: Views) -> np.ndarray:
+    """(V,) bool: True where a closed room hides the sky from the whole view
+    (see the module's docstring). Perspective views only (the engine's)."""
+    if room is None or not room.ceiling or not len(views):
+        return np.zeros(len(views), bool)
+    p, view = views.proj, views.view
+    lo, hi = np.asarray(room.min, np.float32), np.asarray(room.max, np.float32)
+    # The near rectangle's corners: for a GL perspective matrix the near plane
+    # is at p23 / (p22 - 1), the corners at view x = near * (+-1 + p02) / p00
+    # (y likewise), taken to the world by the view's inverse (a rotation, or a
+    # planar mirror's reflection: its transpose).
+    perspective = (p[:, 3, 2] == -1) & (p[:, 3, 3] == 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        near = p[:, 2, 3] / (p[:, 2, 2] - 1)
+        corner = np.empty((len(p), 4, 3), np.float32)
+        corner[:, :, 0] = near[:, None] * (_SIGNS[:, 0] + p[:, 0, 2, None]) / p[:, 0, 0, None]
+        corner[:, :, 1] = near[:, None] * (_SIGNS[:, 1] + p[:, 1, 2, None]) / p[:, 1, 1, None]
+        corner[:, :, 2] = -near[:, None]
+    world = np.einsum("vji,vcj->vci", view[:, :3, :3], corner - view[:, None, :3, 3])
+    inside = ((world > lo + MARGIN) & (world < hi - MARGIN)).all(axis=(1, 2))
     # The far plane in world space (clip w - z >= 0 before it, the eye's side):
-    # all eight corners of the box before it.
-    far = vp[:, 3] - vp[:, 2]
-    far = far / np.linalg.norm(far[:, :3], axis=1, keepdims=True)
-    corners = np.array([[x, y, z, 1.0] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
-                        for z in (lo[2], hi[2])])  # fmt: skip
-    before_far = (far @ corners.T > MARGIN).all(axis=1)
-    return inside & before_far
+    # the box's corner nearest to it, per axis the smaller of lo and hi, before it.
+    vp = np.matmul(p[:, 2:4], view)  # (V,2,4): clip z and w rows
+    plane = vp[:, 1] - vp[:, 0]
+    nearest = np.minimum(plane[:, :3] * lo, plane[:, :3] * hi).sum(axis=1) + plane[:, 3]
+    before_far = nearest > MARGIN * np.linalg.norm(plane[:, :3], axis=1)
+    return perspective & np.isfinite(near) & inside & before_far
 
 
 def draws_sky(scene: FrameScene, views: Views) -> bool:
     """Whether a pass of ``views`` draws the sky: the scene has one and some
     view may see it."""
-    return scene.sky is not None and not sky_hidden(scene.room, views.view_proj).all()
+    return scene.sky is not None and not sky_hidden(scene.room, views).all()
 
 
 def sky_key(scene: FrameScene) -> tuple:
