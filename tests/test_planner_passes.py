@@ -485,8 +485,10 @@ def test_a_planar_pass_draws_only_the_mirrors_seen_through_its_mirror(make):
 def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(make):
     # The budget's faces are taken from a capture plan of every face, kept while
     # the camera turns and a box spins, or planned alone while a box walks
-    # about; either way each frame must draw what a fresh plan of just those
-    # faces draws: the same views, instances and mirrors.
+    # about (and on the first frame); either way each frame must draw what a
+    # fresh plan of just those faces draws: the same views, instances and
+    # mirrors. Planned alone (used for one frame) they draw whole meshes: the
+    # clusters' culling would cost more than the vertex work it saves.
     from dataclasses import replace
 
     import esper
@@ -502,7 +504,7 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
                       capture_budget_ms=3.0, entities=boxes)  # fmt: skip
     e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 3 ms buys two
     calls = _record_plans(e)
-    compared = 0
+    compared = skipped = 0
     for f in range(12):
         yaw = np.radians(50) * np.sin(f * 0.7)
         eye = np.float32([0.5 * np.sin(f), 1.6, 2.0])
@@ -526,11 +528,18 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
             assert (p.reads, p.writes) == (q.reads, q.writes)
             for field in ("layer", "exclude_mirror", "view", "cone", "rect"):
                 assert np.array_equal(getattr(p.data.views, field), getattr(q.data.views, field))
-            assert _drawn(p.data.draws) == _drawn(q.data.draws)
+            got_drawn, want_drawn = _drawn(p.data.draws), _drawn(q.data.draws)
+            if f in (0, 4, 5, 6, 7):  # planned alone (objects whose clusters all fail stay)
+                assert got_drawn.keys() >= want_drawn.keys()
+                assert all(r == [(0, -1)] for r in got_drawn.values())
+                skipped += sum(r != [(0, -1)] for r in want_drawn.values())
+            else:
+                assert got_drawn == want_drawn
             a, b = p.data.draws.mirrors, q.data.draws.mirrors
             assert sorted(map(tuple, a.tolist())) == sorted(map(tuple, b.tolist()))
             compared += 1
     assert compared >= 12  # every frame captured something
+    assert skipped  # (planned alone, some instance drew clusters it would have culled)
 
 
 def _drawn(draws) -> dict:

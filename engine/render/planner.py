@@ -107,6 +107,7 @@ class Planner:
         self.method = method
         self.clip_cones = True  # see cones.py; off only to measure what it saves
         self.window_cost = WINDOW_COST  # see merge_windows; inf: one window per face
+        self.cluster_once = False  # True: cull clusters in plans used once too (to compare)
         # Last frames' answers, kept while their inputs are the same (memo.py):
         # the cones' windows (until the camera or the mirrors change, see _cones),
         # each pool's capture passes and, per front buffer, the main pass's data.
@@ -266,7 +267,9 @@ class Planner:
             # have held for a frame (then kept for as long as they hold); while
             # they change every frame (a player walking in front of the
             # mirrors), only this frame's faces are planned, as planning all
-            # of them again every frame would cost more than it saves.
+            # of them again every frame would cost more than it saves. Such a
+            # plan draws whole meshes: used for one frame, culling its clusters
+            # cost more Python than the vertex work it saved (docs/performance.md).
             steady = memo.key == key or self._planned_key.get(pool) == key
             self._planned_key[pool] = key
             if chosen is not None and not steady:
@@ -417,7 +420,7 @@ class Planner:
                     behind,
                     sub.layer % 6,
                     sub_keep,
-                    None if naive else scene.clusters,
+                    None if naive or (only is not None and not self.cluster_once) else scene.clusters,
                     self.cluster_cache,
                 ),  # fmt: skip
                 draw_sky=draws_sky(scene, sub),
