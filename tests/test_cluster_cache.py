@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import esper
 import numpy as np
+import pytest
 
 from engine.app import Engine
-from engine.components import Name, Transform
+from engine.components import Mirror, Name, Transform
 from engine.level.loader import load_level
 from engine.math3d import rotation_ypr
 from engine.paths import levels_dir
@@ -23,13 +24,19 @@ from engine.render.null_backend import NullBackend
 SIZE = (320, 180)
 
 
-def _frames(cached: bool, frames: int = 26) -> tuple[list, int]:
+def _frames(cached: bool, update: str, frames: int = 26) -> tuple[list, int]:
     engine = Engine(NullBackend(SIZE), size=SIZE)
     try:
         engine.load(load_level(levels_dir() / "showcase.json"))
         planner = engine.render.planner
         if not cached:
             planner.cluster_cache = None
+        engine.world.activate()
+        for _, mirror in esper.get_component(Mirror):
+            mirror.update = update if mirror.update == "budget" else mirror.update
+        # (the budget's faces planned alone, for one frame, draw whole meshes
+        # unless told to cull them too: here they are, to check the cache there)
+        planner.cluster_once = update == "budget"
         engine.world.activate()
         ball = next(e for e, n in esper.get_component(Name) if n.value == "ball")
         shots = []
@@ -55,9 +62,10 @@ def _frames(cached: bool, frames: int = 26) -> tuple[list, int]:
         engine.close()
 
 
-def test_cached_cluster_culling_draws_what_culling_afresh_draws():
-    fresh, _ = _frames(cached=False)
-    cached, hits = _frames(cached=True)
+@pytest.mark.parametrize("update", ["budget", "always"])
+def test_cached_cluster_culling_draws_what_culling_afresh_draws(update):
+    fresh, _ = _frames(cached=False, update=update)
+    cached, hits = _frames(cached=True, update=update)
     # static meshes and faces the budget draws again were reused (where the planner
     # planned at all: it keeps whole passes while nothing culling reads moves)
     assert hits >= 5
