@@ -52,7 +52,7 @@ from engine.render.frame import (
 from engine.render.graph import RenderGraph, RenderPass
 from engine.render.memo import Memo
 from engine.render.planar_windows import planar_windows
-from engine.render.sky import draws_sky, sky_key
+from engine.render.sky import draws_sky, sky_hidden, sky_key
 from engine.render.visibility import MirrorFacts, culling_key, draw_list, draws_of_views
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
@@ -116,6 +116,7 @@ class Planner:
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
+        self._sky_hidden_of: dict[int, Memo[np.ndarray]] = {}  # per cube kind: sky.sky_hidden
         self._objects_epoch = 0  # bumps whenever what culling reads of the objects changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         # The whole plan, per front buffer, while every input above is the same
@@ -386,8 +387,13 @@ class Planner:
         views = self._capture_views_of.setdefault(int(k), Memo()).get(
             views_key, self._capture_views, m, rows, faces, not naive, reach, cones
         )
+        # which views may see the sky: kept with the views, as they are
+        hidden = self._sky_hidden_of.setdefault(int(k), Memo()).get(
+            (views, sky_key(scene)), sky_hidden, scene.room, views
+        )
         if only is not None:  # (the views do not depend on the objects: kept, then cut)
-            views = subset(views, np.flatnonzero(_of_chosen(views, only)))
+            chosen = np.flatnonzero(_of_chosen(views, only))
+            views, hidden = subset(views, chosen), hidden[chosen]
             rows = rows[only[rows].any(axis=1)]
             if not len(views):
                 return []
@@ -423,7 +429,7 @@ class Planner:
                     None if naive or (only is not None and not self.cluster_once) else scene.clusters,
                     self.cluster_cache,
                 ),  # fmt: skip
-                draw_sky=draws_sky(scene, sub),
+                draw_sky=scene.sky is not None and not hidden[chunk].all(),
                 per_object_draws=naive,
             )
             passes.append(RenderPass(name, "scene", tuple(reads), tuple(writes), data))
