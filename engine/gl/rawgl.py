@@ -65,8 +65,13 @@ def _lib() -> ctypes.CDLL:
     raise OSError("no OpenGL library (libOpenGL.so.0 or libGL.so.1) found")
 
 
+@cache
 def _fn(name: str, *argtypes, restype=None):
-    f = getattr(_lib(), name)
+    """The GL function ``name`` with its argument and result types set, once
+    (the frame calls a few dozen of these; setting the types each time cost more
+    than the calls). ``lib[name]`` is a new function object each time, so one
+    name typed two ways would not share one."""
+    f = _lib()[name]
     f.argtypes = list(argtypes)
     f.restype = restype
     return f
