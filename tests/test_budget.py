@@ -392,3 +392,33 @@ def test_the_cameras_shares_are_computed_again_once_it_moves_or_turns_past_the_t
         got = shares.get(m, one, eye, view, proj, key)
         assert shares.computed == before + 1
         assert np.array_equal(got, camera_face_share(m, one, eye, frustum_planes(proj @ view)[0]))
+
+
+def test_the_budgets_faces_pack_their_views_as_packing_them_afresh(gl_backend):
+    # The faces a frame renders are picked from a kept pass of every face; the
+    # backend picks their views' bytes from what it packed for that pass.
+    from engine.gl.packing import view_rows, views_bytes
+    from engine.render.frame import ScenePassData
+
+    engine = Engine(gl_backend, size=SIZE)
+    engine.load(load_level(SHOWCASE))
+    seen = []
+    execute = gl_backend.execute
+
+    def check(render_pass, scene):
+        execute(render_pass, scene)
+        data = render_pass.data
+        if isinstance(data, ScenePassData) and data.views.picked_from is not None:
+            packed, rows = gl_backend._views_packed(data.views)
+            assert packed == views_bytes(data.views)
+            assert np.array_equal(rows, view_rows(data.views))
+            seen.append(render_pass.name)
+
+    gl_backend.execute = check
+    try:
+        for _ in range(8):
+            engine.step()
+    finally:
+        gl_backend.execute = execute
+        engine.close()
+    assert {"capture:dynamic", "capture:recursive"} <= set(seen)

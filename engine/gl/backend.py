@@ -511,9 +511,18 @@ class GLBackend:
 
     def _views_packed(self, views: Views) -> tuple[bytes, np.ndarray]:
         """The views' storage buffer and their parts of the instance rows, packed
-        once per Views (a plan kept across frames keeps its Views)."""
+        once per Views (a plan kept across frames keeps its Views); views picked
+        from others are picked from what those packed (each view's rows are its own)."""
         hit = self._packed.get(views)
-        packed, rows = (hit[0], hit[1]) if hit is not None else (views_bytes(views), view_rows(views))
+        if hit is not None:
+            packed, rows = hit[0], hit[1]
+        elif views.picked_from is not None:  # (the capture budget's faces of a kept pass)
+            parent, idx = views.picked_from
+            whole, parent_rows = self._views_packed(parent)
+            packed = np.frombuffer(whole, np.float32).reshape(len(parent), -1)[idx].tobytes()
+            rows = parent_rows[idx]
+        else:
+            packed, rows = views_bytes(views), view_rows(views)
         self._packed[views] = packed, rows, self._frame_no
         return packed, rows
 

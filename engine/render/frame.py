@@ -256,6 +256,9 @@ class Views:
     # (a scissor, or in a layered pass clip distances, on the GPU: the window
     # of ``cone`` in the view's clip space); the rest of its layer keeps what it held.
     rect: np.ndarray = field(default_factory=lambda: np.zeros((0, 4), np.float32))
+    # The views these were picked from and which (planner.subset), if so: a
+    # backend packs them by picking from what it packed for those.
+    picked_from: tuple[Views, np.ndarray] | None = None
 
     def __post_init__(self) -> None:
         if len(self.cone) != len(self.eye):

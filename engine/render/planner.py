@@ -96,7 +96,7 @@ def subset(views: Views, idx) -> Views:
     return Views(
         views.view[idx], views.proj[idx], views.eye[idx], views.layer[idx],
         views.exclude_mirror[idx], views.hide_for[idx], views.clip[idx], views.cone[idx],
-        views.rect[idx],
+        views.rect[idx], picked_from=(views, idx),
     )  # fmt: skip
 
 
