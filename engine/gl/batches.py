@@ -118,8 +118,8 @@ def pack_pass(
     curved_records, curved_groups = b"", []
     if n_flat < len(group):
         g, mesh = group[n_flat:], geo[n_flat:]
-        first = np.flatnonzero(np.r_[True, (g[1:] != g[:-1]) | (mesh[1:] != mesh[:-1])])
-        runs = np.diff(np.r_[first, len(g)])
+        first = np.flatnonzero(np.concatenate(([True], (g[1:] != g[:-1]) | (mesh[1:] != mesh[:-1]))))
+        runs = np.diff(np.concatenate((first, [len(g)])))
         curved_records = inputs.curved_records(mesh[first], runs, first + n_flat).tobytes()
         codes, at, n = np.unique(g[first], return_index=True, return_counts=True)
         curved_groups = list(zip(codes.tolist(), at.tolist(), n.tolist()))
@@ -136,14 +136,14 @@ def pack_pass(
         shiny = inputs.shiny[inst[:, 0]]
         if not per_object:  # any of a record's instances
             first_i, n_inst = commands[:, 4].astype(np.int64), commands[:, 1].astype(np.int64)
-            seen = np.r_[0, np.cumsum(shiny)]
+            seen = np.concatenate(([0], np.cumsum(shiny)))
             shiny = seen[first_i + n_inst] > seen[first_i]
         kind = np.where(shiny, SCENE, MATTE)
         if inputs.lit:
             kind = np.where(inputs.mesh_flat[mesh_of] & ~shiny, LIT, kind)
         run_starts = (np.arange(len(commands)) if per_object
-                      else np.flatnonzero(np.r_[True, kind[1:] != kind[:-1]]))  # fmt: skip
-        run_counts = np.diff(np.r_[run_starts, len(commands)])
+                      else np.flatnonzero(np.concatenate(([True], kind[1:] != kind[:-1]))))  # fmt: skip
+        run_counts = np.diff(np.concatenate((run_starts, [len(commands)])))
         runs = zip(run_starts.tolist(), run_counts.tolist())
         scene_runs = [(int(kind[k]), k, n) for k, n in runs]
     # Clip distances only where they cut something. 0: a planar mirror's

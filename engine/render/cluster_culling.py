@@ -120,9 +120,9 @@ def cluster_commands(
             vis = cache.visible(objects, views, planes, n, v, cl)  # (I,C)
         else:
             vis = cluster_visible(objects, views, planes, n, v, cl)
-        same = np.r_[False, (vis[:, 1:] == vis[:, :-1]).all(axis=0)]
+        same = np.concatenate(([False], (vis[:, 1:] == vis[:, :-1]).all(axis=0)))
         first = np.flatnonzero(~same)  # runs of clusters seen by the same instances
-        last = np.r_[first[1:], len(cl)] - 1
+        last = np.concatenate((first[1:], [len(cl)])) - 1
         run_vis = vis[:, first]  # (I,R)
         run, inst = np.nonzero(run_vis.T)  # run-major, instances in their order
         inst_parts.append(np.stack([n[inst], v[inst]], axis=1))

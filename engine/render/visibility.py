@@ -283,8 +283,8 @@ def _front_to_back(objects: ObjectTable, views: Views, n_idx: np.ndarray, v_idx:
     np.minimum.at(nearest, mesh, key)
     order = np.lexsort((key, mesh, nearest[mesh]))
     n_idx, v_idx, mesh = n_idx[order], v_idx[order], mesh[order]
-    starts = np.flatnonzero(np.r_[True, mesh[1:] != mesh[:-1]])
-    counts = np.diff(np.r_[starts, len(mesh)])
+    starts = np.flatnonzero(np.concatenate(([True], mesh[1:] != mesh[:-1])))
+    counts = np.diff(np.concatenate((starts, [len(mesh)])))
     return n_idx, v_idx, mesh, mesh[starts], counts
 
 
@@ -302,7 +302,7 @@ def draws_of_views(draws: DrawList, keep: np.ndarray, renumber: bool = True) -> 
     take = keep[inst[:, 1]]
     sub_cmds = np.zeros((0, 4), np.int32)
     if len(cmds):  # (every command has instances, so its first one is a start)
-        starts = np.r_[0, np.cumsum(cmds[:-1, 1])]
+        starts = np.concatenate(([0], np.cumsum(cmds[:-1, 1])))
         counts = np.add.reduceat(take.astype(np.int32), starts)
         sub_cmds = np.column_stack([cmds[:, 0], counts, cmds[:, 2:]]).astype(np.int32)
         sub_cmds = sub_cmds[counts > 0]
