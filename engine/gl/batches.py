@@ -119,8 +119,8 @@ def pack_pass(
     if n_flat < len(group):
         g, mesh = group[n_flat:], geo[n_flat:]
         first = np.flatnonzero(np.concatenate(([True], (g[1:] != g[:-1]) | (mesh[1:] != mesh[:-1]))))
-        runs = np.diff(np.concatenate((first, [len(g)])))
-        curved_records = inputs.curved_records(mesh[first], runs, first + n_flat).tobytes()
+        lengths = np.diff(np.concatenate((first, [len(g)])))
+        curved_records = inputs.curved_records(mesh[first], lengths, first + n_flat).tobytes()
         codes, at, n = np.unique(g[first], return_index=True, return_counts=True)
         curved_groups = list(zip(codes.tolist(), at.tolist(), n.tolist()))
 
