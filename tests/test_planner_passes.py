@@ -701,3 +701,21 @@ def test_kept_mirror_facts_are_fresh_ones_while_the_camera_walks_and_a_mirror_tu
         for name in ("in_view", "needed", "sees", "faces", "reach"):
             assert np.array_equal(getattr(facts, name), getattr(fresh, name)), (f, name)
     assert e.render._layout.key is not None
+
+
+def test_a_room_moved_off_its_box_does_not_hide_the_sky(make):
+    # the room's walls are drawn where its transform puts them: the box no longer
+    # says where they are, so no view counts on them to hide the sky
+    import esper
+
+    from engine.components import Moving, RoomBounds, Transform
+
+    e, backend = make([{**WEST, "reflection": "dynamic"}], sky=True)
+    e.step()
+    assert not by_name(backend)["main"].data.draw_sky
+    e.world.activate()
+    room = next(ent for ent, _ in esper.get_component(RoomBounds))
+    esper.add_component(room, Moving())  # (how a game says an object moves)
+    esper.component_for_entity(room, Transform).position = np.float32([0, 0, 3])
+    e.step()
+    assert by_name(backend)["main"].data.draw_sky

@@ -364,5 +364,7 @@ def _room_shade(entity: int, room: RoomBounds | None, objects: ObjectTable) -> R
     row = np.flatnonzero(objects.entity == entity)
     if not len(row):  # not drawn (no mesh): nothing of it to shade
         return None
+    if not np.array_equal(objects.model[row[0]], np.eye(4, dtype=objects.model.dtype)):
+        return None  # moved off its box (a game's doing): its walls are not where the box says
     color = objects.color[row[0], :3]
     return RoomShade(room.min, room.max, room.colors * color, objects.material[row[0]], room.ceiling)
