@@ -25,6 +25,7 @@ from engine.render.budget import (
 from engine.render.frame import MirrorTable
 from engine.render.null_backend import NullBackend
 from tests.conftest import save_failure
+from tests.helpers import frames_rgb
 
 PAIR = levels_dir() / "examples" / "recursive_pair.json"
 SHOWCASE = levels_dir() / "showcase.json"
@@ -166,11 +167,7 @@ def _frames(path: Path, backend, count: int) -> list[np.ndarray]:
     engine = Engine(backend, size=SIZE)
     try:
         engine.load(load_level(path))
-        shots = []
-        for _ in range(count):
-            engine.step()
-            shots.append(backend.read_frame()[..., :3].astype(np.int16))
-        return shots
+        return frames_rgb(engine, count)
     finally:
         engine.close()
 

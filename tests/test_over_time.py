@@ -24,7 +24,7 @@ from engine.level.loader import load_level
 from engine.math3d import rotation_ypr
 from engine.paths import levels_dir
 from tests.conftest import save_failure
-from tests.helpers import write_level
+from tests.helpers import frames_rgb, write_level
 
 SIZE = (160, 90)
 EYE, TARGET = (2.4, 1.5, 1.6), (-2.95, 1.3, -0.3)
@@ -180,12 +180,7 @@ def _rippling(tmp_path: Path, backend, update: str, frames: int) -> list[np.ndar
     try:
         engine.load(load_level(write_level(tmp_path, data, f"bump-{update}.json")))
         engine.set_view((3.5, 1.6, 1.5), (-4.9, 1.5, -0.5), 60.0)
-        shots = []
-        for _ in range(frames):
-            engine.world.activate()
-            engine.step()
-            shots.append(backend.read_frame()[..., :3].astype(np.int16))
-        return shots
+        return frames_rgb(engine, frames)
     finally:
         engine.close()
 

@@ -429,7 +429,7 @@ class Planner:
                     None if naive or (only is not None and not self.cluster_once) else scene.clusters,
                     self.cluster_cache,
                 ),  # fmt: skip
-                draw_sky=scene.sky is not None and not hidden[chunk].all(),
+                draw_sky=draws_sky(scene, sub, hidden[chunk]),
                 per_object_draws=naive,
             )
             passes.append(RenderPass(name, "scene", tuple(reads), tuple(writes), data))

@@ -49,10 +49,12 @@ def sky_hidden(room: RoomShade | None, views: Views) -> np.ndarray:
     return perspective & np.isfinite(near) & inside & before_far
 
 
-def draws_sky(scene: FrameScene, views: Views) -> bool:
+def draws_sky(scene: FrameScene, views: Views, hidden: np.ndarray | None = None) -> bool:
     """Whether a pass of ``views`` draws the sky: the scene has one and some
-    view may see it."""
-    return scene.sky is not None and not sky_hidden(scene.room, views).all()
+    view may see it (``hidden``: :func:`sky_hidden` of the views, if known)."""
+    if scene.sky is None:
+        return False
+    return not (sky_hidden(scene.room, views) if hidden is None else hidden).all()
 
 
 def sky_key(scene: FrameScene) -> tuple:
