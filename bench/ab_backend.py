@@ -52,10 +52,11 @@ def main(argv: list[str] | None = None) -> int:
         shots: dict[bool, np.ndarray] = {}
         for i in range(args.warmup + args.frames):
             for on in (True, False) if i % 2 == 0 else (False, True):
-                if point and backend.textures is not None:
-                    backend.textures.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
+                textures = backend.images.textures
+                if point and textures is not None:
+                    textures.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
                     if not on:
-                        backend._filter_textures(backend.quality)
+                        backend.images.filter(backend.quality)
                 elif not point:
                     setattr(backend, args.switch, on)
                 run.engine.world.activate()

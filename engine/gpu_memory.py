@@ -24,7 +24,7 @@ BYTES_PER_TEXEL = 4 + 4  # RGBA8 colour + 24-bit depth (stored in 32 bits)
 CUBE_POOLS = {"dynamic": 1, "recursive": 2}  # kind -> pools of it (recursive: front and back)
 
 TEXTURE_SIZE = 256
-"""Material textures are resampled into one array of this size (engine/gl/backend.py)."""
+"""Material textures are resampled into one array of this size (engine/gl/images.py)."""
 MAX_TEXTURE_LAYERS = 2048
 """Distinct material textures a level may use: OpenGL 4.5's least GL_MAX_ARRAY_TEXTURE_LAYERS."""
 TEXTURE_SOURCE_BUDGET_BYTES = 1024**3

@@ -8,8 +8,8 @@
 // too (engine/gl/packing.py LAYOUTS), so the two cannot drift.
 #include <std430>
 
-layout(std430, binding = 1) readonly buffer Views { ViewData views[]; };
-layout(std430, binding = 2) readonly buffer Mirrors { MirrorData mirrors[]; };
+layout(std430, binding = SSBO_VIEWS) readonly buffer Views { ViewData views[]; };
+layout(std430, binding = SSBO_MIRRORS) readonly buffer Mirrors { MirrorData mirrors[]; };
 
 // Clip distances 1-4 of a view's window (ViewData.window: x0, y0, x1, y1 in
 // NDC) at a clip-space position: the half-spaces of the window's four planes

@@ -4,15 +4,15 @@
 #include "room.glsl"
 #endif
 
-layout(binding = 1) uniform samplerCubeArray u_dynamic;
-layout(binding = 2) uniform samplerCubeArray u_rec0;
-layout(binding = 3) uniform samplerCubeArray u_rec1;
-layout(binding = 4) uniform sampler2DArray u_planar;
-layout(binding = 5) uniform samplerCube u_sky;
+layout(binding = UNIT_DYNAMIC) uniform samplerCubeArray u_dynamic;
+layout(binding = UNIT_REC0) uniform samplerCubeArray u_rec0;
+layout(binding = UNIT_REC1) uniform samplerCubeArray u_rec1;
+layout(binding = UNIT_PLANAR) uniform sampler2DArray u_planar;
+layout(binding = UNIT_SKY) uniform samplerCube u_sky;
 // The captures' depth buffers: what each texel shows, how far (depth parallax).
-layout(binding = 8) uniform samplerCubeArray u_dynamic_depth;
-layout(binding = 9) uniform samplerCubeArray u_rec0_depth;
-layout(binding = 10) uniform samplerCubeArray u_rec1_depth;
+layout(binding = UNIT_DYNAMIC_DEPTH) uniform samplerCubeArray u_dynamic_depth;
+layout(binding = UNIT_REC0_DEPTH) uniform samplerCubeArray u_rec0_depth;
+layout(binding = UNIT_REC1_DEPTH) uniform samplerCubeArray u_rec1_depth;
 uniform vec2 u_viewport;
 uniform bool u_has_sky;
 uniform vec3 u_back_color;

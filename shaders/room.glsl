@@ -9,7 +9,7 @@
 #include <room_faces>
 #include "lighting.glsl"
 
-layout(binding = 6) uniform sampler2DArray u_textures;  // the scene's (scene.frag)
+layout(binding = UNIT_TEXTURES) uniform sampler2DArray u_textures;  // the scene's (scene.frag)
 uniform vec3 u_room_min;
 uniform vec3 u_room_max;
 uniform vec3 u_room_color[6];  // the walls' colours, room_faces order

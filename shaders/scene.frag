@@ -8,7 +8,7 @@
 #define TEXTURED 1
 #endif
 
-layout(binding = 6) uniform sampler2DArray u_textures;
+layout(binding = UNIT_TEXTURES) uniform sampler2DArray u_textures;
 
 #ifndef VERTEX_LIT
 in vec3 v_world;

@@ -1,6 +1,6 @@
 #version 450
 
-layout(binding = 5) uniform samplerCube u_sky;
+layout(binding = UNIT_SKY) uniform samplerCube u_sky;
 in vec3 v_dir;  // from sky.vert: the view's direction through this pixel
 out vec4 f_color;
 

@@ -13,7 +13,6 @@ from engine.errors import LevelError
 from engine.gpu_memory import (
     MAX_TEXTURE_LAYERS,
     MIRROR_BUDGET_BYTES,
-    TEXTURE_SIZE,
     cube_pool_bytes,
     mirror_bytes,
 )
@@ -138,4 +137,3 @@ def test_texture_bytes_are_counted_before_decoding(tmp_path):
         load_level(write_level(tmp_path, {"entities": entities}))
     (problem,) = err.value.problems
     assert problem.path == "entities" and "2048 MiB decoded" in problem.message
-    assert TEXTURE_SIZE == __import__("engine.gl.backend", fromlist=["x"]).TEXTURE_SIZE

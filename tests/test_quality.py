@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
+from engine.gpu_memory import TEXTURE_SIZE
 from engine.paths import levels_dir
 from engine.render.quality import PRESETS, choose, is_software
 from game.cli import main
@@ -73,10 +74,12 @@ def test_a_levels_textures_are_filtered_as_the_preset_says(quality, gl_context):
     e.load(load_level(SHOWCASE))
     e.step()
     preset = PRESETS[quality]
-    assert backend.textures is not None
+    textures = backend.images.textures
+    assert textures is not None
     mip = moderngl.LINEAR_MIPMAP_LINEAR if quality == "high" else moderngl.NEAREST_MIPMAP_NEAREST
-    assert backend.textures.filter == (mip, moderngl.LINEAR)
-    assert backend.textures.anisotropy == preset.anisotropy == (8.0 if quality == "high" else 1.0)
+    assert textures.filter == (mip, moderngl.LINEAR)
+    assert textures.anisotropy == preset.anisotropy == (8.0 if quality == "high" else 1.0)
+    assert textures.size[:2] == (TEXTURE_SIZE, TEXTURE_SIZE)  # what the memory check counts
     e.close()
     backend.release()
     assert gl_context.error == "GL_NO_ERROR"

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import moderngl
 import numpy as np
-from PIL import Image
 
 from engine.gl import rawgl as gl
 from engine.gl.batches import CURVED, BatchCache, PackInputs, group_parts, mirror_codes, pack_pass
+from engine.gl.bindings import UNITS, Storage
 from engine.gl.context import has_layer_export, headless_context
 from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
+from engine.gl.images import LevelImages
 from engine.gl.lights import KEEP as KEEP_BAKED
 from engine.gl.lights import LightBaker
 from engine.gl.packing import (
@@ -21,7 +22,8 @@ from engine.gl.packing import (
     view_rows,
     views_bytes,
 )
-from engine.gl.programs import ProgramSet, mirror_program
+from engine.gl.present import Presenter
+from engine.gl.programs import ProgramSet, mirror_program, set_uniform, uniform
 from engine.gl.targets import FrameTarget, LayeredPool
 from engine.level.schema import MAX_LIGHTS
 from engine.parallax import DEPTH_SHADER_DEFINES
@@ -35,13 +37,9 @@ from engine.render.frame import (
     Views,
 )
 from engine.render.graph import RenderPass
-from engine.render.quality import Quality
 from engine.render.quality import choose as choose_quality
 from engine.resources import Resources
 
-TEXTURE_SIZE = 256  # material textures are resampled into one array of this size
-UNITS = {"dynamic": 1, "rec0": 2, "rec1": 3, "planar": 4, "sky": 5, "textures": 6, "overlay": 7,
-         "dynamic_depth": 8, "rec0_depth": 9, "rec1_depth": 10}  # fmt: skip
 BACK_COLOR = (0.25, 0.25, 0.25)
 
 
@@ -92,7 +90,7 @@ class GLBackend:
         self.curved = CurvedMeshes(self.ctx)  # curved mirrors' meshes (engine/shapes.py)
         self.curved_indirect = GrowingBuffer(self.ctx)
         self._curved_ids = np.zeros(0, np.int64)  # per mirror row: its mesh, -1 the quad
-        self.ssbo = {k: GrowingBuffer(self.ctx) for k in ("views", "mirrors")}  # bindings 1, 2
+        self.ssbo = {s: GrowingBuffer(self.ctx) for s in Storage}  # at their bindings
         self._object_rows = np.zeros((0, 1), np.float32)  # each object's instance row
         # Packed views of the passes of the last frames, keyed by the Views object
         # itself (eq=False: hashed by identity, and held here, so no other object
@@ -114,16 +112,12 @@ class GLBackend:
         self.frame: FrameTarget | None = None
         self._readback: bytearray | None = None  # read_frame's buffer
         self.pack_invert = "GL_MESA_pack_invert" in self.ctx.extensions
-        self.sky_tex: moderngl.TextureCube | None = None
-        self.sky_ref: object = ()
-        self.textures: moderngl.TextureArray | None = None
-        self.texture_refs: list[str] | None = None
+        self.images = LevelImages(self.ctx)  # the sky and the material textures
         self._vaos: dict[str, moderngl.VertexArray] = {}
         # (source, bumped, parallax) -> the mirrors' VAO, made on first use (_mirror_vao)
         self._mirror_vaos: dict[tuple[int, ...], moderngl.VertexArray] = {}
         self._vao_key: tuple = ()
-        self._overlay: tuple[moderngl.Texture, np.ndarray] | None = None  # (texture, its image)
-        self._overlay_vao: tuple[int, moderngl.VertexArray] | None = None  # (generation, vao)
+        self.presenter = Presenter(self.ctx, self.programs)  # the frame onto the window
         self.stats = FrameStats()
         self.profile = profile
         self._queries: list[tuple[str, moderngl.Query]] = []
@@ -198,7 +192,7 @@ class GLBackend:
                 defines["ROOM_FILL"] = 1
             prog = self.programs.variant(mirror_program(source), defines)
             for name, value in self._mirror_uniforms.items():
-                _set(prog, name, value)
+                set_uniform(prog, name, value)
             inst = (self.mirror_instances.buffer, "3i/i", "in_inst")
             if curved:
                 vao = self.ctx.vertex_array(
@@ -226,49 +220,6 @@ class GLBackend:
             gl.clear(0, 0, 0, 1)
         return pool
 
-    def _ensure_sky(self, scene: FrameScene, resources: Resources) -> None:
-        if scene.sky == self.sky_ref:
-            return
-        if self.sky_tex is not None:
-            self.sky_tex.release()
-        if scene.sky is None:
-            self.sky_tex = self.ctx.texture_cube((1, 1), 4, bytes(24))
-        else:
-            sky = resources.sky(scene.sky)
-            data = b"".join(f.pixels.tobytes() for f in sky.faces)
-            self.sky_tex = self.ctx.texture_cube((sky.size, sky.size), 4, data)
-        self.sky_tex.filter = (moderngl.LINEAR, moderngl.LINEAR)
-        self.sky_ref = scene.sky
-
-    def _ensure_textures(self, scene: FrameScene, resources: Resources) -> None:
-        if scene.textures == self.texture_refs:
-            return
-        layers = []
-        for ref in scene.textures or []:
-            img = Image.fromarray(resources.texture(ref).pixels, "RGBA")
-            img = img.resize((TEXTURE_SIZE, TEXTURE_SIZE), Image.Resampling.BILINEAR)
-            layers.append(np.asarray(img)[::-1])  # GL's first row is v = 0 (the bottom)
-        if not layers:
-            layers = [np.full((TEXTURE_SIZE, TEXTURE_SIZE, 4), 255, np.uint8)]
-        if self.textures is not None:
-            self.textures.release()
-        data = np.ascontiguousarray(np.stack(layers)).tobytes()
-        self.textures = self.ctx.texture_array((TEXTURE_SIZE, TEXTURE_SIZE, len(layers)), 4, data)
-        if scene.textures:
-            self.textures.build_mipmaps()
-            self._filter_textures(self.quality)
-        else:  # a placeholder nothing samples; but a CPU rasteriser (llvmpipe) runs the
-            # masked-off fetch for every fragment, so keep it as cheap as possible
-            self.textures.filter = (moderngl.NEAREST, moderngl.NEAREST)
-        self.texture_refs = list(scene.textures)
-
-    def _filter_textures(self, quality: Quality) -> None:
-        """Sampler state of the level's textures at ``quality`` (see engine.render.quality)."""
-        mip = moderngl.LINEAR_MIPMAP_LINEAR if quality.trilinear else moderngl.NEAREST_MIPMAP_NEAREST
-        assert self.textures is not None  # (load_textures made them)
-        self.textures.filter = (mip, moderngl.LINEAR)
-        self.textures.anisotropy = quality.anisotropy
-
     # -- frame ------------------------------------------------------------------
     def begin_frame(self, scene: FrameScene, resources: Resources) -> None:
         self._collect_queries()
@@ -279,8 +230,7 @@ class GLBackend:
             del self._packed[k]
         self._batches.age(self._frame_no)
         self.meshes.ensure(scene.meshes, resources)
-        self._ensure_sky(scene, resources)
-        self._ensure_textures(scene, resources)
+        self.images.ensure(scene, resources, self.quality)
         if self.frame is None or self.frame.size != scene.size:
             if self.frame is not None:
                 self.ctx.detect_framebuffer(0).use()  # never leave a deleted FBO bound
@@ -300,7 +250,7 @@ class GLBackend:
             self._object_rows[~self._shiny, spec] = 0.0
             self._rows_key = rows_key
             self._rows_version += 1
-        self.ssbo["mirrors"].write(mirrors_bytes(scene.mirrors))
+        self.ssbo[Storage.MIRRORS].write(mirrors_bytes(scene.mirrors))
         self.curved.ensure(scene.mirrors.geometry, resources)
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
         lt = scene.lights
@@ -348,11 +298,11 @@ class GLBackend:
         if light_key != self._light_key:  # (the programs held by the key: compared by identity)
             self._light_key = light_key
             for p in set(lit_programs):
-                _set(p, "u_ambient", float(lt.ambient))
-                _set(p, "u_light_count", len(order))
+                set_uniform(p, "u_ambient", float(lt.ambient))
+                set_uniform(p, "u_light_count", len(order))
                 for name, padded in light_rows.items():
                     if name in p:  # (as long as the variant uses: it may use fewer lights)
-                        u = _uniform(p, name)
+                        u = uniform(p, name)
                         u.write(padded[: u.array_length].tobytes())
         self._room_fill = int(scene.room is not None and self.room_fill)  # (the programs' key)
         uniforms = {
@@ -368,7 +318,7 @@ class GLBackend:
             self._mirror_uniforms = uniforms
             for vao in self._mirror_vaos.values():
                 for name, value in uniforms.items():
-                    _set(vao.program, name, value)
+                    set_uniform(vao.program, name, value)
         r, g, b = (float(c) for c in scene.clear_color[:3])
         self._scene_clear: tuple[float, float, float, float] = (r, g, b, 1.0)
 
@@ -435,9 +385,7 @@ class GLBackend:
             gl.bind_texture(UNITS[name], target, pool.color if pool else 0)
             if name != "planar":  # the capture's depths (depth parallax)
                 gl.bind_texture(UNITS[f"{name}_depth"], target, pool.depth if pool else 0)
-        assert self.sky_tex is not None and self.textures is not None  # (loaded with the level)
-        self.sky_tex.use(UNITS["sky"])
-        self.textures.use(UNITS["textures"])
+        self.images.bind()
 
     def execute(self, render_pass: RenderPass, scene: FrameScene) -> None:
         if self._unfinished & set(render_pass.reads):
@@ -536,8 +484,8 @@ class GLBackend:
         for k in range(1, 5):
             gl.enable(gl.GL_CLIP_DISTANCE0 + k)
         clear = self.programs["clear"]
-        _uniform(clear, "u_view_offset").value = lo
-        _uniform(clear, "u_color").value = self._scene_clear
+        uniform(clear, "u_view_offset").value = lo
+        uniform(clear, "u_color").value = self._scene_clear
         self._vaos["clear"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
         for k in range(1, 5):
             gl.disable(gl.GL_CLIP_DISTANCE0 + k)
@@ -564,13 +512,13 @@ class GLBackend:
             lambda: pack_pass(data, inputs, rows, (lo, hi), windows),
         )  # fmt: skip
         if lo == 0:  # every view of the pass (faces drawn one at a time share them)
-            self.ssbo["views"].write(packed)
+            self.ssbo[Storage.VIEWS].write(packed)
         self.instances.write(b.instances)
         self.mirror_instances.write(b.mirror_instances)
         self._ensure_vaos()
         self._bind_samplers(data.target.pool)
-        for i, key in enumerate(("views", "mirrors"), start=1):  # (common.glsl's bindings)
-            self.ssbo[key].buffer.bind_to_storage_buffer(i)
+        for binding, buf in self.ssbo.items():
+            buf.buffer.bind_to_storage_buffer(int(binding))
         if scissor is not None:
             self._scissor(data.views.rect[lo], scissor)
         if windows:
@@ -605,7 +553,7 @@ class GLBackend:
             self.stats.instances += b.instance_count
         if data.draw_sky:
             ctx.depth_func = "<="
-            _uniform(self.programs["sky"], "u_view_offset").value = lo
+            uniform(self.programs["sky"], "u_view_offset").value = lo
             self._vaos["sky"].render(moderngl.TRIANGLES, vertices=3, instances=hi - lo)
             self.stats.draw_calls += 1
         for k in b.clips:
@@ -714,76 +662,11 @@ class GLBackend:
         overlay: np.ndarray | None = None,
         overlay_rect: tuple[int, int, int, int] | None = None,
     ) -> bool:
-        """Draw the frame target onto the window's default framebuffer, then ``overlay``.
-
-        The frame fills the window, filtered: one rendered at a fraction of the
-        window's size (``funhouse play --scale``) is upscaled. The overlay, an
-        (H, W, 4) uint8 image top row first at the window's own size (the HUD),
-        is alpha-blended over it, so its text stays sharp at any scale; it is
-        re-uploaded only when a different array is passed. ``overlay_rect``
-        (x0, y0, x1, y1: pixels, top left origin, x1 and y1 excluded) bounds
-        what it shows: only those pixels are blended (a scissor; the whole
-        window's cost a CPU rasteriser ~3 ms at 1280x720). A draw rather
-        than a blit: a blit would also copy depth, which must match the
-        window's depth format exactly.
-        """
+        """Draw the frame onto the window, then ``overlay`` (engine/gl/present.py)."""
         if self.frame is None:
             return False
-        self.ctx.screen.use()
-        # One texel a pixel (scale 1): nearest, the same picture as filtering it
-        # (every sample at a texel's centre) and ~1.3 ms less a frame on llvmpipe
-        # at 1280x720; scaled (play --scale), bilinear.
-        same = tuple(self.frame.size) == tuple(screen_size)
-        self.frame.color.filter = (moderngl.NEAREST,) * 2 if same else (moderngl.LINEAR,) * 2
-        self._draw_image(self.frame.color, screen_size, top_first=False, blend=False)
-        if overlay is not None and overlay.shape[1::-1] == tuple(screen_size):
-            x0, y0, x1, y1 = overlay_rect or (0, 0, *screen_size)
-            self._draw_image(self._overlay_texture(overlay), screen_size, top_first=True,
-                             blend=True, scissor=(x0, screen_size[1] - y1, x1 - x0, y1 - y0))  # fmt: skip
-        self.frame.fbo.use()
+        self.presenter.present(self.frame, screen_size, overlay, overlay_rect)
         return True
-
-    def _overlay_texture(self, rgba: np.ndarray) -> moderngl.Texture:
-        """The overlay's texture, uploaded again only for a new array."""
-        h, w = rgba.shape[:2]
-        if self._overlay is None or self._overlay[1] is not rgba:
-            tex = self._overlay[0] if self._overlay else None
-            if tex is None or tex.size != (w, h):
-                if tex is not None:
-                    tex.release()
-                tex = self.ctx.texture((w, h), 4)
-                tex.filter = (moderngl.NEAREST, moderngl.NEAREST)  # (at the window's size: 1:1)
-            tex.write(np.ascontiguousarray(rgba, np.uint8).tobytes())
-            self._overlay = (tex, rgba)
-        return self._overlay[0]
-
-    def _draw_image(
-        self,
-        tex: moderngl.Texture,
-        size: tuple[int, int],
-        top_first: bool,
-        blend: bool,
-        scissor: tuple[int, int, int, int] | None = None,
-    ) -> None:
-        """One full-screen triangle of ``tex`` into the bound framebuffer, only
-        inside ``scissor`` (x, y from the bottom left, w, h) if given."""
-        gen = self.programs.generation
-        if self._overlay_vao is None or self._overlay_vao[0] != gen:
-            if self._overlay_vao is not None:
-                self._overlay_vao[1].release()
-            self._overlay_vao = (gen, self.ctx.vertex_array(self.programs["overlay"], []))
-        ctx = self.ctx
-        ctx.viewport = (0, 0, *size)
-        ctx.scissor = scissor
-        _set(self.programs["overlay"], "u_top_first", top_first)
-        tex.use(UNITS["overlay"])
-        ctx.disable(moderngl.DEPTH_TEST | moderngl.CULL_FACE)
-        if blend:
-            ctx.enable(moderngl.BLEND)
-            ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        self._overlay_vao[1].render(moderngl.TRIANGLES, vertices=3)
-        ctx.disable(moderngl.BLEND)
-        ctx.scissor = None
 
     def memory_report(self) -> dict[str, int]:
         out = {name: pool.bytes for name, pool in self.pools.items()}
@@ -805,11 +688,7 @@ class GLBackend:
             v.release()
         self._vaos.clear()
         self._mirror_vaos.clear()
-        if self._overlay_vao is not None:
-            self._overlay_vao[1].release()
-        if self._overlay is not None:
-            self._overlay[0].release()
-        self._overlay = self._overlay_vao = None
+        self.presenter.release()
         for b in (
             *self.ssbo.values(), self.instances, self.indirect, self.mirror_instances,
             self.mirror_indirect, self.curved_indirect,
@@ -817,7 +696,8 @@ class GLBackend:
             b.release()
         self.meshes.release()
         self.curved.release()
-        for t in (self.frame, self.sky_tex, self.textures, self.quad):
+        self.images.release()
+        for t in (self.frame, self.quad):
             if t is not None:
                 t.release()
         self.programs.drop_variants()
@@ -868,20 +748,3 @@ def _lit_per_vertex(defines: dict[str, int | str]) -> bool:
     """Whether this scene's light is the same over a flat triangle: directional
     lights only and nothing shines (a point light or a highlight varies across it)."""
     return defines.get("POINT_LIGHTS") == 0 and defines.get("SPECULAR") == 0
-
-
-def _uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
-    """``prog[name]`` as the uniform it is (moderngl types members as any kind)."""
-    member = prog[name]
-    assert isinstance(member, moderngl.Uniform), name
-    return member
-
-
-def _set(prog: moderngl.Program, name: str, value) -> None:
-    """Set a uniform the program has; an array (a tuple of rows) as long as the
-    program keeps it (a compiler may shorten it to what is read)."""
-    if name in prog:
-        u = _uniform(prog, name)
-        if u.array_length > 1 and isinstance(value, tuple):
-            value = value[: u.array_length]
-        u.value = value

@@ -164,3 +164,20 @@ class ProgramSet:
         self.programs, self.sources, self.error = fresh, fresh_src, None
         self.generation += 1
         return True
+
+
+def uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
+    """``prog[name]`` as the uniform it is (moderngl types members as any kind)."""
+    member = prog[name]
+    assert isinstance(member, moderngl.Uniform), name
+    return member
+
+
+def set_uniform(prog: moderngl.Program, name: str, value) -> None:
+    """Set a uniform the program has; an array (a tuple of rows) as long as the
+    program keeps it (a compiler may shorten it to what is read)."""
+    if name in prog:
+        u = uniform(prog, name)
+        if u.array_length > 1 and isinstance(value, tuple):
+            value = value[: u.array_length]
+        u.value = value

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from engine.assets import room_faces
 from engine.errors import ShaderError
+from engine.gl.bindings import binding_defines
 from engine.gl.packing import glsl_structs, instance_glsl
 from engine.level.schema import MAX_LIGHTS
 from engine.paths import shaders_dir
@@ -52,8 +53,10 @@ _LOCATIONS = [
 def engine_defines() -> dict[str, int | str]:
     """The engine's numbers every shader sees as ``#define``s, so the GLSL never
     repeats them: mirror kinds (``KIND_*``) and sources (``SOURCE_*``), the
-    light limit, the captures' near and far planes."""
+    light limit, the captures' near and far planes, the texture units and
+    storage-buffer bindings (``UNIT_*``, ``SSBO_*``: engine/gl/bindings.py)."""
     return {
+        **binding_defines(),
         **{f"KIND_{k.name}": int(k) for k in MirrorKind},
         **{f"SOURCE_{s.name}": int(s) for s in Source},
         "MAX_LIGHTS": MAX_LIGHTS,
