@@ -5,8 +5,8 @@
     .venv/bin/python bench/ab_backend.py point_textures --level levels/showcase.json
 
 Some of the GL backend's savings are attributes that can be turned off to compare
-(``GLBackend.vertex_lit``, ``GLBackend.one_view``). This runs the bench room (or a
-level) with one on and off in alternate frames of one backend, so both see the same
+(``GLBackend.room_fill``; its ``scene_programs``' ``vertex_lit``, ``one_view`` and
+``matte``). This runs the bench room (or a level) with one on and off in alternate frames of one backend, so both see the same
 machine load, and prints the median frame time of each, their ratio and how far the
 last two pictures differ (an optimisation that promises the same image must show
 ``max diff 0``). ``point_textures`` is not a backend attribute: on, the level's
@@ -39,8 +39,11 @@ def main(argv: list[str] | None = None) -> int:
     w, h = (int(v) for v in args.size.split("x"))
     backend = GLBackend()
     point = args.switch == "point_textures"
-    if not point and not isinstance(getattr(backend, args.switch, None), bool):
-        parser.error(f"GLBackend has no boolean attribute {args.switch!r}")
+    # a switch of the backend's or of its scene programs' (engine/gl/scene_programs.py)
+    owner = next((o for o in (backend, backend.scene_programs)
+                  if isinstance(getattr(o, args.switch, None), bool)), None)  # fmt: skip
+    if not point and owner is None:
+        parser.error(f"GLBackend has no boolean switch {args.switch!r}")
     opts = BenchOptions(size=(w, h))
     configs = [m for m in args.mirrors.split(",") if m] if not args.level else []
     for config in configs + args.level:
@@ -58,7 +61,7 @@ def main(argv: list[str] | None = None) -> int:
                     if not on:
                         backend.images.filter(backend.quality)
                 elif not point:
-                    setattr(backend, args.switch, on)
+                    setattr(owner, args.switch, on)
                 run.engine.world.activate()
                 t0 = time.perf_counter()
                 run.engine.step()

@@ -42,6 +42,34 @@ def test_primitive_in_front_has_its_colour_and_corners_show_background(tmp_path,
     e.close()
 
 
+def test_a_backend_builds_from_the_shader_folder_it_is_given(tmp_path, gl_context):
+    """``GLBackend(shaders=...)`` (what bench/ab_shaders.py times against the
+    shipped folder): an edited copy draws what the edit says, the shipped one
+    what it did."""
+    import shutil
+
+    from engine.gl.backend import GLBackend
+    from engine.paths import shaders_dir
+
+    variant = tmp_path / "shaders"
+    shutil.copytree(shaders_dir(), variant)
+    frag = variant / "scene.frag"
+    edit = "void main() {\n    f_color = vec4(0.0, 1.0, 0.0, 1.0);\n    return;"
+    frag.write_text(frag.read_text().replace("void main() {", edit, 1))
+    data = {**UNLIT, "entities": [{"mesh": "builtin:box", "position": [0, 1.7, 0], "color": [1, 0, 0]}]}
+    centre = {}
+    for name, folder in (("shipped", None), ("variant", variant)):
+        backend = GLBackend(gl_context, shaders=folder)
+        e = engine_for(tmp_path, data, backend, size=(160, 90))
+        e.set_view((0, 1.7, 3), (0, 1.7, 0))
+        centre[name] = pixel(frame(e), 0.5, 0.5)
+        e.close()
+        backend.release()
+    np.testing.assert_allclose(centre["shipped"], [1, 0, 0], atol=2 / 255)
+    np.testing.assert_allclose(centre["variant"], [0, 1, 0], atol=2 / 255)
+    assert gl_context.error == "GL_NO_ERROR"
+
+
 def test_lighting_follows_the_normal(tmp_path, gl_backend):
     # Directional light from +Y: the top of a box is lit fully, its front only by ambient.
     data = {"ambient": 0.25, "lights": [{"kind": "directional", "direction": [0, 1, 0], "intensity": 0.75}],
@@ -110,12 +138,12 @@ def test_the_scenes_program_variant_renders_what_the_generic_program_does(gl_bac
         e = Engine(gl_backend, size=(320, 180))
         if name == "generic":
             gl_backend._scene_variant = lambda scene, point, baked=None: gl_backend.programs["scene"]
-            gl_backend.one_view = False  # (the one-view variant would be one too)
+            gl_backend.scene_programs.one_view = False  # (the one-view variant would be one too)
         e.load(level)
         shots[name] = frame(e, steps=3)[..., :3].astype(int)
         e.close()
     del gl_backend._scene_variant
-    gl_backend.one_view = True
+    gl_backend.scene_programs.one_view = True
     assert shots["variant"].std() > 10  # a real picture
     diff = np.abs(shots["variant"] - shots["generic"])
     if diff.max() > 1:
@@ -130,15 +158,15 @@ def test_baked_lights_render_what_the_light_uniforms_do(gl_backend):
     level = load_level(levels_dir() / "showcase.json")
     shots = {}
     for bake in (True, False):
-        gl_backend.light_baker = LightBaker(enabled=bake)
+        gl_backend.scene_programs.light_baker = LightBaker(enabled=bake)
         e = Engine(gl_backend, size=(320, 180))
         e.load(level)
         shots[bake] = frame(e, steps=3)[..., :3].astype(int)
-        prog = gl_backend.scene_program
-        assert gl_backend.light_baker.baked is bake
+        prog = gl_backend.scene_programs.program
+        assert gl_backend.scene_programs.light_baker.baked is bake
         assert ("u_light_col" in prog) is not bake and ("u_ambient" in prog) is not bake
         e.close()
-    gl_backend.light_baker = LightBaker()
+    gl_backend.scene_programs.light_baker = LightBaker()
     assert shots[True].std() > 10  # a real picture
     diff = np.abs(shots[True] - shots[False])
     if diff.max() > 0:
@@ -183,22 +211,22 @@ def test_a_pass_of_one_view_draws_with_the_one_view_program_and_the_same_pixels(
     draw = gl_backend._draw
 
     def recording(data, *args, **kw):
-        used.setdefault(len(data.views) == 1, set()).add(gl_backend.one_view)
+        used.setdefault(len(data.views) == 1, set()).add(gl_backend.scene_programs.one_view)
         return draw(data, *args, **kw)
 
     gl_backend._draw = recording
     for one in (True, False):
-        gl_backend.one_view = one
+        gl_backend.scene_programs.one_view = one
         e = Engine(gl_backend, size=(320, 180))
         e.load(level)
         shots[one] = frame(e, steps=3)[..., :3].astype(int)
         if one:
-            prog = gl_backend.scene_program_one
-            assert prog is not gl_backend.scene_program and prog is not gl_backend.programs["scene"]
-            assert "in_view_proj0" not in prog and "in_view_proj0" in gl_backend.scene_program
+            prog = gl_backend.scene_programs.program_one
+            assert prog is not gl_backend.scene_programs.program and prog is not gl_backend.programs["scene"]
+            assert "in_view_proj0" not in prog and "in_view_proj0" in gl_backend.scene_programs.program
         e.close()
     del gl_backend._draw
-    gl_backend.one_view = True
+    gl_backend.scene_programs.one_view = True
     assert used[True] == {True, False} and used[False] == {True, False}  # both kinds of pass ran
     assert shots[True].std() > 10
     diff = np.abs(shots[True] - shots[False])
@@ -243,14 +271,14 @@ def test_flat_meshes_lit_per_vertex_have_the_pixels_of_per_pixel_lighting(
         data = load_level(write_level(tmp_path, FLAT_LIT))
     shots, lit = {}, {}
     for on in (True, False):
-        gl_backend.vertex_lit = on
+        gl_backend.scene_programs.vertex_lit = on
         e = Engine(gl_backend, size=(320, 180))
         e.load(data)
         e.set_view((0.4, 1.6, 2.5), (0.0, 1.2, -4.0))
         shots[on] = frame(e, steps=3)[..., :3].astype(int)
-        lit[on] = gl_backend.scene_program_lit is not None
+        lit[on] = gl_backend.scene_programs.lit_program is not None
         e.close()
-    gl_backend.vertex_lit = True
+    gl_backend.scene_programs.vertex_lit = True
     assert lit == {True: level == "flat_lit", False: False}
     assert shots[True].std() > 10  # a real picture
     diff = np.abs(shots[True] - shots[False])
@@ -267,13 +295,13 @@ def test_draws_in_which_nothing_shines_use_the_matte_program_and_keep_their_pixe
     level = load_level(levels_dir() / "showcase.json")
     shots, used = {}, {}
     for on in (True, False):
-        gl_backend.matte = on
+        gl_backend.scene_programs.matte = on
         e = Engine(gl_backend, size=(320, 180))
         e.load(level)
         shots[on] = frame(e, steps=3)[..., :3].astype(int)
-        used[on] = gl_backend.scene_program_matte is not gl_backend.scene_program
+        used[on] = gl_backend.scene_programs.matte_program is not gl_backend.scene_programs.program
         e.close()
-    gl_backend.matte = True
+    gl_backend.scene_programs.matte = True
     assert used == {True: True, False: False}
     assert shots[True].std() > 10
     diff = np.abs(shots[True] - shots[False])
@@ -325,7 +353,7 @@ def test_a_light_that_changes_every_frame_is_drawn_as_it_is_without_a_program_a_
     e = engine_for(tmp_path, data, gl_backend, size=(64, 36))
     e.set_view((0, 1.7, 3), (0, 1.7, 0))
     frame(e, steps=SETTLE_FRAMES)  # the level's lights, held still: baked
-    assert gl_backend.light_baker.baked
+    assert gl_backend.scene_programs.light_baker.baked
     e.world.activate()
     light = next(c for _, c in esper.get_component(Light))
     programs = set()
@@ -333,12 +361,12 @@ def test_a_light_that_changes_every_frame_is_drawn_as_it_is_without_a_program_a_
         light.intensity = level
         img = frame(e)
         np.testing.assert_allclose(pixel(img, 0.5, 0.5), [level] * 3, atol=2 / 255)
-        programs.add(id(gl_backend.scene_program))
-        assert gl_backend.light_baker.baked is (k == 0)  # the first change is baked at once
+        programs.add(id(gl_backend.scene_programs.program))
+        assert gl_backend.scene_programs.light_baker.baked is (k == 0)  # the first change is baked at once
     assert len(programs) == 2  # one baked program, then the uniforms' one
     for _ in range(SETTLE_FRAMES):
         img = frame(e)
-    assert gl_backend.light_baker.baked
+    assert gl_backend.scene_programs.light_baker.baked
     np.testing.assert_allclose(pixel(img, 0.5, 0.5), [0.3] * 3, atol=2 / 255)
     e.close()
 
@@ -347,7 +375,7 @@ def test_a_scene_without_lights_or_textures_gets_a_program_without_them(tmp_path
     e = engine_for(tmp_path, {**UNLIT, "entities": [{"mesh": "builtin:box", "position": [0, 1.7, -3],
                                             "color": [0.2, 0.6, 0.4]}]}, gl_backend)  # fmt: skip
     img = frame(e)
-    prog = gl_backend.scene_program
+    prog = gl_backend.scene_programs.program
     assert prog is not gl_backend.programs["scene"]
     assert "u_light_vec" not in prog and "u_textures" not in prog  # compiled away
     assert np.allclose(pixel(img, 0.5, 0.5), [0.2, 0.6, 0.4], atol=0.01)

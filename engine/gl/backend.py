@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import moderngl
 import numpy as np
 
@@ -12,8 +14,6 @@ from engine.gl.context import has_layer_export, headless_context
 from engine.gl.curved import CurvedMeshes
 from engine.gl.geometry import GrowingBuffer, MeshBuffers
 from engine.gl.images import LevelImages
-from engine.gl.lights import KEEP as KEEP_BAKED
-from engine.gl.lights import LightBaker
 from engine.gl.packing import (
     INSTANCE_AT,
     instance_format,
@@ -24,8 +24,8 @@ from engine.gl.packing import (
 )
 from engine.gl.present import Presenter
 from engine.gl.programs import ProgramSet, mirror_program, set_uniform, uniform
+from engine.gl.scene_programs import LightRows, ScenePrograms
 from engine.gl.targets import FrameTarget, LayeredPool
-from engine.level.schema import MAX_LIGHTS
 from engine.parallax import DEPTH_SHADER_DEFINES
 from engine.render.backend import FrameStats
 from engine.render.frame import (
@@ -47,39 +47,23 @@ class GLBackend:
     name = "gl"
 
     def __init__(
-        self, ctx: moderngl.Context | None = None, profile: bool = False, quality: str = "auto"
+        self,
+        ctx: moderngl.Context | None = None,
+        profile: bool = False,
+        quality: str = "auto",
+        shaders: Path | None = None,
     ) -> None:
+        """``shaders``: a folder of shader files to build from instead of the
+        shipped ``shaders/`` (an edited copy, timed against it: bench/ab_shaders.py)."""
         self.ctx = ctx or headless_context()
         self.quality = choose_quality(quality, self.ctx.info.get("GL_RENDERER", ""))
         self.layered = has_layer_export(self.ctx)
-        self.programs = ProgramSet(self.ctx)
+        self.programs = ProgramSet(self.ctx) if shaders is None else ProgramSet(self.ctx, Path(shaders))
         self.programs.load_all()
-        self.scene_program = self.programs["scene"]  # this scene's variant (begin_frame)
-        # The same for passes of one view (the main view, one planar mirror): it
-        # reads the view at a constant index, which llvmpipe loads once per batch
-        # of vertices; at an instance's index it gathers it vertex by vertex.
-        self.scene_program_one = self.scene_program
-        self.one_view = True  # False: every pass uses scene_program (to compare)
-        # Flat-shaded meshes in a scene of directional lights where nothing shines
-        # are lit per vertex (scene.vert's VERTEX_LIT): the same pixels, 0.95-0.98 of
-        # the bench room's frame on llvmpipe. None where the scene does not qualify.
-        self.scene_program_lit: moderngl.Program | None = None
-        self.scene_program_lit_one: moderngl.Program | None = None
-        self.vertex_lit = True  # False: every mesh lit per pixel (to compare)
-        # Draws of objects none of which shines (at this quality: Quality.shines)
-        # use a variant without the highlight code, which a CPU rasteriser would
-        # otherwise run on every pixel of them. The same as scene_program where
-        # nothing in the scene shines.
-        self.scene_program_matte = self.scene_program
-        self.scene_program_matte_one = self.scene_program
-        self.matte = True  # False: one program for shiny and matte draws (to compare)
+        self.scene_programs = ScenePrograms(self.programs)  # the scene program's variants
         self._shiny = np.zeros(0, bool)  # per object row: whether it shines
         self._rows_key: tuple = ()  # what the object rows were packed from
-        self._scene_defines: dict[str, int | str] = {}
-        self.light_baker = LightBaker()  # the lights as constants while they hold still
-        self._baked: list[dict[str, int | str]] = []  # baked variants kept, oldest first
         self._mirror_uniforms: dict[str, object] = {}
-        self._light_key: tuple = ()  # the lights last set on the scene programs, and those programs
         self._room_fill = 0  # 1: depth mirrors shade the level's room where unseen (room.glsl)
         self.room_fill = True  # False: they guess from the capture there, as without a room
         self.meshes = MeshBuffers(self.ctx)
@@ -127,11 +111,9 @@ class GLBackend:
 
     # -- resources ------------------------------------------------------------
     def _ensure_vaos(self) -> None:
+        sp = self.scene_programs
         key = (self.programs.generation, self.meshes.version, self.instances.version,
-               self.mirror_instances.version, id(self.scene_program),
-               id(self.scene_program_one), id(self.scene_program_lit),
-               id(self.scene_program_lit_one), id(self.scene_program_matte),
-               id(self.scene_program_matte_one), self.curved.version)  # fmt: skip
+               self.mirror_instances.version, *map(id, sp.all()), self.curved.version)  # fmt: skip
         if key == self._vao_key:
             return
         for v in (*self._vaos.values(), *self._mirror_vaos.values()):
@@ -139,16 +121,16 @@ class GLBackend:
         self._mirror_vaos = {}
         p = self.programs
         self._vaos = {
-            "scene": self._scene_vao(self.scene_program),
-            "scene_one": self._scene_vao(self.scene_program_one),
-            "scene_matte": self._scene_vao(self.scene_program_matte),
-            "scene_matte_one": self._scene_vao(self.scene_program_matte_one),
+            "scene": self._scene_vao(sp.program),
+            "scene_one": self._scene_vao(sp.program_one),
+            "scene_matte": self._scene_vao(sp.matte_program),
+            "scene_matte_one": self._scene_vao(sp.matte_program_one),
             "sky": self.ctx.vertex_array(p["sky"], []),
             "clear": self.ctx.vertex_array(p["clear"], []),
         }
-        if self.scene_program_lit is not None and self.scene_program_lit_one is not None:
-            self._vaos["scene_lit"] = self._scene_vao(self.scene_program_lit)
-            self._vaos["scene_lit_one"] = self._scene_vao(self.scene_program_lit_one)
+        if sp.lit_program is not None and sp.lit_program_one is not None:
+            self._vaos["scene_lit"] = self._scene_vao(sp.lit_program)
+            self._vaos["scene_lit_one"] = self._scene_vao(sp.lit_program_one)
         self._vao_key = key
 
     def _scene_vao(self, prog: moderngl.Program) -> moderngl.VertexArray:
@@ -253,25 +235,8 @@ class GLBackend:
         self.ssbo[Storage.MIRRORS].write(mirrors_bytes(scene.mirrors))
         self.curved.ensure(scene.mirrors.geometry, resources)
         self._curved_ids = self.curved.ids(scene.mirrors.geometry)
-        lt = scene.lights
-        order = np.argsort(lt.vectors[:, 3] > 0.5, kind="stable")[:MAX_LIGHTS]  # directional first
-        baked = self.light_baker.defines(lt.ambient, lt.vectors[order], lt.colors[order])
-        prog = self.scene_program = self._scene_variant(scene, lt.vectors[order, 3] > 0.5, baked)
-        defines = self._scene_defines
-        matte_defines = _matte(defines) if self.matte else defines
-
-        def variants(family: dict[str, int | str]) -> tuple[moderngl.Program, moderngl.Program]:
-            """A family's program and its one-view variant (or itself, one_view off)."""
-            full = self.programs.variant("scene", family) if family != defines else prog
-            return full, self.programs.variant("scene", _one_view(family)) if self.one_view else full
-
-        one = self.scene_program_one = variants(defines)[1]
-        matte, matte_one = variants(matte_defines)
-        self.scene_program_matte, self.scene_program_matte_one = matte, matte_one
-        lit = lit_one = None
-        if self.vertex_lit and _lit_per_vertex(matte_defines):
-            lit, lit_one = variants(_vertex_lit(matte_defines))
-        self.scene_program_lit, self.scene_program_lit_one = lit, lit_one
+        lights = self.scene_programs.choose(scene, self._shiny)
+        lit = self.scene_programs.lit_program
         mirrors = scene.mirrors_key  # (what mirror_codes reads, and more)
         pack_key = (self._shiny_version, self.meshes.version, lit is not None, mirrors,
                     self._curved_ids.tobytes(), tuple(self.curved.keys),
@@ -288,31 +253,13 @@ class GLBackend:
             )  # fmt: skip
         elif inputs.rows_version != self._rows_version:  # moved objects: their rows only
             inputs.object_rows, inputs.rows_version = self._object_rows, self._rows_version
-        light_rows = {}  # GL wants the whole array
-        for name, rows in (("u_light_vec", lt.vectors), ("u_light_col", lt.colors)):
-            light_rows[name] = np.zeros((MAX_LIGHTS, 4), np.float32)
-            light_rows[name][: len(order)] = rows[order]
-        progs = (prog, one, matte, matte_one, lit, lit_one)
-        lit_programs = tuple(q for q in progs if q is not None)
-        light_key = (float(lt.ambient), lt.vectors.tobytes(), lt.colors.tobytes(), lit_programs)
-        if light_key != self._light_key:  # (the programs held by the key: compared by identity)
-            self._light_key = light_key
-            for p in set(lit_programs):
-                set_uniform(p, "u_ambient", float(lt.ambient))
-                set_uniform(p, "u_light_count", len(order))
-                for name, padded in light_rows.items():
-                    if name in p:  # (as long as the variant uses: it may use fewer lights)
-                        u = uniform(p, name)
-                        u.write(padded[: u.array_length].tobytes())
         self._room_fill = int(scene.room is not None and self.room_fill)  # (the programs' key)
         uniforms = {
             "u_has_sky": scene.sky is not None,
             "u_back_color": BACK_COLOR,
             "u_clear_color": tuple(float(c) for c in scene.clear_color[:3]),
             "u_viewport": (float(scene.size[0]), float(scene.size[1])),
-            **self._fill_uniforms(
-                scene.room if self._room_fill else None, lt.ambient, len(order), light_rows
-            ),
+            **self._fill_uniforms(scene.room if self._room_fill else None, scene.lights.ambient, lights),
         }
         if uniforms != self._mirror_uniforms:  # to every mirror program built so far
             self._mirror_uniforms = uniforms
@@ -326,11 +273,10 @@ class GLBackend:
         self,
         room: RoomShade | None,
         ambient: float,
-        lights: int,
-        light_rows: dict[str, np.ndarray],
+        lights: LightRows,
     ) -> dict[str, object]:
         """What the room fill of depth mirrors reads (shaders/room.glsl): the room
-        and the lights, as the scene programs get them (``light_rows``: padded;
+        and the lights, as the scene programs get them (``lights``: padded;
         the highlight as faint as the quality draws: none below it); none
         without a room to shade (no program then reads them)."""
         if room is None:
@@ -345,36 +291,9 @@ class GLBackend:
             "u_room_material": tuple(mat),
             "u_room_ceiling": bool(room.ceiling),
             "u_ambient": float(ambient),
-            "u_light_count": lights,
-            **{k: tuple(map(tuple, v.tolist())) for k, v in light_rows.items()},
+            "u_light_count": lights.count,
+            **{k: tuple(map(tuple, v.tolist())) for k, v in lights.rows.items()},
         }
-
-    def _scene_variant(
-        self, scene: FrameScene, point: np.ndarray, baked: dict[str, str] | None = None
-    ) -> moderngl.Program:
-        """The scene program for this scene's lights (``point``: which of the
-        uploaded ones are point lights) and materials: how many directional and
-        point lights, whether anything shines or is textured
-        (shaders/lighting.glsl), and ``baked``: the light values themselves
-        (engine/gl/lights.py); built once per setup."""
-        mat = scene.objects.material
-        self._scene_defines = {
-            "DIRECTIONAL_LIGHTS": int((~point).sum()),
-            "POINT_LIGHTS": int(point.sum()),
-            "SPECULAR": int(self._shiny.any()),
-            "TEXTURED": int((mat[:, 2] >= 0).any()),
-            **(baked or {}),
-        }
-        if baked:
-            if self._scene_defines in self._baked:
-                self._baked.remove(self._scene_defines)
-            self._baked.append(self._scene_defines)
-            while len(self._baked) > KEEP_BAKED:  # lights that moved on: release their programs
-                gone = self._baked.pop(0)
-                for family in (gone, _matte(gone), _vertex_lit(_matte(gone))):
-                    self.programs.drop_variant("scene", family)
-                    self.programs.drop_variant("scene", _one_view(family))
-        return self.programs.variant("scene", self._scene_defines)
 
     def _bind_samplers(self, writing: str = "") -> None:
         """Bind every pool for sampling, except the one this pass renders into
@@ -636,8 +555,8 @@ class GLBackend:
             return False, None
         if not self.programs.reload_if_changed():
             return False, self.programs.error
-        if self._scene_defines:  # build this scene's variant now: its errors come with the reload
-            self.programs.variant("scene", self._scene_defines)
+        if self.scene_programs.defines:  # build this scene's variant now: its errors come with it
+            self.programs.variant("scene", self.scene_programs.defines)
         return True, self.programs.error
 
     def read_cube(self, pool: str, slot: int, depth: bool = False) -> np.ndarray:
@@ -727,24 +646,3 @@ def _vertex_layout(prog: moderngl.Program) -> tuple[str, list[str]]:
         else:
             parts.append(f"{4 * size}x")
     return " ".join(parts), names
-
-
-def _one_view(defines: dict[str, int | str]) -> dict[str, int | str]:
-    """The scene program's defines for a pass of one view (see scene.vert)."""
-    return {**defines, "ONE_VIEW": 1}
-
-
-def _matte(defines: dict[str, int | str]) -> dict[str, int | str]:
-    """The scene program's defines for draws in which nothing shines."""
-    return {**defines, "SPECULAR": 0}
-
-
-def _vertex_lit(defines: dict[str, int | str]) -> dict[str, int | str]:
-    """The scene program's defines for flat-shaded meshes lit per vertex (scene.vert)."""
-    return {**defines, "VERTEX_LIT": 1}
-
-
-def _lit_per_vertex(defines: dict[str, int | str]) -> bool:
-    """Whether this scene's light is the same over a flat triangle: directional
-    lights only and nothing shines (a point light or a highlight varies across it)."""
-    return defines.get("POINT_LIGHTS") == 0 and defines.get("SPECULAR") == 0
