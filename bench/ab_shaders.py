@@ -9,12 +9,13 @@ What a piece of a shader costs on this renderer is easiest to learn by taking it
 out: this builds two GL backends on one context, one from ``shaders/`` and one
 from the folder given, runs the same scene in each (a level, or the bench room
 at each ``--mirrors`` count) and alternates their frames (ABBA), so both see the
-same machine load: the ratio of their medians is good to 1-2 % where separate
+same machine load: the ratio of their medians is good to 2-4 % where separate
 processes, minutes apart, differ by 10-20 % on this machine. Each ``--runs`` is a
-new pair of engines. It also prints how far the variant's last frame is from the
-shipped one's (max difference and pixels more than 8 levels off): a change that
-promises the same picture must show 0. The shipped folder against itself gives
-the noise floor:
+new pair of backends and engines, made in turns first (the one made first ran
+2-3 % slower), and the summary is the mean over the runs: keep ``--runs`` even.
+It also prints how far the variant's last frame is from the shipped one's (max
+difference and pixels more than 8 levels off): a change that promises the same
+picture must show 0. The shipped folder against itself gives the noise floor:
 
     .venv/bin/python bench/ab_shaders.py shaders --level levels/showcase.json
 """
@@ -57,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--budget-ms", type=float, default=None)
     parser.add_argument("--frames", type=int, default=150, help="timed frames of each (150)")
     parser.add_argument("--warmup", type=int, default=20)
-    parser.add_argument("--runs", type=int, default=2, help="pairs of engines, one after the other")
+    parser.add_argument("--runs", type=int, default=2, help="runs, each with new backends (2)")
     parser.add_argument("--size", default="1280x720")
     args = parser.parse_args(argv)
     if not (args.variant / "scene.frag").is_file():
@@ -69,25 +70,36 @@ def main(argv: list[str] | None = None) -> int:
     opts = BenchOptions(size=(w, h), moving=args.moving, sway=args.sway, walk=args.walk,
                         update=args.update, budget_ms=args.budget_ms)  # fmt: skip
     ctx = headless_context()
-    shipped, variant = GLBackend(ctx), GLBackend(ctx, shaders=args.variant)
     configs: list[str | int] = [*mirrors, *args.level]
     total = len(configs) * args.runs * 2 * (args.warmup + args.frames)
     with Progress(total, "ab_shaders") as bar:
         for config in configs:
             name = config if isinstance(config, str) else f"bench room M = {config}"
-            for _ in range(args.runs):
-                line = _compare(config, opts, shipped, variant, args.warmup, args.frames, bar)
+            ratios = []
+            for run in range(args.runs):
+                # new backends each run, made in turns first: the one made first ran
+                # 2-3 % slower (the shipped folder against itself), so runs go in pairs
+                if run % 2 == 0:
+                    shipped, variant = GLBackend(ctx), GLBackend(ctx, shaders=args.variant)
+                else:
+                    variant, shipped = GLBackend(ctx, shaders=args.variant), GLBackend(ctx)
+                ratio, line = _compare(config, opts, shipped, variant, args.warmup, args.frames, bar)
+                ratios.append(ratio)
                 print(f"{name}: {line}", flush=True)
-    for b in (shipped, variant):
-        b.release()
+                for b in (shipped, variant):
+                    b.release()
+            if len(ratios) > 1:
+                print(f"{name}: variant / shipped over {len(ratios)} runs: mean "
+                      f"{statistics.fmean(ratios):.3f} ({min(ratios):.3f}-{max(ratios):.3f})")  # fmt: skip
     return 0
 
 
 def _compare(
     config: str | int, opts: BenchOptions, shipped: GLBackend, variant: GLBackend,
     warmup: int, frames: int, bar: Progress,
-) -> str:  # fmt: skip
-    """One pair of engines on ``config``, their frames alternated: the medians."""
+) -> tuple[float, str]:  # fmt: skip
+    """One pair of engines on ``config``, their frames alternated: the ratio of
+    their medians, and a line saying it."""
 
     def new(backend: GLBackend) -> _Run:
         if isinstance(config, str):
@@ -117,8 +129,8 @@ def _compare(
         run.engine.close()
     a, b = (statistics.median(times[k]) for k in ("shipped", "variant"))
     diff = np.abs(shots["shipped"].astype(int) - shots["variant"].astype(int)).max(axis=-1)
-    return (f"shipped {a:.2f} ms, variant {b:.2f} ms, variant / shipped {b / a:.3f}, "
-            f"max diff {diff.max()} ({int((diff > 8).sum())} pixels > 8)")  # fmt: skip
+    return b / a, (f"shipped {a:.2f} ms, variant {b:.2f} ms, variant / shipped {b / a:.3f}, "
+                   f"max diff {diff.max()} ({int((diff > 8).sum())} pixels > 8)")  # fmt: skip
 
 
 if __name__ == "__main__":
