@@ -42,6 +42,7 @@ from engine.bench.runner import (  # noqa: E402
     sway_camera,
     walk_player,
 )
+from engine.errors import FunhouseError  # noqa: E402
 from engine.gl.backend import GLBackend  # noqa: E402
 from engine.gl.context import headless_context  # noqa: E402
 
@@ -134,4 +135,7 @@ def _compare(
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except FunhouseError as exc:  # a broken shader, a level with a typo: one line
+        sys.exit(f"ab_shaders: {exc}")

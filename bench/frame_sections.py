@@ -31,6 +31,7 @@ from engine.bench.runner import (  # noqa: E402
     sway_camera,
     walk_player,
 )
+from engine.errors import FunhouseError  # noqa: E402
 from engine.gl.backend import GLBackend  # noqa: E402
 from engine.render import budget, planner  # noqa: E402
 from engine.systems import render  # noqa: E402
@@ -114,4 +115,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    try:
+        raise SystemExit(main())
+    except FunhouseError as exc:  # a broken shader, a level with a typo: one line
+        sys.exit(f"frame_sections: {exc}")

@@ -1,0 +1,64 @@
+"""The bench's one-process comparison tools (bench/ab_shaders.py, bench/frame_sections.py)."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from engine.paths import levels_dir, shaders_dir
+
+ROOT = Path(__file__).resolve().parent.parent
+LEVEL = str(levels_dir() / "examples" / "one_mirror.json")
+TINY = ["--frames", "2", "--warmup", "1", "--size", "64x36", "--runs", "2"]
+
+
+def _run(script: str, *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, str(ROOT / "bench" / script), *args],
+        capture_output=True, text=True, timeout=300, cwd=ROOT,
+    )  # fmt: skip
+
+
+def _variant(tmp_path: Path, old: str, new: str) -> Path:
+    folder = tmp_path / "variant"
+    shutil.copytree(shaders_dir(), folder)
+    frag = folder / "scene.frag"
+    text = frag.read_text()
+    assert old in text
+    frag.write_text(text.replace(old, new, 1))
+    return folder
+
+
+def test_a_variant_that_draws_otherwise_shows_in_the_picture_difference(tmp_path, gl_context):
+    green = _variant(tmp_path, "void main() {", "void main() {\n    f_color = vec4(0, 1, 0, 1);\n    return;")
+    out = _run("ab_shaders.py", str(green), "--level", LEVEL, *TINY)
+    assert out.returncode == 0, out.stderr
+    runs = re.findall(r"max diff (\d+) \((\d+) pixels > 8\)", out.stdout)
+    assert len(runs) == 2 and all(int(d) > 8 and int(n) > 0 for d, n in runs)
+    assert re.search(r"over 2 runs: mean \d\.\d{3} \(", out.stdout)
+    same = _run("ab_shaders.py", str(shaders_dir()), "--level", LEVEL, *TINY)
+    assert same.returncode == 0 and same.stdout.count("max diff 0 (0 pixels > 8)") == 2
+
+
+def test_a_broken_variant_is_one_line_naming_its_file_and_line(tmp_path, gl_context):
+    broken = _variant(tmp_path, "void main() {", "void main() {\n    oops;")
+    out = _run("ab_shaders.py", str(broken), "--level", LEVEL, *TINY)
+    assert out.returncode == 1 and "Traceback" not in out.stderr
+    assert re.fullmatch(rf"ab_shaders: {re.escape(str(broken))}/scene\.frag:\d+: error: .*oops.*\n",
+                        out.stderr), out.stderr  # fmt: skip
+
+
+def test_frame_sections_times_the_frames_steps_and_names_a_missing_level(tmp_path, gl_context):
+    out = _run("frame_sections.py", "--level", LEVEL, "--frames", "3", "--warmup", "1",
+               "--size", "64x36")  # fmt: skip
+    assert out.returncode == 0, out.stderr
+    rows = dict(re.findall(r"^  (\S+)\s+(\d+\.\d+) ms$", out.stdout, re.M))
+    assert {"RenderSystem.render_frame", "Planner.plan", "GLBackend.read_frame"} <= set(rows)
+    frame = float(re.search(r"frame (\d+\.\d+) ms", out.stdout).group(1))
+    assert 0 < float(rows["RenderSystem.render_frame"]) <= frame
+    missing = _run("frame_sections.py", "--level", str(tmp_path / "nope.json"), "--frames", "1")
+    assert missing.returncode == 1 and missing.stderr.startswith("frame_sections: ")
+    assert "nope.json" in missing.stderr and "Traceback" not in missing.stderr
