@@ -87,3 +87,42 @@ def test_a_box_spinning_in_place_is_drawn_as_a_fresh_packing_draws_it(tmp_path, 
     if not np.array_equal(kept, fresh):
         save_failure("batches-spinning", kept=kept, fresh=fresh)
     assert np.array_equal(kept, fresh)
+
+
+def test_the_budgets_cuts_that_come_back_are_not_packed_again_and_draw_the_same(
+    gl_backends, monkeypatch
+):
+    """Standing in the showcase, the capture budget's faces come in rounds: a cut
+    of a kept capture pass that comes back keeps its batches (packed once), and
+    the frames are those of a run that cuts and packs every frame afresh."""
+    from engine.app import Engine
+    from engine.level.loader import load_level
+    from engine.paths import levels_dir
+
+    packed: dict[str, int] = {}
+    pack = backend_module.pack_pass
+    who = ""
+
+    def counting(data, *args, **kw):
+        if data.target.kind == "cubes":
+            packed[who] = packed.get(who, 0) + 1
+        return pack(data, *args, **kw)
+
+    monkeypatch.setattr(backend_module, "pack_pass", counting)
+    runs = {}
+    for name, keep in (("kept", None), ("fresh", 0)):
+        e = Engine(gl_backends(), size=(160, 90))
+        e.load(load_level(levels_dir() / "showcase.json"))
+        if keep is not None:
+            e.render.planner.keep_parts = keep
+        runs[name] = e
+    frames = {}
+    for f in range(60):
+        for name, e in runs.items():
+            who = name if f >= 20 else ""
+            e.step()
+            frames[name] = np.array(e.backend.read_frame())
+    assert packed["kept"] < 0.7 * packed["fresh"]  # (the fresh run packs every capture)
+    assert np.array_equal(frames["kept"], frames["fresh"])
+    for e in runs.values():
+        e.close()

@@ -542,6 +542,53 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
     assert skipped  # (planned alone, some instance drew clusters it would have culled)
 
 
+def test_a_budget_cut_that_comes_back_is_the_part_kept_and_draws_what_a_fresh_cut_does(make):
+    # Standing still, the budget takes the stale faces in rounds, so its cuts of
+    # the kept capture passes come back: the part kept is handed again (and with
+    # it the batches the backend packed for it). Frame by frame it must be what
+    # cutting the pass afresh gives (the same scene with nothing kept): the same
+    # views, reads, writes and draws.
+    from engine.render.planner import KEEP_PARTS
+
+    boxes = [{"name": "spinner", "mesh": "builtin:box", "position": [0, 0.5, -2],
+              "spin": {"axis": [0, 1, 0], "speed": 90}}]  # fmt: skip
+    runs = []
+    for keep in (KEEP_PARTS, 0):
+        e, backend = make([{**WEST, "update": "budget"}, {**EAST, "update": "budget"},
+                           mirror("north", [0, 1.6, -5.9], 0, "dynamic", update="budget")],
+                          capture_budget_ms=3.0, entities=boxes)  # fmt: skip
+        e.render.budget.ms_per_mpixel = 20.0  # a 256 px face: 1.3 ms, so 3 ms buys two
+        e.render.planner.keep_parts = keep
+        runs.append((e, backend))
+    first_seen: dict = {}
+    again = cuts = 0
+    for _ in range(30):
+        got = []
+        for e, backend in runs:
+            backend.passes.clear()
+            e.step()
+            got.append([p for p in backend.passes if p.name.startswith("capture:")])
+        kept, fresh = got
+        assert [p.name for p in kept] == [q.name for q in fresh]
+        for p, q in zip(kept, fresh):
+            assert (p.reads, p.writes) == (q.reads, q.writes)
+            for field in ("layer", "exclude_mirror", "view", "cone", "rect"):
+                assert np.array_equal(getattr(p.data.views, field), getattr(q.data.views, field))
+            assert _drawn(p.data.draws) == _drawn(q.data.draws)
+            assert np.array_equal(p.data.draws.mirrors, q.data.draws.mirrors)
+            assert p.data.kept_part == q.data.kept_part
+            if p.data.kept_part:
+                cuts += 1
+                key = (p.name, p.data.views.layer.tobytes(), p.writes)
+                if key in first_seen:
+                    assert first_seen[key] is p  # the same cut: the part kept
+                    assert q is not first_seen.get(("fresh", *key))  # (cut afresh)
+                    again += 1
+                first_seen[key], first_seen[("fresh", *key)] = p, q
+    assert cuts >= 10 and again >= 5  # cuts of kept passes, some of them back
+    assert all(len(parts) <= KEEP_PARTS for _, parts in runs[0][0].render.planner._parts_of.values())
+
+
 def _drawn(draws) -> dict:
     """{(object, view): index ranges drawn, merged}: what a draw list rasterises,
     however its commands split a mesh's clusters into runs."""

@@ -172,10 +172,13 @@ def pack_pass(
 class BatchCache:
     """The batches of the passes of the last frames, kept per (pass data, span,
     windows) while the frame's PackInputs key holds (with the instance rows
-    packed again where objects moved); aged out when unused."""
+    packed again where objects moved); aged out when unused: after
+    ``keep_frames``, or ``keep_parts`` for the capture budget's parts of a kept
+    pass (``ScenePassData.kept_part``), which come back some frames later as the
+    budget takes its faces in rounds (engine/render/planner.py)."""
 
-    def __init__(self, keep_frames: int = 2) -> None:
-        self.keep_frames = keep_frames
+    def __init__(self, keep_frames: int = 2, keep_parts: int = 32) -> None:
+        self.keep_frames, self.keep_parts = keep_frames, keep_parts
         self._kept: dict[tuple, tuple[tuple, PassBatches, int]] = {}
 
     def get(
@@ -194,5 +197,8 @@ class BatchCache:
         return batches
 
     def age(self, frame: int) -> None:
-        for k in [k for k, (_, _, used) in self._kept.items() if used < frame - self.keep_frames]:
+        def kept_for(key: tuple) -> int:
+            return self.keep_parts if key[0].kept_part else self.keep_frames
+
+        for k in [k for k, (_, _, used) in self._kept.items() if used < frame - kept_for(k)]:
             del self._kept[k]

@@ -303,6 +303,9 @@ class ScenePassData:
     draw_sky: bool = True
     per_object_draws: bool = False  # the report's method: one draw call per object
     mirrored: bool = False  # a reflected camera: front faces wind the other way
+    # the capture budget's cut of a kept pass: comes back some frames later, as
+    # the budget takes its faces in rounds (its batches are kept that long)
+    kept_part: bool = False
 
 
 @dataclass(eq=False)

@@ -57,6 +57,11 @@ from engine.render.visibility import MirrorFacts, culling_key, draw_list, draws_
 
 DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+# The capture budget's cuts of a kept capture pass, kept per pass (the last used
+# first out): the budget takes its faces in rounds, so the same cuts come back
+# (the still showcase: 48 different ones in 200 over 100 frames, most again
+# within 16 frames), and a cut kept is a cut neither made nor packed again.
+KEEP_PARTS = 32
 
 
 @dataclass
@@ -108,6 +113,7 @@ class Planner:
         self.clip_cones = True  # see cones.py; off only to measure what it saves
         self.window_cost = WINDOW_COST  # see merge_windows; inf: one window per face
         self.cluster_once = False  # True: cull clusters in plans used once too (to compare)
+        self.keep_parts = KEEP_PARTS  # the budget's cuts kept per pass; 0: cut afresh (to compare)
         # Last frames' answers, kept while their inputs are the same (memo.py):
         # the cones' windows (until the camera or the mirrors change, see _cones),
         # each pool's capture passes and, per front buffer, the main pass's data.
@@ -117,6 +123,9 @@ class Planner:
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
         self._sky_hidden_of: dict[int, Memo[np.ndarray]] = {}  # per cube kind: sky.sky_hidden
+        # per cube kind: the kept capture pass the budget's parts are cut from, and
+        # its parts by the views and mirrors they keep (see _of_faces)
+        self._parts_of: dict[int, tuple[RenderPass, dict[bytes, RenderPass]]] = {}
         self._objects_epoch = 0  # bumps whenever what culling reads of the objects changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         # The whole plan, per front buffer, while every input above is the same
@@ -457,11 +466,23 @@ class Planner:
             return render_pass
         if not keep.any():
             return None
-        sub = subset(views, np.flatnonzero(keep))
         rows = np.flatnonzero(chosen.any(axis=1) & (scene.mirrors.kind == k))
-        writes, reads = self._capture_io(scene, rows, sub, src, front)
-        part = replace(data, views=sub, draws=draws_of_views(data.draws, keep))
-        return RenderPass(render_pass.name, render_pass.kind, tuple(reads), tuple(writes), part)
+        # The same cut of the same kept pass is the same part (what else it
+        # depends on, the pass's key holds): kept, it keeps its packed batches too.
+        held = self._parts_of.get(int(k))
+        if held is None or held[0] is not render_pass:
+            held = self._parts_of[int(k)] = (render_pass, {})
+        parts, key = held[1], keep.tobytes() + rows.tobytes()
+        cut = parts.pop(key, None)
+        if cut is None:
+            sub = subset(views, np.flatnonzero(keep))
+            writes, reads = self._capture_io(scene, rows, sub, src, front)
+            part = replace(data, views=sub, draws=draws_of_views(data.draws, keep), kept_part=True)
+            cut = RenderPass(render_pass.name, render_pass.kind, tuple(reads), tuple(writes), part)
+        parts[key] = cut  # (the last used last: dicts keep their order)
+        while len(parts) > self.keep_parts:
+            del parts[next(iter(parts))]
+        return cut
 
     def _reads(self, scene: FrameScene, rows, source, front: str, naive: bool) -> list[str]:
         """Graph resources a pass reads: the sky, and what mirrors ``rows`` sample."""
