@@ -124,5 +124,7 @@ def test_the_budgets_cuts_that_come_back_are_not_packed_again_and_draw_the_same(
             frames[name] = np.array(e.backend.read_frame())
     assert packed["kept"] < 0.7 * packed["fresh"]  # (the fresh run packs every capture)
     assert np.array_equal(frames["kept"], frames["fresh"])
+    # a cut's batches go with the cut: with none kept, only this frame's are held
+    assert len(runs["fresh"].backend._batches._of_parts) <= 2 < len(runs["kept"].backend._batches._of_parts)
     for e in runs.values():
         e.close()

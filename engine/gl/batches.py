@@ -9,6 +9,7 @@ rasteriser this Python is time the rasteriser threads wait for.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
@@ -172,19 +173,26 @@ def pack_pass(
 class BatchCache:
     """The batches of the passes of the last frames, kept per (pass data, span,
     windows) while the frame's PackInputs key holds (with the instance rows
-    packed again where objects moved); aged out when unused: after
-    ``keep_frames``, or ``keep_parts`` for the capture budget's parts of a kept
-    pass (``ScenePassData.kept_part``), which come back some frames later as the
-    budget takes its faces in rounds (engine/render/planner.py)."""
+    packed again where objects moved); aged out when unused for ``keep_frames``.
+    The capture budget's cuts of a kept pass (``ScenePassData.kept_part``) come
+    back some frames later, as the budget takes its faces in rounds: theirs are
+    kept for as long as the planner keeps the cut (engine/render/planner.py)."""
 
-    def __init__(self, keep_frames: int = 2, keep_parts: int = 32) -> None:
-        self.keep_frames, self.keep_parts = keep_frames, keep_parts
+    def __init__(self, keep_frames: int = 2) -> None:
+        self.keep_frames = keep_frames
         self._kept: dict[tuple, tuple[tuple, PassBatches, int]] = {}
+        # the cuts' batches, gone with the cut (its pass data) when the planner drops it
+        self._of_parts: weakref.WeakKeyDictionary[ScenePassData, dict] = weakref.WeakKeyDictionary()
 
     def get(
         self, key: tuple, inputs: PackInputs, frame: int, pack: Callable[[], PassBatches]
     ) -> PassBatches:
-        hit = self._kept.get(key)
+        data = key[0]
+        if data.kept_part:  # (the inner key leaves the data out: it would keep it alive)
+            store, key = self._of_parts.setdefault(data, {}), key[1:]
+        else:
+            store = self._kept
+        hit = store.get(key)
         if hit is None or hit[0] != inputs.key:
             batches = pack()
         elif hit[1].rows_version != inputs.rows_version:
@@ -193,12 +201,9 @@ class BatchCache:
                               rows_version=inputs.rows_version)  # fmt: skip
         else:
             batches = hit[1]
-        self._kept[key] = inputs.key, batches, frame
+        store[key] = inputs.key, batches, frame
         return batches
 
     def age(self, frame: int) -> None:
-        def kept_for(key: tuple) -> int:
-            return self.keep_parts if key[0].kept_part else self.keep_frames
-
-        for k in [k for k, (_, _, used) in self._kept.items() if used < frame - kept_for(k)]:
+        for k in [k for k, (_, _, used) in self._kept.items() if used < frame - self.keep_frames]:
             del self._kept[k]

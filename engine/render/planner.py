@@ -59,9 +59,11 @@ DYN, REC, PLANAR = MirrorKind.DYNAMIC, MirrorKind.RECURSIVE, MirrorKind.PLANAR
 FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
 # The capture budget's cuts of a kept capture pass, kept per pass (the last used
 # first out): the budget takes its faces in rounds, so the same cuts come back
-# (the still showcase: 48 different ones in 200 over 100 frames, most again
-# within 16 frames), and a cut kept is a cut neither made nor packed again.
-KEEP_PARTS = 32
+# (the still showcase: 48 different ones among 200 over 100 frames, most again
+# within 16 frames; the bench room's 8 budget mirrors at one face a frame: 40,
+# again after 20-60 frames), and a cut kept is a cut neither made nor packed
+# again (the backend keeps its batches as long as the cut is kept).
+KEEP_PARTS = 64
 
 
 @dataclass
