@@ -125,9 +125,9 @@ class Planner:
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
         self._capture_views_of: dict[int, Memo[Views]] = {}  # per cube kind: see _add_captures
         self._sky_hidden_of: dict[int, Memo[np.ndarray]] = {}  # per cube kind: sky.sky_hidden
-        # per cube kind: the kept capture pass the budget's parts are cut from, and
-        # its parts by the views and mirrors they keep (see _of_faces)
-        self._parts_of: dict[int, tuple[RenderPass, dict[bytes, RenderPass]]] = {}
+        # per cube kind and pool written: the kept capture pass the budget's parts
+        # are cut from, and its parts by the views and mirrors they keep (_of_faces)
+        self._parts_of: dict[tuple[int, str], tuple[RenderPass, dict[bytes, RenderPass]]] = {}
         self._objects_epoch = 0  # bumps whenever what culling reads of the objects changes
         self._main_pass_of: dict[str, Memo[ScenePassData]] = {}
         # The whole plan, per front buffer, while every input above is the same
@@ -471,9 +471,10 @@ class Planner:
         rows = np.flatnonzero(chosen.any(axis=1) & (scene.mirrors.kind == k))
         # The same cut of the same kept pass is the same part (what else it
         # depends on, the pass's key holds): kept, it keeps its packed batches too.
-        held = self._parts_of.get(int(k))
+        at = (int(k), data.target.pool)  # (a flipping recursive pool: a kept pass each)
+        held = self._parts_of.get(at)
         if held is None or held[0] is not render_pass:
-            held = self._parts_of[int(k)] = (render_pass, {})
+            held = self._parts_of[at] = (render_pass, {})
         parts, key = held[1], keep.tobytes() + rows.tobytes()
         cut = parts.pop(key, None)
         if cut is None:
