@@ -39,8 +39,7 @@ from engine.bench.runner import (  # noqa: E402
     _new_level_run,
     _new_run,
     _Run,
-    sway_camera,
-    walk_player,
+    move_scripted,
 )
 from engine.errors import FunhouseError  # noqa: E402
 from engine.gl.backend import GLBackend  # noqa: E402
@@ -105,9 +104,7 @@ def _compare(
     def new(backend: GLBackend) -> _Run:
         if isinstance(config, str):
             return _new_level_run(config, "default", opts, backend)
-        run = _new_run("default", config, opts, backend)
-        run.sway = opts.sway
-        return run
+        return _new_run("default", config, opts, backend)
 
     runs = {"shipped": (new(shipped), shipped), "variant": (new(variant), variant)}
     times: dict[str, list[float]] = {"shipped": [], "variant": []}
@@ -115,10 +112,7 @@ def _compare(
     for i in range(warmup + frames):
         for key in ("shipped", "variant") if i % 2 == 0 else ("variant", "shipped"):
             run, backend = runs[key]
-            if run.sway:
-                sway_camera(run)
-            if run.walk is not None:
-                walk_player(run)
+            move_scripted(run)
             run.engine.world.activate()
             t0 = time.perf_counter()
             run.engine.step()

@@ -28,8 +28,7 @@ from engine.bench.runner import (  # noqa: E402
     BenchOptions,
     _new_level_run,
     _new_run,
-    sway_camera,
-    walk_player,
+    move_scripted,
 )
 from engine.errors import FunhouseError  # noqa: E402
 from engine.gl.backend import GLBackend  # noqa: E402
@@ -86,16 +85,12 @@ def main(argv: list[str] | None = None) -> int:
         run = _new_level_run(args.level, "default", opts, backend)
     else:
         run = _new_run("default", args.mirrors, opts, backend)
-        run.sway = args.sway
     wall = cpu = 0.0
     with Progress(args.warmup + args.frames, "sections") as bar:
         for i in range(args.warmup + args.frames):
             if i == args.warmup:
                 totals.clear()
-            if run.sway:
-                sway_camera(run)
-            if run.walk is not None:
-                walk_player(run)
+            move_scripted(run)
             t0, c0 = time.perf_counter(), time.thread_time()
             run.engine.step()
             backend.read_frame()

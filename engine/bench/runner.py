@@ -332,12 +332,18 @@ def _interleaved(
                 bar.step()
 
 
-def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) -> None:
-    """One frame, timed; ``sync`` (the read-back or a finish) ends it on the GPU."""
+def move_scripted(run: _Run) -> None:
+    """This frame's scripted motion, before its step: the bench camera's sway
+    (``--sway``), a level's player walking (``--walk``)."""
     if run.sway:
         sway_camera(run)
     if run.walk is not None:
         walk_player(run)
+
+
+def _frame(run: _Run, record: bool, sync: Callable[[], object] | None = None) -> None:
+    """One frame, timed; ``sync`` (the read-back or a finish) ends it on the GPU."""
+    move_scripted(run)
     if run.profiler is not None and record:
         run.profiler.enable()
     c0, p0 = time.thread_time(), time.process_time()
