@@ -71,6 +71,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--mirrors", type=int, default=8, help="the bench room's mirrors (8)")
     parser.add_argument("--walk", action="store_true", help="the level's player walks")
     parser.add_argument("--sway", action="store_true", help="the bench camera turns every frame")
+    parser.add_argument("--moving", action="store_true", help="the bench room's boxes spin")
+    parser.add_argument("--update", default="always", choices=("always", "budget"),
+                        help="the bench room's mirrors' update (always)")  # fmt: skip
+    parser.add_argument("--budget-ms", type=float, default=None,
+                        help="with --update budget: the room's capture_budget_ms")  # fmt: skip
     parser.add_argument("--frames", type=int, default=200, help="timed frames (200)")
     parser.add_argument("--warmup", type=int, default=30)
     parser.add_argument("--size", default="1280x720")
@@ -80,7 +85,10 @@ def main(argv: list[str] | None = None) -> int:
     for cls, name in SECTIONS:
         setattr(cls, name, _timed(totals, f"{cls.__name__}.{name}", getattr(cls, name)))
     backend = GLBackend()
-    opts = BenchOptions(size=(w, h), walk=args.walk, sway=args.sway)
+    opts = BenchOptions(
+        size=(w, h), walk=args.walk, sway=args.sway, moving=args.moving,
+        update=args.update, budget_ms=args.budget_ms,
+    )  # fmt: skip
     if args.level:
         run = _new_level_run(args.level, "default", opts, backend)
     else:

@@ -9,6 +9,8 @@ smaller or moved fails.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
@@ -934,3 +936,27 @@ def test_a_box_face_the_cone_crosses_gets_the_rectangle_its_rays_leave_by(
             held |= ((lo_u - 1e-4 <= np.maximum(u - du, -1)) & (np.minimum(u + du, 1) <= hi_u + 1e-4)
                      & (lo_v - 1e-4 <= np.maximum(v - du, -1)) & (np.minimum(v + du, 1) <= hi_v + 1e-4))  # fmt: skip
         assert held.all(), (f, int((~held).sum()), u[~held][:3], v[~held][:3], wins[:, f])
+
+
+def test_the_recursive_pairs_capture_draws_no_face_more_than_once_over():
+    # Each mirror of the shipped pair sees the other past the room's walls:
+    # those walls' windows ring the face that looks across. Drawn as a ring
+    # they covered 1.3-1.4 faces there (corners twice); one box covers 1.
+    from engine.app import Engine
+    from engine.level.loader import load_level
+    from engine.render.null_backend import NullBackend
+
+    path = Path(__file__).resolve().parent.parent / "levels/examples/recursive_pair.json"
+    engine = Engine(NullBackend((320, 180)), size=(320, 180))
+    try:
+        engine.load(load_level(path))
+        engine.step()
+        (cap,) = [p for p in engine.render.backend.last if p.name == "capture:recursive"]
+        layers = np.asarray(cap.layers)
+        area = (cap.rects[:, 2] - cap.rects[:, 0]) * (cap.rects[:, 3] - cap.rects[:, 1])
+        per_face = np.bincount(layers, weights=area)[np.unique(layers)]
+        assert len(per_face) == 10  # five faces of each: not the one behind it
+        assert per_face.max() <= 1.0 + 1e-6, per_face
+        assert (per_face > 0.99).sum() == 2  # the two faces that look across, whole
+    finally:
+        engine.close()

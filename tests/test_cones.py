@@ -252,3 +252,26 @@ def test_a_windows_ndc_numbers_cut_the_points_its_planes_cut(u, v, face, seed):
     clear = np.abs(margin) > 1e-4 * w  # not on a window's edge, where rounding decides
     keep = front & on_screen & clear
     np.testing.assert_array_equal(by_ndc[keep], by_planes[keep])
+
+
+def test_a_ring_of_windows_round_a_face_becomes_one():
+    # What a parallax box's walls give a face seen past a mirror: four strips
+    # round its middle and the middle itself. Merged two at a time no box pays
+    # (each pair's box is mostly empty), but the five together cost 1.33 faces
+    # plus five clears against one face and one clear.
+    ring = rects_on_face(
+        3,
+        [-0.4, 0.4, -0.2, 0.2],  # the far wall, in the middle
+        [-1.0, 1.0, -1.0, -0.17],  # floor
+        [-1.0, 1.0, 0.17, 1.0],  # ceiling
+        [0.36, 1.0, -0.65, 0.65],  # right wall
+        [-1.0, -0.36, -0.65, 0.65],  # left wall
+    )
+    got = merge_windows(np.zeros(5, np.int64), ring, per_window=0.02)
+    assert got.face.tolist() == [3]
+    assert got.bounds.tolist() == [[-1.0, 1.0, -1.0, 1.0]]
+    # Strips that do not meet stay apart: their box would be mostly empty.
+    corners = rects_on_face(3, [-1.0, -0.1, -1.0, -0.45], [-1.0, -0.1, 0.45, 1.0],
+                            [-1.0, -0.8, -0.6, 0.6])  # fmt: skip
+    got = merge_windows(np.zeros(3, np.int64), corners, per_window=0.02)
+    assert len(got.face) == 3

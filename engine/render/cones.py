@@ -589,8 +589,9 @@ def merge_windows(pair_mirror: np.ndarray, rects: np.ndarray, per_window: float)
     clear and the objects inside it drawn again. So, per face, the pair of
     windows whose bounding box costs least over the two is merged while that
     saves something (``per_window``: a window's cost in faces' worth of
-    pixels; ``inf`` gives one window per face). All faces at once: (G,K,K)
-    arrays, at most K - 1 rounds for K viewers.
+    pixels; ``inf`` gives one window per face), and then all of a face's
+    windows become one where that one costs less than they do together. All
+    faces at once: (G,K,K) arrays, at most K - 1 rounds for K viewers.
     """
     p_idx, f_idx = np.nonzero(rects[..., 0] <= rects[..., 1])
     key = pair_mirror[p_idx].astype(np.int64) * 6 + f_idx
@@ -623,6 +624,15 @@ def merge_windows(pair_mirror: np.ndarray, rects: np.ndarray, per_window: float)
             break
         win[rows[do], a[do]] = merged[rows[do], a[do], b[do]]
         win[rows[do], b[do]] = EMPTY
+    # Windows around a face's middle (the walls of a parallax box, seen past a
+    # mirror: a ring of four strips that overlap at its corners) gain nothing
+    # merged two at a time, but together their overlaps and clears cost more
+    # than their one box: 1.3-1.4 faces against 1 on the recursive pair's.
+    whole = (win * flip).max(axis=1) * flip
+    cheaper = _cost(whole, per_window) < _cost(win, per_window).sum(axis=1) - 1e-6
+    if k > 1 and cheaper.any():
+        win[cheaper] = EMPTY
+        win[cheaper, 0] = whole[cheaper]
     g, slot = np.nonzero(win[..., 0] <= win[..., 1])
     return FaceWindows(groups[g] // 6, groups[g] % 6, win[g, slot])
 
