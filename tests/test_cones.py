@@ -275,3 +275,78 @@ def test_a_ring_of_windows_round_a_face_becomes_one():
                             [-1.0, -0.8, -0.6, 0.6])  # fmt: skip
     got = merge_windows(np.zeros(3, np.int64), corners, per_window=0.02)
     assert len(got.face) == 3
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    yaw=st.floats(-40, 40), dist=st.floats(0.6, 9.0), side=st.floats(-3, 3),
+    lift=st.floats(-1.4, 1.4), low=st.floats(0.3, 2.0), boxed=st.booleans(),
+    hold=st.floats(0.05, 0.6), seed=st.integers(0, 2**16),
+)  # fmt: skip
+def test_held_windows_hold_what_every_eye_near_theirs_samples(
+    yaw, dist, side, lift, low, boxed, hold, seed
+):
+    # A walking camera keeps the windows made where it stood (planner.py): they
+    # must hold every direction sampled from anywhere within the hold radius,
+    # looking anywhere, or the mirror shows texels nobody rendered.
+    from engine.parallax import box_exit
+    from engine.render.cones import hold_radius, sampled_windows
+
+    box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
+    m = boxed_mirror([0.0, low + 0.6, -3.9], yaw, [1.5, 0.6], box_center, box_half)
+    m.box_enabled[:] = boxed
+    n, right, up, c = m.normal[0], m.right[0], m.up[0], m.center[0]
+    eye = c + dist * n + side * right + lift * up
+    eye[1] = np.clip(eye[1], 0.2, 3.3)
+    eye = np.clip(eye, -box_half + box_center + 0.1, box_half + box_center - 0.1)
+    r = hold_radius(m, np.array([0]), eye, hold)
+    assert 0 < r <= hold
+    ok, wins = sampled_windows(m, np.array([0]), np.array([True]), eye, np.zeros((1, 1), bool),
+                               {}, None, None, 0.02, hold=r)  # fmt: skip
+    if not ok[0]:
+        return  # whole faces: nothing to miss
+    rng = np.random.default_rng(seed)
+    toward = rng.normal(size=(6, 3))
+    eyes = eye + r * toward / np.linalg.norm(toward, axis=1, keepdims=True)  # on the ball's edge
+    uv = rng.uniform(-1, 1, (300, 2))
+    pts = c + uv[:, :1] * right * 1.5 + uv[:, 1:] * up * 0.6
+    du = MARGIN_TEXELS * 2.0 / m.resolution[0]
+    for e in eyes:
+        if np.dot(e - c, n) <= 0:
+            continue  # behind the mirror: it sees the grey back
+        mirrored = e - 2 * np.dot(e - c, n) * n
+        rays = pts - mirrored
+        rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+        d = box_exit(pts, rays, box_center, box_half) - c if boxed else rays
+        for k in range(len(d)):
+            a = int(np.abs(d[k]).argmax())
+            f = 2 * a + (d[k, a] < 0)
+            u = d[k, FACE_AXES[f][1]] / abs(d[k, a])
+            v = d[k, FACE_AXES[f][2]] / abs(d[k, a])
+            mine = wins.bounds[wins.face == f]
+            for pu, pv in ((u, v), (u - du, v - du), (u + du, v - du), (u - du, v + du), (u + du, v + du)):
+                pu, pv = np.clip(pu, -1, 1), np.clip(pv, -1, 1)
+                inside = [b[0] - 1e-4 <= pu <= b[1] + 1e-4 and b[2] - 1e-4 <= pv <= b[3] + 1e-4
+                          for b in mine]  # fmt: skip
+                assert any(inside), (f, u, v, pu, pv, mine)
+
+
+def test_an_eye_that_could_cross_a_box_plane_keeps_whole_faces_when_held():
+    # The box's windows count rays toward each face from the mirrored eye; one
+    # that may cross a face's plane within the hold could send rays out by a face
+    # the eye given sends none to. The mirror is then not clipped while held.
+    from engine.render.cones import held_viewers, sampled_windows
+
+    box_center, box_half = np.float32([0, 1.75, 0]), np.float32([5, 1.75, 5])
+    m = boxed_mirror([0.0, 1.6, -3.9], 0.0, [1.5, 0.6], box_center, box_half)
+    near_wall = np.float32([4.85, 1.6, 0.0])  # 0.15 m from the +x wall (mirrored: too)
+    middle = np.float32([0.0, 1.6, 0.0])
+    assert held_viewers(m, np.array([0, 0]), np.stack([near_wall, middle]), 0.25).tolist() == [
+        False, True,
+    ]  # fmt: skip
+    args = (m, np.array([0]), np.array([True]))
+    for eye, clipped in ((near_wall, False), (middle, True)):
+        ok, _ = sampled_windows(*args, eye, np.zeros((1, 1), bool), {}, None, None, 0.02, hold=0.25)
+        assert ok[0] == clipped
+        ok, _ = sampled_windows(*args, eye, np.zeros((1, 1), bool), {}, None, None, 0.02)
+        assert ok[0]  # (exact: clipped either way)

@@ -192,3 +192,38 @@ def test_auto_mirrors_showing_moving_ripples_match_always(tmp_path, gl_backends)
     auto = _rippling(tmp_path, gl_backends(), "auto", 24)
     assert np.abs(always[-1] - always[8]).max() > 20  # the ripples move
     assert_same_from("auto-ripples", auto, always, 16)
+
+
+@pytest.mark.parametrize("name", ["recursive_pair", "one_mirror"])
+def test_a_walking_cameras_held_windows_give_the_picture_of_exact_ones(gl_backends, name):
+    # A moving camera keeps capture windows made near where it is (planner.py,
+    # cones.WINDOW_HOLD); they must hold every texel its mirrors sample, so each
+    # frame is the picture that windows made afresh every frame give.
+    path = levels_dir() / "examples" / f"{name}.json"
+    shots, anchors = {}, set()
+    for hold in (True, False):
+        engine = Engine(gl_backends(), size=SIZE)
+        try:
+            engine.load(load_level(path))
+            if not hold:
+                engine.render.planner.window_hold = 0.0
+            start = np.float32(engine.level.level.player.position) + np.float32([0, 1.6, 0])
+            frames = []
+            for k in range(16):  # walking a 1 m circle, looking about
+                a = 0.07 * k
+                eye = start + np.float32([np.sin(a), 0.0, 1.0 - np.cos(a)]) * 0.8
+                yaw = 0.8 * np.sin(0.3 * k)
+                engine.set_view(eye, eye + np.float32([np.sin(yaw), -0.1, -np.cos(yaw)]))
+                engine.step()
+                frames.append(engine.backend.read_frame()[..., :3].astype(np.int16))
+                if hold and engine.render.planner._anchor is not None:
+                    anchors.add(engine.render.planner._anchor[1].tobytes())
+            shots[hold] = frames
+        finally:
+            engine.close()
+    assert 1 < len(anchors) < 8  # windows made anew now and then, not every frame
+    for k, (held, exact) in enumerate(zip(shots[True], shots[False], strict=True)):
+        diff = np.abs(held - exact).max(axis=-1)
+        if diff.max():
+            save_failure(f"held-{name}-{k}", got=held, want=exact, diff=np.clip(diff * 20, 0, 255))
+        assert diff.max() == 0, f"{name}: frame {k}: {np.mean(diff > 0):.4f} of pixels differ"

@@ -641,6 +641,7 @@ def test_windows_kept_from_frame_to_frame_are_what_a_fresh_plan_gives_while_the_
     from engine.render.planner import Planner
 
     e, backend = make([WEST, EAST, mirror("north", [0, 1.6, -5.9], 0, "recursive")])
+    e.render.planner.window_hold = 0.0  # (the moving camera's own windows: exact each frame)
     calls = _record_plans(e)
     for f in range(10):
         yaw = np.radians(40) * np.sin(f * 0.9)
@@ -688,6 +689,7 @@ def test_a_still_frame_runs_last_frames_passes_and_any_change_plans_afresh(make)
 
     crate = {"name": "crate", "mesh": "builtin:box", "position": [0.5, 0.5, -1]}
     e, backend = make([WEST, EAST], entities=[crate])
+    e.render.planner.window_hold = 0.0  # (a moving camera's windows: test_held_windows_*)
     e.world.activate()
     esper.add_component(e.spawned.entities[0], Moving())  # its transform is read every frame
     calls = _record_plans(e)
@@ -766,3 +768,47 @@ def test_a_room_moved_off_its_box_does_not_hide_the_sky(make):
     esper.component_for_entity(room, Transform).position = np.float32([0, 0, 3])
     e.step()
     assert by_name(backend)["main"].data.draw_sky
+
+
+def test_held_windows_are_kept_while_the_camera_walks_near_and_exact_once_it_stands(make):
+    # A walking camera keeps the windows made where it was (cones.WINDOW_HOLD):
+    # its capture views are the same object from frame to frame, holding at
+    # least what this frame's exact windows hold; a step past the radius makes
+    # them anew; a camera that stands gets exactly a fresh planner's windows.
+    from engine.render.cones import WINDOW_HOLD
+    from engine.render.planner import Planner
+
+    e, backend = make([WEST, EAST])
+    calls = _record_plans(e)
+    planner = e.render.planner
+
+    def at(x, yaw):
+        eye = np.float32([x, 1.6, -1.5])  # looking at the west mirror, turned by yaw
+        e.set_view(eye, eye + np.float32([-np.cos(yaw), 0.0, np.sin(yaw)]))
+        backend.passes.clear()
+        e.step()
+        (cap,) = [p for p in backend.passes if p.name.startswith("capture:")]
+        args, kw = calls[-1]
+        (fresh,) = [p for p in Planner("default").plan(*args, **kw).compile()
+                    if p.name.startswith("capture:")]  # fmt: skip
+        return cap.data.views, fresh.data.views
+
+    at(0.0, 0.0)
+    # moved: held windows made here, then kept within the radius (the views of
+    # each recursive buffer: every other frame's)
+    views = [at(0.01 + 0.04 * k, 0.3 - 0.15 * k) for k in range(6)]
+    assert all(views[k][0] is views[k - 2][0] for k in range(2, 6))
+    first = views[-1][0]
+    for held, exact in views:  # every exact window lies in a held one of its layer
+        for layer, r in zip(exact.layer, exact.rect, strict=True):
+            mine = held.rect[held.layer == layer]
+            assert ((mine[:, :2] <= r[:2] + 1e-6) & (mine[:, 2:] >= r[2:] - 1e-6)).all(1).any()
+    far, _ = at(0.01 + WINDOW_HOLD + 0.05, 0.0)  # past the radius: made anew
+    assert far is not first
+    standing, exact = at(0.01 + WINDOW_HOLD + 0.05, 0.0)  # the same camera again: it stands
+    assert standing is not far
+    for field in ("layer", "cone", "rect"):
+        assert np.array_equal(getattr(standing, field), getattr(exact, field))
+    planner.window_hold = 0.0  # (off: exact every frame, as before)
+    off, exact = at(0.3, 0.2)
+    assert np.array_equal(off.rect, exact.rect)

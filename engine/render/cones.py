@@ -57,6 +57,13 @@ SPLITS = 2  # box_face_cones: cut a rectangle too wide for that in four, at most
 # clear and the objects in it drawn again (measured on the bench room, see
 # docs/performance.md).
 WINDOW_COST = 0.02
+# A moving camera keeps its windows while it stays within WINDOW_HOLD metres of
+# where they were made (and HOLD_SHARE of its distance to the mirrors: their
+# cones then grow by at most asin(HOLD_SHARE), 5.7 degrees), looking anywhere.
+# Made afresh each frame they cost a walking frame 4-5 ms of Python with two
+# parallax mirrors in view (docs/performance.md).
+WINDOW_HOLD = 0.25
+HOLD_SHARE = 0.1
 NO_PLANES = np.tile(np.array([0, 0, 0, 1], np.float32), (4, 1))  # four planes that clip nothing
 _SIGNS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)  # rectangle corners, in order
 _NEXT = np.array([1, 2, 3, 0])  # each corner's neighbour along the rectangle
@@ -97,6 +104,34 @@ def cone_inputs(m: MirrorTable) -> bytes:
     arrays = (m.center, m.normal, m.right, m.up, m.half_size, m.resolution, m.box_enabled,
               m.box_center, m.box_half, m.box_rotation)  # fmt: skip
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
+
+
+def held_viewers(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, hold: float) -> np.ndarray:
+    """(P,) the viewers whose windows may be held for eyes anywhere within
+    ``hold`` of ``pair_eye``: of a parallax-corrected mirror, those whose
+    mirrored eye lies more than ``hold`` from every plane of the box. A box
+    face's windows count the rays going toward it from the mirrored eye; an
+    eye that could cross a face's plane could send rays out by a face that the
+    one given sends none to (the others keep whole faces)."""
+    boxed = m.box_enabled[pair_mirror]
+    if not boxed.any():
+        return np.ones(len(pair_mirror), bool)
+    c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
+    dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
+    apex = pair_eye - 2.0 * dist[:, None] * nrm
+    local = np.einsum("pj,pja->pa", apex - m.box_center[pair_mirror], m.box_rotation[pair_mirror])
+    gap = np.abs(m.box_half[pair_mirror] - np.abs(local)).min(axis=1)
+    return ~boxed | (gap > hold)
+
+
+def hold_radius(m: MirrorTable, rows: np.ndarray, eye: np.ndarray, limit: float) -> float:
+    """How far an eye may move while windows made for ``eye`` are kept: at most
+    ``limit``, and at most HOLD_SHARE of its distance to the nearest plane of
+    mirrors ``rows`` (so their cones grow by at most asin(HOLD_SHARE))."""
+    if limit <= 0 or not len(rows):
+        return max(float(limit), 0.0)
+    dist = np.abs(np.einsum("pj,pj->p", eye - m.center[rows], m.normal[rows]))
+    return float(min(limit, HOLD_SHARE * dist.min()))
 
 
 class MirrorViewers(NamedTuple):
@@ -145,6 +180,7 @@ def sampled_windows(
     reach: np.ndarray | None = None,
     per_window: float = WINDOW_COST,
     mirror_viewers: Callable[[np.ndarray], MirrorViewers] | None = None,
+    hold: float = 0.0,
 ) -> tuple[np.ndarray, FaceWindows]:
     """Which captured mirrors are clipped, and the windows of their faces.
 
@@ -164,6 +200,10 @@ def sampled_windows(
     appear in j. ``mirror_viewers``: those other mirrors' windows for the
     mirrors eligible (:func:`mirror_viewer_rects` of them, which a caller may
     keep while the mirrors stay put); computed here when not given.
+
+    ``hold`` > 0: windows that hold what the camera samples from anywhere
+    within ``hold`` metres of ``eye``, looking anywhere (a walking player's
+    next frames: see :func:`held_viewers`); ``camera_planes`` is then unused.
     """
     n = len(m)
     ok = np.zeros(n, bool)
@@ -175,7 +215,7 @@ def sampled_windows(
     cam = np.flatnonzero(ok & in_view)
     pm = [cam]
     pe = [np.broadcast_to(eye, (len(cam), 3))]
-    cam_planes = NO_PLANES if camera_planes is None else camera_planes[:4]
+    cam_planes = NO_PLANES if camera_planes is None or hold > 0 else camera_planes[:4]
     pp = [np.broadcast_to(cam_planes, (len(cam), 4, 4))]
     for p, p_eye in planar_eyes.items():
         seen = np.flatnonzero(sees[p] & ok)
@@ -188,10 +228,14 @@ def sampled_windows(
     # A viewer behind a mirror sees its grey back; one on its plane has no
     # useful cone: that mirror keeps whole faces.
     dist = np.einsum("pj,pj->p", new_e - m.center[new_m], m.normal[new_m])
-    ok[new_m[(dist > 0) & (dist < MIN_DISTANCE)]] = False
+    ok[new_m[(dist > -hold) & (dist < MIN_DISTANCE + hold)]] = False
+    if hold > 0:
+        ok[new_m[~held_viewers(m, new_m, new_e, hold)]] = False
     ok &= ~pairs.too_close
     ahead = (dist > 0) & ok[new_m]
-    owners, rects = viewer_face_rects(m, new_m[ahead], new_e[ahead], new_p[ahead])
+    owners, rects = viewer_face_rects(
+        m, new_m[ahead], new_e[ahead], new_p[ahead], np.float32(hold) / dist[ahead]
+    )  # (the angle a held eye turns a sampled direction by: at most asin of that)
     # The rows in viewer_face_rects' order for all viewers at once (the cameras'
     # then the mirrors', those without a box first): merge_windows breaks ties
     # by it.
@@ -204,16 +248,18 @@ def sampled_windows(
 
 
 def viewer_face_rects(
-    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray,
+    held: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """What each viewer (a mirror row, an eye in front of it, its four planes)
     samples of that mirror's cube: ``(owners (Q,), rects (Q,6,4))``, windows
     per cube face as :func:`pair_face_rects` gives them. A viewer of a
     parallax-corrected mirror gives one row per face of the box
-    (:func:`box_face_cones`), the others one row each."""
+    (:func:`box_face_cones`), the others one row each. ``held`` (Q,): see
+    :func:`clipped_cone` (viewers that :func:`held_viewers` allows)."""
     if not len(pair_mirror):  # (no viewer: the arithmetic below costs ~1 ms on nothing)
         return pair_mirror, np.zeros((0, 6, 4), np.float32)
-    dirs, valid = _valid_first(*clipped_cone(m, pair_mirror, pair_eye, planes))
+    dirs, valid = _valid_first(*clipped_cone(m, pair_mirror, pair_eye, planes, held))
     boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
         return pair_mirror, pair_face_rects(dirs, valid)
@@ -426,8 +472,9 @@ def widen_cone(
 
 
 def clipped_cone(
-    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
+    m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, planes: np.ndarray,
+    held: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
     """(P,K,3) unit directions spanning each viewer's sampled cone, (P,K) which are real.
 
     The cone of a pair runs from the viewer mirrored in the mirror's plane
@@ -438,6 +485,14 @@ def clipped_cone(
     vertices are among the rectangle's corners inside every plane, its edges'
     crossings of the planes, and the planes' pairwise edges through the
     mirror's plane; all are computed, those outside a plane are dropped.
+
+    ``held`` (P,): each viewer may stand anywhere within ``held`` times its
+    distance from the mirror's plane (< 1). A point of the mirror at distance
+    ``D`` >= that distance is then seen along a direction within ``asin(held)``
+    of the one from the eye given, so the cone grows by that angle too: it
+    holds every ray any of those eyes sees through the mirror (a ray from a
+    point of the mirror along a direction of a convex cone, itself a direction
+    of the cone from the apex, stays in the cone).
     """
     c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
     right, up = m.right[pair_mirror], m.up[pair_mirror]
@@ -493,7 +548,10 @@ def clipped_cone(
     # cone by that angle on every side (growing the rectangle in metres is not
     # enough where the viewer sees it at a slant).
     res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
-    return widen_cone(v.astype(np.float32), valid, MARGIN_TEXELS * 2.0 / res)
+    angle = MARGIN_TEXELS * 2.0 / res
+    if held is not None:
+        angle = angle + np.arcsin(np.clip(held, 0.0, 1.0))
+    return widen_cone(v.astype(np.float32), valid, angle)
 
 
 # Cube face f looks along axis A[f][0] with sign S[f]; its image spans the other two.

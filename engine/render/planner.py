@@ -25,8 +25,10 @@ from engine.math3d import cube_face_views_batch, frustum_planes, perspective, re
 from engine.render.cluster_culling import ClusterCache
 from engine.render.cones import (
     WINDOW_COST,
+    WINDOW_HOLD,
     MirrorViewers,
     hemisphere_windows,
+    hold_radius,
     mirror_viewer_rects,
     sampled_windows,
     spheres_in_cones,
@@ -119,7 +121,12 @@ class Planner:
         # Last frames' answers, kept while their inputs are the same (memo.py):
         # the cones' windows (until the camera or the mirrors change, see _cones),
         # each pool's capture passes and, per front buffer, the main pass's data.
+        self.window_hold = WINDOW_HOLD  # metres a moving camera keeps its windows; 0: exact
         self._windows: Memo[tuple] = Memo()
+        self._held_windows: Memo[tuple] = Memo()  # a moving camera's (see _cones)
+        self._anchor: tuple[bytes, np.ndarray, float] | None = None  # where they were made
+        self._last_camera = b""
+        self._windows_key: object = b""  # the key of the windows this frame uses
         self._mirror_viewers: Memo[MirrorViewers] = Memo()  # their part of the windows
         self._capture_passes_of: dict[str, Memo[list[RenderPass]]] = {}
         self._planned_key: dict[str, tuple] = {}  # per pool: last frame's capture plan key
@@ -170,7 +177,8 @@ class Planner:
             *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
                                     facts.reach)),
             sky_key(scene), scene.size, tuple(sorted(scene.pool_resolution.items())),
-            self.method, self.clip_cones, self.window_cost, self.cluster_cache is None,
+            self.method, self.clip_cones, self.window_cost, self.window_hold,
+            self.cluster_cache is None,
         )  # fmt: skip
         memo = self._plan_of.setdefault(front, Memo())
         return memo.get(key, self._plan, scene, camera, capture, facts, front, face_mask)
@@ -268,7 +276,7 @@ class Planner:
             # mirrors is clipped to them: a pool of budget mirrors (never
             # clipped) keeps its passes while the camera turns.
             pool_cones = cones if cones is not None and cones[0][rows].any() else None
-            windows_key = self._windows.key if pool_cones is not None else b""
+            windows_key = self._windows_key if pool_cones is not None else b""
             views_key = (naive, rows.tobytes(), faces[rows].tobytes(), mirror_key, windows_key)
             key = (
                 *views_key, pool, front, src.tobytes(), self._objects_epoch,
@@ -524,25 +532,35 @@ class Planner:
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py).
 
-        They depend only on the camera and the mirrors, not on what else moves:
-        while neither changes, last frame's answer is reused (the captures are
-        still rendered every frame; only this arithmetic is not repeated).
+        They depend only on the camera and the mirrors, not on what else moves.
+        A camera standing still gets the windows of exactly what it sees, kept
+        while it stands. A moving one (a walking player) gets windows that hold
+        what it samples from anywhere near where they were made, looking
+        anywhere (cones.WINDOW_HOLD, a little larger), kept until it has moved
+        away from there: the captures are still rendered every frame; only this
+        arithmetic, and the capture passes' plans that follow from the windows,
+        are not made again (4-5 ms of a walking frame with two parallax
+        mirrors in view).
         """
         m = scene.mirrors
         view_proj = camera.proj @ camera.view
+        eye = np.asarray(camera.eye, np.float32)
         rows = np.flatnonzero(capture)
-        camera_key = (np.ascontiguousarray(a).tobytes() for a in (view_proj, camera.eye))
+        camera_key = np.ascontiguousarray(view_proj).tobytes() + eye.tobytes()
+        # (moved since the frame before; a first frame has none: it stands)
+        moved = self._last_camera not in (b"", camera_key)
+        self._last_camera = camera_key
         cost = np.float64(self.window_cost).tobytes()
-        key = b"".join([*camera_key, rows.tobytes(), planar_rows.tobytes(), mirror_key, cost])
+        base = b"".join([rows.tobytes(), planar_rows.tobytes(), mirror_key, cost])
 
-        def windows() -> tuple:
+        def windows(eye: np.ndarray, hold: float) -> tuple:
             planar_eyes = {}
             for p in planar_rows.tolist():
                 refl = reflect_matrix(m.center[p], m.normal[p])
-                planar_eyes[p] = refl[:3, :3] @ camera.eye + refl[:3, 3]
+                planar_eyes[p] = refl[:3, :3] @ eye + refl[:3, 3]
             return sampled_windows(
-                m, rows, facts.in_view, camera.eye, facts.sees, planar_eyes,
-                frustum_planes(view_proj)[0], facts.reach, self.window_cost, mirror_viewers,
+                m, rows, facts.in_view, eye, facts.sees, planar_eyes,
+                frustum_planes(view_proj)[0], facts.reach, self.window_cost, mirror_viewers, hold,
             )  # fmt: skip
 
         def mirror_viewers(ok: np.ndarray) -> MirrorViewers:
@@ -551,7 +569,17 @@ class Planner:
             key = (mirror_key, ok.tobytes(), facts.sees.tobytes(), np.asarray(reach).tobytes())
             return self._mirror_viewers.get(key, mirror_viewer_rects, m, ok, facts.sees, reach)
 
-        return self._windows.get(key, windows)
+        if moved and self.window_hold > 0:
+            held_base = base + facts.in_view.tobytes()  # (a mirror coming into view: anew)
+            a = self._anchor
+            if a is None or a[0] != held_base or float(np.linalg.norm(eye - a[1])) > a[2]:
+                seen = rows[facts.in_view[rows]]
+                a = self._anchor = (held_base, eye, hold_radius(m, seen, eye, self.window_hold))
+            if a[2] > 0:
+                self._windows_key = (held_base, a[1].tobytes(), a[2])
+                return self._held_windows.get(self._windows_key, windows, a[1], a[2])
+        self._windows_key = (base, camera_key)
+        return self._windows.get(self._windows_key, windows, eye, 0.0)
 
     @staticmethod
     def _capture_views(
