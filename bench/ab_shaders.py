@@ -12,7 +12,8 @@ at each ``--mirrors`` count) and alternates their frames (ABBA), so both see the
 same machine load: the ratio of their medians is good to 2-4 % where separate
 processes, minutes apart, differ by 10-20 % on this machine. Each ``--runs`` is a
 new pair of backends and engines, made in turns first (the one made first ran
-2-3 % slower), and the summary is the mean over the runs: keep ``--runs`` even.
+2-3 % slower) and running first in turns in each pair of frames (the first ran
+up to 5-9 % faster), and the summary is the mean over the runs: keep ``--runs`` even.
 It also prints how far the variant's last frame is from the shipped one's (max
 difference and pixels more than 8 levels off): a change that promises the same
 picture must show 0. The shipped folder against itself gives the noise floor:
@@ -77,13 +78,16 @@ def main(argv: list[str] | None = None) -> int:
             name = config if isinstance(config, str) else f"bench room M = {config}"
             ratios = []
             for run in range(args.runs):
-                # new backends each run, made in turns first: the one made first ran
-                # 2-3 % slower (the shipped folder against itself), so runs go in pairs
+                # new backends each run, made in turns first and running first in
+                # turns: the one made first ran 2-3 % slower, and the one whose frame
+                # comes first in each pair 5-9 % faster (the same code on both
+                # sides), so runs go in pairs
                 if run % 2 == 0:
                     shipped, variant = GLBackend(ctx), GLBackend(ctx, shaders=args.variant)
                 else:
                     variant, shipped = GLBackend(ctx, shaders=args.variant), GLBackend(ctx)
-                ratio, line = _compare(config, opts, shipped, variant, args.warmup, args.frames, bar)
+                ratio, line = _compare(config, opts, shipped, variant, args.warmup, args.frames,
+                                       bar, variant_first=run % 2 == 1)  # fmt: skip
                 ratios.append(ratio)
                 print(f"{name}: {line}", flush=True)
                 for b in (shipped, variant):
@@ -96,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _compare(
     config: str | int, opts: BenchOptions, shipped: GLBackend, variant: GLBackend,
-    warmup: int, frames: int, bar: Progress,
+    warmup: int, frames: int, bar: Progress, variant_first: bool = False,
 ) -> tuple[float, str]:  # fmt: skip
     """One pair of engines on ``config``, their frames alternated: the ratio of
     their medians, and a line saying it."""
@@ -110,7 +114,7 @@ def _compare(
     times: dict[str, list[float]] = {"shipped": [], "variant": []}
     shots: dict[str, np.ndarray] = {}
     for i in range(warmup + frames):
-        for key in ("shipped", "variant") if i % 2 == 0 else ("variant", "shipped"):
+        for key in ("shipped", "variant") if (i % 2 == 0) != variant_first else ("variant", "shipped"):
             run, backend = runs[key]
             move_scripted(run)
             run.engine.world.activate()
