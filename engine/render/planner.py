@@ -574,7 +574,8 @@ class Planner:
             a = self._anchor
             if a is None or a[0] != held_base or float(np.linalg.norm(eye - a[1])) > a[2]:
                 seen = rows[facts.in_view[rows]]
-                a = self._anchor = (held_base, eye, hold_radius(m, seen, eye, self.window_hold))
+                r = hold_radius(m, seen, eye, self.window_hold)
+                a = self._anchor = (held_base, eye.copy(), r)  # (a copy: eyes move in place)
             if a[2] > 0:
                 self._windows_key = (held_base, a[1].tobytes(), a[2])
                 return self._held_windows.get(self._windows_key, windows, a[1], a[2])
