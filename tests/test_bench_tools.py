@@ -1,4 +1,5 @@
-"""The bench's one-process comparison tools (bench/ab_shaders.py, bench/frame_sections.py)."""
+"""The bench's one-process comparison tools (bench/ab_shaders.py, bench/ab_planner.py,
+bench/frame_sections.py)."""
 
 from __future__ import annotations
 
@@ -61,4 +62,20 @@ def test_frame_sections_times_the_frames_steps_and_names_a_missing_level(tmp_pat
     assert 0 < float(rows["RenderSystem.render_frame"]) <= frame
     missing = _run("frame_sections.py", "--level", str(tmp_path / "nope.json"), "--frames", "1")
     assert missing.returncode == 1 and missing.stderr.startswith("frame_sections: ")
+    assert "nope.json" in missing.stderr and "Traceback" not in missing.stderr
+
+
+def test_ab_planner_compares_every_frame_and_names_a_bad_switch(tmp_path, gl_context):
+    # The moving camera's held windows against exact ones: the same pictures on
+    # every frame of a walk (the tool's promise to whoever measures a saving).
+    out = _run("ab_planner.py", "window_hold=0", "--level", LEVEL, "--walk", *TINY)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.count("max diff 0 (0 pixels > 8) over every frame") == 2, out.stdout
+    assert re.search(r"window_hold=0\.0 / shipped over 2 runs: mean \d\.\d{3} \(", out.stdout)
+    bad = _run("ab_planner.py", "window_hold=far", "--level", LEVEL, *TINY)
+    assert bad.returncode == 2 and "window_hold is a number, not 'far'" in bad.stderr
+    unknown = _run("ab_planner.py", "speed=2", "--level", LEVEL, *TINY)
+    assert unknown.returncode == 2 and "'speed=2': give NAME=VALUE" in unknown.stderr
+    missing = _run("ab_planner.py", "keep_parts=0", "--level", str(tmp_path / "nope.json"), *TINY)
+    assert missing.returncode == 1 and missing.stderr.startswith("ab_planner: ")
     assert "nope.json" in missing.stderr and "Traceback" not in missing.stderr
