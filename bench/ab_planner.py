@@ -70,8 +70,8 @@ def main(argv: list[str] | None = None) -> int:
         if side == 1:
             setattr(run.engine.render.planner, name, value)
 
-    label = f"ab_planner: shipped / {name}={value}"
-    run_pairs(parser, args, label, backends, setup=setup, every_frame=True)
+    run_pairs(parser, args, "ab_planner", ("shipped", f"{name}={value}"), backends, setup=setup,
+              every_frame=True)  # fmt: skip
     return 0
 
 

@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         shipped = GLBackend(ctx)
         return shipped, GLBackend(ctx, shaders=args.variant)
 
-    run_pairs(parser, args, "ab_shaders: shipped / variant", backends)
+    run_pairs(parser, args, "ab_shaders", ("shipped", "variant"), backends)
     return 0
 
 

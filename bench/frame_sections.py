@@ -25,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from engine.bench.progress import Progress  # noqa: E402
 from engine.bench.runner import (  # noqa: E402
+    UPDATES,
     BenchOptions,
     _new_level_run,
     _new_run,
@@ -72,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--walk", action="store_true", help="the level's player walks")
     parser.add_argument("--sway", action="store_true", help="the bench camera turns every frame")
     parser.add_argument("--moving", action="store_true", help="the bench room's boxes spin")
-    parser.add_argument("--update", default="always", choices=("always", "budget"),
+    parser.add_argument("--update", default="always", choices=UPDATES,
                         help="the bench room's mirrors' update (always)")  # fmt: skip
     parser.add_argument("--budget-ms", type=float, default=None,
                         help="with --update budget: the room's capture_budget_ms")  # fmt: skip

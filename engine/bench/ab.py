@@ -49,23 +49,23 @@ def add_scene_arguments(parser: argparse.ArgumentParser) -> None:
 def run_pairs(
     parser: argparse.ArgumentParser,
     args: argparse.Namespace,
-    label: str,
+    tool: str,
+    sides: tuple[str, str],
     make_backends: Callable[[bool], tuple[GLBackend, GLBackend]],
     setup: Callable[[_Run, int], None] | None = None,
     every_frame: bool = False,
 ) -> None:
     """Each scene of ``args`` for ``args.runs`` runs of a new pair of sides
     (``make_backends(b_made_first)``: side a's backend, then b's), printing a
-    line per run and the mean of their ratios b / a. ``label``: the tool and
-    what its two sides are, as "tool: a / b"."""
+    line per run and the mean of their ratios b / a. ``tool``: the progress
+    bar's name; ``sides``: what a and b are called in the lines."""
     mirrors = [int(m) for m in args.mirrors.split(",") if m]
     if not mirrors and not args.level:
         parser.error("give a --level or --mirrors")
     w, h = (int(v) for v in args.size.split("x"))
     opts = BenchOptions(size=(w, h), moving=args.moving, sway=args.sway, walk=args.walk,
                         update=args.update, budget_ms=args.budget_ms)  # fmt: skip
-    tool, sides = label.split(": ")
-    a, b = sides.split(" / ")
+    a, b = sides
     configs: list[str | int] = [*mirrors, *args.level]
     total = len(configs) * args.runs * 2 * (args.warmup + args.frames)
     with Progress(total, tool) as bar:

@@ -106,6 +106,14 @@ def cone_inputs(m: MirrorTable) -> bytes:
     return b"".join(np.ascontiguousarray(a).tobytes() for a in arrays)
 
 
+def mirrored_eyes(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray) -> np.ndarray:
+    """(P,3) each viewer's eye mirrored in its mirror's plane: the apex of the
+    cone of directions it samples of that mirror's cube."""
+    nrm = m.normal[pair_mirror]
+    dist = np.einsum("pj,pj->p", pair_eye - m.center[pair_mirror], nrm)
+    return pair_eye - 2.0 * dist[:, None] * nrm
+
+
 def held_viewers(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, hold: float) -> np.ndarray:
     """(P,) the viewers whose windows may be held for eyes anywhere within
     ``hold`` of ``pair_eye``: of a parallax-corrected mirror, those whose
@@ -116,9 +124,7 @@ def held_viewers(m: MirrorTable, pair_mirror: np.ndarray, pair_eye: np.ndarray, 
     boxed = m.box_enabled[pair_mirror]
     if not boxed.any():
         return np.ones(len(pair_mirror), bool)
-    c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
-    dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
-    apex = pair_eye - 2.0 * dist[:, None] * nrm
+    apex = mirrored_eyes(m, pair_mirror, pair_eye)
     local = np.einsum("pj,pja->pa", apex - m.box_center[pair_mirror], m.box_rotation[pair_mirror])
     gap = np.abs(m.box_half[pair_mirror] - np.abs(local)).min(axis=1)
     return ~boxed | (gap > hold)
@@ -307,9 +313,8 @@ def box_face_cones(
     margin, angularly, around the capture point.
     """
     dirs, valid = _valid_first(dirs, valid)
-    c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
-    dist = np.einsum("pj,pj->p", pair_eye - c, nrm)
-    apex = pair_eye - 2.0 * dist[:, None] * nrm
+    c = m.center[pair_mirror]
+    apex = mirrored_eyes(m, pair_mirror, pair_eye)
     rot = m.box_rotation[pair_mirror]  # (P,3,3): the box's axes as columns
     half = m.box_half[pair_mirror]
     lp = np.einsum("pj,pja->pa", apex - m.box_center[pair_mirror], rot)  # box frame
@@ -496,8 +501,7 @@ def clipped_cone(
     """
     c, nrm = m.center[pair_mirror], m.normal[pair_mirror]
     right, up = m.right[pair_mirror], m.up[pair_mirror]
-    d = np.einsum("pj,pj->p", pair_eye - c, nrm)
-    apex = pair_eye - 2.0 * d[:, None] * nrm  # the viewer mirrored in the plane
+    apex = mirrored_eyes(m, pair_mirror, pair_eye)
     half = m.half_size[pair_mirror]
     res = np.maximum(m.resolution[pair_mirror], 1).astype(np.float32)
     far = np.linalg.norm(apex - c, axis=1) + np.linalg.norm(half, axis=1)
