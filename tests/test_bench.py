@@ -24,7 +24,7 @@ from engine.bench.room import (
 )
 from engine.components import Camera, Environment, Light, Material, Mesh, Mirror, Transform
 from engine.math3d import look_at, perspective
-from engine.render.cones import WINDOW_COST
+from engine.render.face_windows import WINDOW_COST
 from engine.render.null_backend import NullBackend
 from engine.render.planner import FACE_NAMES, ViewCamera
 from tests.conftest import save_failure

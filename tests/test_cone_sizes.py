@@ -18,21 +18,23 @@ from hypothesis import strategies as st
 
 from engine.math3d import frustum_planes, look_at, perspective, rotation_ypr
 from engine.render.cones import (
-    EMPTY,
-    FACE_AXES,
-    FACE_SIGN,
     MARGIN_TEXELS,
     NO_PLANES,
     WIDE_COS,
-    FaceWindows,
     clipped_cone,
+    sampled_windows,
+    viewer_face_rects,
+    widen_cone,
+)
+from engine.render.face_windows import (
+    EMPTY,
+    FACE_AXES,
+    FACE_SIGN,
+    FaceWindows,
     hemisphere_windows,
     merge_windows,
     pair_face_rects,
-    sampled_windows,
     spheres_in_cones,
-    viewer_face_rects,
-    widen_cone,
     window_planes,
     window_rects,
 )

@@ -10,7 +10,8 @@ import pytest
 from bench.curved_reference import COLORS, REFLECTANCE, level, measure, trace
 from engine.errors import LevelError
 from engine.level.loader import parse_level
-from engine.render.cones import cone_eligible, hemisphere_windows
+from engine.render.cones import cone_eligible
+from engine.render.face_windows import hemisphere_windows
 from engine.render.frame import MirrorTable
 from engine.render.visibility import mirror_sees, needed_faces, sample_reach
 from engine.shapes import spread

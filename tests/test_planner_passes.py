@@ -216,7 +216,8 @@ def _windows_match_their_viewers(e, backend, planar_eyes=None):
     one view per needed face, the whole hemisphere. Returns the mirrors, the
     facts, and which were clipped."""
     from engine.math3d import cube_face_views, frustum_planes, perspective
-    from engine.render.cones import WINDOW_COST, hemisphere_windows, sampled_windows, window_rects
+    from engine.render.cones import sampled_windows
+    from engine.render.face_windows import WINDOW_COST, hemisphere_windows, window_rects
     from engine.render.frame import CAPTURE_FAR, CAPTURE_NEAR
     from engine.render.visibility import MirrorFacts
 

@@ -37,6 +37,7 @@ TESTS: dict[str, list[str]] = {
     "systems": ["test_systems.py", "test_render_system.py", "test_controls.py", "test_budget.py",
                 "test_main_camera.py", "test_frame_scene.py", "test_over_time.py", "test_room_fill.py"],
     "render": ["test_render_system.py", "test_planar_windows.py", "test_bench.py", "test_budget.py", "test_cones.py",
+               "test_face_windows.py",
                "test_graph.py", "test_quality.py", "test_clusters.py", "test_parallax_windows.py",
                "test_depth_march.py", "test_gpu_memory.py", "test_systems.py", "test_null_backend.py",
                "test_curved_mirrors.py", "test_frame_scene.py", "test_main_camera.py", "test_controls.py",

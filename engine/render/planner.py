@@ -24,13 +24,15 @@ import numpy as np
 from engine.math3d import cube_face_views_batch, frustum_planes, perspective, reflect_matrix
 from engine.render.cluster_culling import ClusterCache
 from engine.render.cones import (
-    WINDOW_COST,
     WINDOW_HOLD,
     MirrorViewers,
-    hemisphere_windows,
     hold_radius,
     mirror_viewer_rects,
     sampled_windows,
+)
+from engine.render.face_windows import (
+    WINDOW_COST,
+    hemisphere_windows,
     spheres_in_cones,
     window_planes,
     window_rects,

@@ -12,7 +12,7 @@ import numpy as np
 
 from engine.math3d import frustum_planes, spheres_visible
 from engine.render.cluster_culling import WHOLE, ClusterCache, cluster_commands, view_planes
-from engine.render.cones import FACE_AXES, FACE_SIGN, spheres_in_cones
+from engine.render.face_windows import FACE_AXES, FACE_SIGN, spheres_in_cones
 from engine.render.frame import DrawList, MirrorKind, MirrorTable, ObjectTable, Views
 
 
