@@ -79,3 +79,19 @@ def test_ab_planner_compares_every_frame_and_names_a_bad_switch(tmp_path, gl_con
     missing = _run("ab_planner.py", "keep_parts=0", "--level", str(tmp_path / "nope.json"), *TINY)
     assert missing.returncode == 1 and missing.stderr.startswith("ab_planner: ")
     assert "nope.json" in missing.stderr and "Traceback" not in missing.stderr
+
+
+def test_ab_planner_switches_a_level_wide_setting_on_one_side_only(gl_context):
+    # capture_budget_ms: an Environment number, set in the switched side's world.
+    # The same budget on both sides gives the same pictures; room for every face
+    # on one side renders faces the other still lacks (the boxes move).
+    room = ["--mirrors", "2", "--moving", "--update", "budget", "--budget-ms", "0.5", *TINY[:-2]]
+    same = _run("ab_planner.py", "capture_budget_ms=0.5", *room, "--runs", "1")
+    assert same.returncode == 0, same.stderr
+    assert "max diff 0 (0 pixels > 8) over every frame" in same.stdout, same.stdout
+    more = _run("ab_planner.py", "capture_budget_ms=100", *room, "--runs", "1")
+    assert more.returncode == 0, more.stderr
+    diff = re.search(r"capture_budget_ms=100\.0 / shipped \d\.\d{3}, max diff (\d+)", more.stdout)
+    assert diff and int(diff.group(1)) > 8, more.stdout
+    bad = _run("ab_planner.py", "capture_budget_ms=lots", *room)
+    assert bad.returncode == 2 and "capture_budget_ms is a number, not 'lots'" in bad.stderr
