@@ -227,3 +227,71 @@ def test_a_walking_cameras_held_windows_give_the_picture_of_exact_ones(gl_backen
         if diff.max():
             save_failure(f"held-{name}-{k}", got=held, want=exact, diff=np.clip(diff * 20, 0, 255))
         assert diff.max() == 0, f"{name}: frame {k}: {np.mean(diff > 0):.4f} of pixels differ"
+
+
+def _mirror_in_windows(tmp_path: Path, backend, update: str, away: bool) -> tuple[list, list]:
+    """A flat dynamic mirror facing +Z, seen from its left (which reflects its
+    right) while a crate on its left moves once at frame 3; then, settled, from
+    its right (which reflects the crate). ``away``: the camera looks away from
+    frame 4 to 20, so the mirror is not needed while it settles. The frames
+    from the right, and how much of the faces each frame's capture drew."""
+    data = {
+        "ambient": 0.5,
+        "lights": [{"kind": "directional", "direction": [0.3, 1, 0.4], "intensity": 0.6}],
+        "room": {"min": [-4, 0, -2], "max": [4, 3, 6], "texture": "builtin:grid"},
+        "player": {"position": [0, 0, 30], "model": None},
+        "entities": [{"name": "crate", "mesh": "builtin:box", "position": [-1.6, 0.9, 1.4],
+                      "color": [0.9, 0.5, 0.1], "scale": 0.7}],
+        "mirrors": [{"name": "probe", "position": [0, 1.5, -1.9], "rotation": [0, 0, 0],
+                     "size": [2.0, 1.6], "reflection": "dynamic", "update": update,
+                     "resolution": 64}],
+    }  # fmt: skip
+    engine = Engine(backend, size=SIZE)
+    left, right = ((-2.5, 1.6, 2.0), (0.6, 1.4, -1.9)), ((2.5, 1.6, 2.0), (-0.6, 1.4, -1.9))
+    shots, drawn = [], []
+    try:
+        engine.load(load_level(write_level(tmp_path, data, f"windows-{update}-{away}.json")))
+        for k in range(30):
+            engine.world.activate()
+            if k == 3:
+                e = _entity("crate")
+                tf = esper.component_for_entity(e, Transform)
+                tf.position[:] = tf.position + np.float32([0.0, 0.4, 0.9])
+                esper.add_component(e, tf)  # (a static entity: its tables are made anew)
+            if k >= 24:
+                engine.set_view(*right, 60.0)
+            elif away and k >= 4:
+                engine.set_view(left[0], (-2.5, 1.6, 8.0), 60.0)  # the mirror behind it
+            else:
+                engine.set_view(*left, 60.0)
+            engine.step()
+            views = [p.data.views for p in engine.render.report.passes if p.name.startswith("capture")]
+            drawn.append(sum(float(((v.rect[:, 2] - v.rect[:, 0]) * (v.rect[:, 3] - v.rect[:, 1])).sum())
+                             for v in views))  # fmt: skip
+            if k >= 24:
+                shots.append(backend.read_frame()[..., :3].astype(np.int16))
+        return shots, drawn
+    finally:
+        engine.close()
+
+
+@pytest.mark.parametrize("away", [False, True])
+def test_a_settling_auto_mirror_is_captured_in_windows_then_whole(tmp_path, gl_backends, away):
+    """While it settles an auto mirror is captured again every frame, so, as an
+    always one, only in the windows that are sampled; then it must hold every
+    direction again: seen after settling from where it reflects what moved, it
+    shows what an always mirror shows. Its last frame of settling captures it
+    whole, or, when nobody saw it then (``away``), its next capture does."""
+    always, _ = _mirror_in_windows(tmp_path, gl_backends(), "always", away)
+    auto, drawn = _mirror_in_windows(tmp_path, gl_backends(), "auto", away)
+    whole = drawn[0]  # the first capture: the whole front of the cube (3.5 faces)
+    assert whole > 3.0
+    assert 0 < max(drawn[1:4]) < 0.1 * whole  # settling, the camera still: its windows
+    last = 24 if away else 15  # settled at frame 15 (a move at 3 + 12 frames)
+    assert drawn[last] == pytest.approx(whole)  # then whole again
+    assert max(drawn[16:24]) == 0  # settled, nothing moving: nothing captured
+    for k, (got, want) in enumerate(zip(auto, always, strict=True)):
+        diff = np.abs(got - want).max(axis=-1)
+        if diff.max() > 2:
+            save_failure(f"auto-windows-{away}-{k}", got=got, want=want, diff=np.clip(diff * 20, 0, 255))
+        assert diff.max() <= 2, f"frame {24 + k}: {np.mean(diff > 2):.4f} of pixels differ"

@@ -31,7 +31,8 @@ each box face the cone reaches gives the capture one more cone: the box of
 its edges' hits on that face, widened by the filtering margin
 (:func:`box_face_cones`).
 
-Only mirrors re-captured every frame (``update: "always"``) are clipped: a cube
+Only mirrors captured again next frame are clipped (``update: "always"``, and
+``auto`` ones still settling: :func:`cone_eligible`'s ``every_frame``): a cube
 kept for later frames must hold every direction, because the camera moves.
 Bumped, curved and depth-corrected mirrors (the march reads every direction
 from the capture point to the box) sample other directions and keep their
@@ -80,12 +81,16 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.stack([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx], axis=-1)
 
 
-def cone_eligible(m: MirrorTable) -> np.ndarray:
+def cone_eligible(m: MirrorTable, every_frame: np.ndarray | None = None) -> np.ndarray:
     """(M,) mirrors whose captures may be clipped to their sampled cones: the
     windows assume a flat rectangle (no bump, no curved shape) and, against a
-    parallax box, one inside the box (its rays leave the box beyond it)."""
+    parallax box, one inside the box (its rays leave the box beyond it).
+    ``every_frame`` (M,): the mirrors captured again next frame, whose cubes
+    need hold only what is sampled now (default: ``update: "always"``; the
+    render system adds ``auto`` mirrors that have not settled yet)."""
     flat = (m.bump[:, 0] <= 0) & (m.shape == 0)
-    return (captures_every_frame(m) & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
+    again = captures_every_frame(m) if every_frame is None else every_frame
+    return (again & flat & ~m.depth & np.isin(m.kind, CUBE_KINDS)
             & (~m.box_enabled | inside_box(m)))  # fmt: skip
 
 
@@ -190,6 +195,7 @@ def sampled_windows(
     per_window: float = WINDOW_COST,
     mirror_viewers: Callable[[np.ndarray], MirrorViewers] | None = None,
     hold: float = 0.0,
+    every_frame: np.ndarray | None = None,
 ) -> tuple[np.ndarray, FaceWindows]:
     """Which captured mirrors are clipped, and the windows of their faces.
 
@@ -213,10 +219,11 @@ def sampled_windows(
     ``hold`` > 0: windows that hold what the camera samples from anywhere
     within ``hold`` metres of ``eye``, looking anywhere (a walking player's
     next frames: see :func:`held_viewers`); ``camera_planes`` is then unused.
+    ``every_frame``: as :func:`cone_eligible` takes it.
     """
     n = len(m)
     ok = np.zeros(n, bool)
-    ok[rows] = cone_eligible(m)[rows]
+    ok[rows] = cone_eligible(m, every_frame)[rows]
     if not ok.any():  # nothing to clip (budget, bumped, depth mirrors): no windows
         return ok, merge_windows(np.zeros(0, np.int64), np.zeros((0, 6, 4), np.float32), per_window)
     reach = np.zeros(n, np.float32) if reach is None else reach

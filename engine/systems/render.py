@@ -30,7 +30,7 @@ from engine.render.budget import (
     bounces_to_settle,
     screen_coverage,
 )
-from engine.render.cones import cone_inputs
+from engine.render.cones import cone_eligible, cone_inputs
 from engine.render.frame import (
     CUBE_KINDS,
     KIND_CODES,
@@ -39,6 +39,7 @@ from engine.render.frame import (
     ObjectTable,
     RoomShade,
     Update,
+    captures_every_frame,
     on_budget,
     update_is,
 )
@@ -103,6 +104,8 @@ class RenderSystem(esper.Processor):
         self.settle_frames = settle_frames  # frames an "auto" mirror keeps capturing after a change
         self._dirty_until: dict[int, int] = {}
         self._captured_once: set[int] = set()
+        self._owed: set[int] = set()  # auto mirrors last captured in windows (see capture_mask)
+        self.every_frame = np.zeros(0, bool)  # (M,) captured again next frame (capture_mask)
         self._pool_shape: dict[str, tuple[int, int]] = {}
         self._last_mirror_state: dict[int, bytes] = {}
         self._last_phase: dict[int, float] = {}  # each bumped mirror's ripple phase
@@ -278,7 +281,17 @@ class RenderSystem(esper.Processor):
         # (a candidate, its faces chosen in _budget_faces): whenever needed.
         not_yet = np.array([e not in self._captured_once for e in ents], bool)
         once, auto = update_is(m, Update.ONCE), update_is(m, Update.AUTO)
-        cap = is_cube & np.where(once, not_yet, needed & (~auto | (until >= f)))
+        # An auto mirror whose last capture was cut to what was sampled then owes
+        # a whole one: outside those windows its cube holds an older image.
+        owed = np.array([e in self._owed for e in ents], bool)
+        cap = is_cube & np.where(once, not_yet, needed & (~auto | (until >= f) | owed))
+        # Captured again next frame (still settling, and seen whole once before):
+        # an auto mirror's capture is then cut to what is sampled now, as an
+        # "always" one's; its last frame of settling captures it whole.
+        self.every_frame = captures_every_frame(m) | (auto & (until > f) & ~not_yet)
+        windowed = cap & auto & cone_eligible(m, self.every_frame)
+        self._owed |= {ents[i] for i in np.flatnonzero(windowed)}
+        self._owed -= {ents[i] for i in np.flatnonzero(cap & auto & ~windowed)}
         self._forget_dead(set(m.entity.tolist()))
         return cap
 
@@ -322,6 +335,7 @@ class RenderSystem(esper.Processor):
             for e in [e for e in d if e not in alive]:
                 del d[e]
         self._captured_once &= alive
+        self._owed &= alive
 
     # -- the frame ------------------------------------------------------------
     def process(self, dt: float = 0.0) -> None:
@@ -341,7 +355,9 @@ class RenderSystem(esper.Processor):
         facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye, layout)
         capture = self.capture_mask(scene, facts)
         face_mask = self._budget_faces(scene, camera, capture, facts)
-        graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
+        graph = self.planner.plan(
+            scene, camera, capture, facts, self.front, face_mask, self.every_frame
+        )
         passes = graph.compile()
         self.backend.begin_frame(scene, self.resources)
         for p in passes:
