@@ -229,12 +229,14 @@ def test_a_walking_cameras_held_windows_give_the_picture_of_exact_ones(gl_backen
         assert diff.max() == 0, f"{name}: frame {k}: {np.mean(diff > 0):.4f} of pixels differ"
 
 
-def _mirror_in_windows(tmp_path: Path, backend, update: str, away: bool) -> tuple[list, list]:
+def _mirror_in_windows(tmp_path: Path, backend, update: str, away: bool) -> tuple[list, list, list]:
     """A flat dynamic mirror facing +Z, seen from its left (which reflects its
     right) while a crate on its left moves once at frame 3; then, settled, from
     its right (which reflects the crate). ``away``: the camera looks away from
     frame 4 to 20, so the mirror is not needed while it settles. The frames
-    from the right, and how much of the faces each frame's capture drew."""
+    from the right, how much of the faces each frame's capture drew, and
+    whether the mirror counted as captured again next frame (its captures cut
+    to what is sampled, its cube read at level 0 only: FrameScene.every_frame)."""
     data = {
         "ambient": 0.5,
         "lights": [{"kind": "directional", "direction": [0.3, 1, 0.4], "intensity": 0.6}],
@@ -248,7 +250,7 @@ def _mirror_in_windows(tmp_path: Path, backend, update: str, away: bool) -> tupl
     }  # fmt: skip
     engine = Engine(backend, size=SIZE)
     left, right = ((-2.5, 1.6, 2.0), (0.6, 1.4, -1.9)), ((2.5, 1.6, 2.0), (-0.6, 1.4, -1.9))
-    shots, drawn = [], []
+    shots, drawn, again = [], [], []
     try:
         engine.load(load_level(write_level(tmp_path, data, f"windows-{update}-{away}.json")))
         for k in range(30):
@@ -265,12 +267,13 @@ def _mirror_in_windows(tmp_path: Path, backend, update: str, away: bool) -> tupl
             else:
                 engine.set_view(*left, 60.0)
             engine.step()
+            again.append(bool(engine.render.every_frame[0]))
             views = [p.data.views for p in engine.render.report.passes if p.name.startswith("capture")]
             drawn.append(sum(float(((v.rect[:, 2] - v.rect[:, 0]) * (v.rect[:, 3] - v.rect[:, 1])).sum())
                              for v in views))  # fmt: skip
             if k >= 24:
                 shots.append(backend.read_frame()[..., :3].astype(np.int16))
-        return shots, drawn
+        return shots, drawn, again
     finally:
         engine.close()
 
@@ -282,8 +285,10 @@ def test_a_settling_auto_mirror_is_captured_in_windows_then_whole(tmp_path, gl_b
     direction again: seen after settling from where it reflects what moved, it
     shows what an always mirror shows. Its last frame of settling captures it
     whole, or, when nobody saw it then (``away``), its next capture does."""
-    always, _ = _mirror_in_windows(tmp_path, gl_backends(), "always", away)
-    auto, drawn = _mirror_in_windows(tmp_path, gl_backends(), "auto", away)
+    always, _, every = _mirror_in_windows(tmp_path, gl_backends(), "always", away)
+    auto, drawn, again = _mirror_in_windows(tmp_path, gl_backends(), "auto", away)
+    assert all(every)  # an always mirror: captured again every frame
+    assert again[1:15] == [True] * 14 and not any(again[15:])  # auto: while it settles
     whole = drawn[0]  # the first capture: the whole front of the cube (3.5 faces)
     assert whole > 3.0
     assert 0 < max(drawn[1:4]) < 0.1 * whole  # settling, the camera still: its windows

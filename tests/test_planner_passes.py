@@ -516,12 +516,11 @@ def test_the_budgets_faces_are_drawn_as_a_plan_of_those_faces_alone_draws_them(m
             box.position = np.float32([-3 + 0.7 * f, 0.5, -2])
         backend.passes.clear()
         e.step()
-        scene, camera, capture, facts, front, mask, again = calls[-1][0]  # (RenderSystem's call)
+        scene, camera, capture, facts, front, mask = calls[-1][0]  # (RenderSystem's call)
         assert mask is not None
         faces = facts.faces & mask
         alone = replace(facts, faces=faces)
-        fresh = Planner("default").plan(scene, camera, capture & faces.any(axis=1), alone, front,
-                                        None, again)  # fmt: skip
+        fresh = Planner("default").plan(scene, camera, capture & faces.any(axis=1), alone, front)
         want = {p.name: p for p in fresh.compile() if p.name.startswith("capture:")}
         got = {p.name: p for p in backend.passes if p.name.startswith("capture:")}
         assert got.keys() == want.keys()

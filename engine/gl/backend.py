@@ -238,12 +238,13 @@ class GLBackend:
         lights = self.scene_programs.choose(scene, self._shiny)
         lit = self.scene_programs.lit_program
         mirrors = scene.mirrors_key  # (what mirror_codes reads, and more)
+        again = None if scene.every_frame is None else scene.every_frame.tobytes()
         pack_key = (self._shiny_version, self.meshes.version, lit is not None, mirrors,
                     self._curved_ids.tobytes(), tuple(self.curved.keys),
-                    self.quality.capture_march)  # fmt: skip
+                    self.quality.capture_march, again)  # fmt: skip
         inputs = self._pack_inputs
         if inputs is None or inputs.key != pack_key:
-            code, depth = mirror_codes(scene.mirrors)
+            code, depth = mirror_codes(scene.mirrors, scene.every_frame)
             self._pack_inputs = PackInputs(
                 object_rows=self._object_rows, rows_version=self._rows_version,
                 shiny=self._shiny, mesh_ranges=self.meshes.ranges, mesh_flat=self.meshes.flat,

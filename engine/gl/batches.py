@@ -50,9 +50,12 @@ class PackInputs:
     key: tuple
 
 
-def mirror_codes(m: MirrorTable) -> tuple[np.ndarray, np.ndarray]:
-    """(M,) each mirror's program group before its source, (M,) depth parallax."""
-    code = 6 * cone_eligible(m) + 3 * (m.bump[:, 0] > 0) + m.box_enabled
+def mirror_codes(
+    m: MirrorTable, every_frame: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """(M,) each mirror's program group before its source, (M,) depth parallax.
+    ``every_frame``: FrameScene.every_frame (whose clipped captures read level 0)."""
+    code = 6 * cone_eligible(m, every_frame) + 3 * (m.bump[:, 0] > 0) + m.box_enabled
     return code.astype(np.int64), m.box_enabled & m.depth
 
 

@@ -228,6 +228,11 @@ class FrameScene:
     # culled per view by the default method; empty: whole meshes only.
     clusters: list = field(default_factory=list)
     room: RoomShade | None = None  # the level's room box, if it has one (the fill)
+    # (M,) the mirrors captured again next frame (RenderSystem.capture_mask: "always"
+    # ones, "auto" ones still settling); None: the "always" ones. Their captures are
+    # cut to what is sampled now, and they read only level 0 of their cubes
+    # (cones.cone_eligible).
+    every_frame: np.ndarray | None = None
 
     @cached_property
     def mirrors_key(self) -> bytes:

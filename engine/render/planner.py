@@ -155,16 +155,14 @@ class Planner:
         facts: MirrorFacts,
         front: str = "rec0",
         face_mask: np.ndarray | None = None,
-        every_frame: np.ndarray | None = None,
     ) -> RenderGraph:
         """``capture``: mirrors re-rendered this frame; ``facts``: this frame's
         mirror facts (visibility.py; ``facts.needed``: the mirrors the main view
         shows, directly or through other mirrors); ``front``: the
         recursive buffer holding last frame's images; ``face_mask`` (M,6): the
         only faces of the captured mirrors to render (the capture budget's
-        choice; the others keep their last image); ``every_frame`` (M,): the
-        mirrors captured again next frame, whose captures may be cut to what is
-        sampled now (cones.cone_eligible; default: the ``always`` ones). What every pass shares is
+        choice; the others keep their last image). ``scene.every_frame``: the
+        mirrors whose captures may be cut to what is sampled now. What every pass shares is
         decided here; the builders below add the captures, the planar pass,
         the main pass, then the commit and the swap, in that order. With every
         input as on the last frame with this front buffer, that frame's graph."""
@@ -179,7 +177,7 @@ class Planner:
             self._objects_epoch, scene.mirrors_key,
             *(np.ascontiguousarray(a).tobytes() for a in (camera.view, camera.proj, camera.eye)),
             camera.hide_for, capture.tobytes(), None if face_mask is None else face_mask.tobytes(),
-            None if every_frame is None else every_frame.tobytes(),
+            None if scene.every_frame is None else scene.every_frame.tobytes(),
             *(a.tobytes() for a in (facts.in_view, facts.needed, facts.sees, facts.faces,
                                     facts.reach)),
             sky_key(scene), scene.size, tuple(sorted(scene.pool_resolution.items())),
@@ -187,8 +185,7 @@ class Planner:
             self.cluster_cache is None,
         )  # fmt: skip
         memo = self._plan_of.setdefault(front, Memo())
-        return memo.get(key, self._plan, scene, camera, capture, facts, front, face_mask,
-                        every_frame)  # fmt: skip
+        return memo.get(key, self._plan, scene, camera, capture, facts, front, face_mask)
 
     def _plan(
         self,
@@ -198,7 +195,6 @@ class Planner:
         facts: MirrorFacts,
         front: str,
         face_mask: np.ndarray | None,
-        every_frame: np.ndarray | None = None,
     ) -> RenderGraph:
         naive = self.method == "naive"
         if self.cluster_cache is not None:
@@ -242,8 +238,7 @@ class Planner:
         mirror_key = scene.mirrors_key
         cones = None
         if self.clip_cones and not naive and all_capture.any():  # (budget mirrors: never clipped)
-            cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts,
-                                every_frame)  # fmt: skip
+            cones = self._cones(scene, camera, all_capture, planar_rows, mirror_key, facts)
         if naive:  # (a pass per face anyway: just the chosen ones)
             self._add_captures(graph, scene, capture, faces, front, mirror_key, None, facts.reach)
         else:
@@ -536,7 +531,7 @@ class Planner:
 
     def _cones(
         self, scene: FrameScene, camera: ViewCamera, capture: np.ndarray, planar_rows,
-        mirror_key: bytes, facts: MirrorFacts, every_frame: np.ndarray | None = None,
+        mirror_key: bytes, facts: MirrorFacts,
     ) -> tuple:  # fmt: skip
         """(clipped (M,), windows (M,6,4)): which captures are limited to what this
         frame's viewers sample, and the window of each face they need (cones.py).
@@ -560,6 +555,7 @@ class Planner:
         moved = self._last_camera not in (b"", camera_key)
         self._last_camera = camera_key
         cost = np.float64(self.window_cost).tobytes()
+        every_frame = scene.every_frame
         again = b"" if every_frame is None else every_frame.tobytes()
         base = b"".join([rows.tobytes(), planar_rows.tobytes(), mirror_key, cost, again])
 

@@ -355,9 +355,8 @@ class RenderSystem(esper.Processor):
         facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye, layout)
         capture = self.capture_mask(scene, facts)
         face_mask = self._budget_faces(scene, camera, capture, facts)
-        graph = self.planner.plan(
-            scene, camera, capture, facts, self.front, face_mask, self.every_frame
-        )
+        scene.every_frame = self.every_frame
+        graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
         passes = graph.compile()
         self.backend.begin_frame(scene, self.resources)
         for p in passes:
