@@ -287,8 +287,11 @@ class RenderSystem(esper.Processor):
         cap = is_cube & np.where(once, not_yet, needed & (~auto | (until >= f) | owed))
         # Captured again next frame (still settling, and seen whole once before):
         # an auto mirror's capture is then cut to what is sampled now, as an
-        # "always" one's; its last frame of settling captures it whole.
-        self.every_frame = captures_every_frame(m) | (auto & (until > f) & ~not_yet)
+        # "always" one's; its last frame of settling captures it whole. Not where
+        # cubes have mip chains (quality "high"): cut, a cube reads level 0 only,
+        # and a settling mirror seen small would alias until it settles.
+        settling = auto & (until > f) & ~not_yet & (not self.backend.quality.cube_mips)
+        self.every_frame = captures_every_frame(m) | settling
         windowed = cap & auto & cone_eligible(m, self.every_frame)
         self._owed |= {ents[i] for i in np.flatnonzero(windowed)}
         self._owed -= {ents[i] for i in np.flatnonzero(cap & auto & ~windowed)}
