@@ -50,8 +50,9 @@ def _current(name: str) -> object:
     (None: neither)."""
     if name.startswith("_"):
         return None
-    if hasattr(Planner("default"), name):
-        return getattr(Planner("default"), name)
+    planner = Planner("default")
+    if hasattr(planner, name):
+        return getattr(planner, name)
     fields = {f.name for f in dataclasses.fields(Environment)}
     return getattr(Environment(), name) if name in fields else None
 

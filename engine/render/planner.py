@@ -162,8 +162,8 @@ class Planner:
         recursive buffer holding last frame's images; ``face_mask`` (M,6): the
         only faces of the captured mirrors to render (the capture budget's
         choice; the others keep their last image). ``scene.every_frame``: the
-        mirrors whose captures may be cut to what is sampled now. What every pass shares is
-        decided here; the builders below add the captures, the planar pass,
+        mirrors whose captures may be cut to what is sampled now. What every
+        pass shares is decided here; the builders below add the captures, the planar pass,
         the main pass, then the commit and the swap, in that order. With every
         input as on the last frame with this front buffer, that frame's graph."""
         # The draw lists depend on what culling reads of the objects, not on

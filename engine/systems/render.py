@@ -242,6 +242,7 @@ class RenderSystem(esper.Processor):
         is_cube = (m.kind == CUBE_KINDS[0]) | (m.kind == CUBE_KINDS[1])  # (np.isin is slow)
         cap = np.zeros(len(m), bool)
         if not len(m):
+            self.every_frame = cap
             return cap
         changed_spheres = scene.objects.sphere[self._changed_objects]
         state = np.hstack(  # not the bump's phase: it changes no capture of its own
@@ -291,7 +292,7 @@ class RenderSystem(esper.Processor):
         # cubes have mip chains (quality "high"): cut, a cube reads level 0 only,
         # and a settling mirror seen small would alias until it settles.
         settling = auto & (until > f) & ~not_yet & (not self.backend.quality.cube_mips)
-        self.every_frame = captures_every_frame(m) | settling
+        self.every_frame = scene.every_frame = captures_every_frame(m) | settling
         windowed = cap & auto & cone_eligible(m, self.every_frame)
         self._owed |= {ents[i] for i in np.flatnonzero(windowed)}
         self._owed -= {ents[i] for i in np.flatnonzero(cap & auto & ~windowed)}
@@ -358,7 +359,6 @@ class RenderSystem(esper.Processor):
         facts = self._facts.get(key, MirrorFacts.of, m, view_proj, camera.eye, layout)
         capture = self.capture_mask(scene, facts)
         face_mask = self._budget_faces(scene, camera, capture, facts)
-        scene.every_frame = self.every_frame
         graph = self.planner.plan(scene, camera, capture, facts, self.front, face_mask)
         passes = graph.compile()
         self.backend.begin_frame(scene, self.resources)
